@@ -1,1 +1,98 @@
-fn main() {}
+//! `dex`: the command-line front end of dexcore.
+//!
+//! Exit codes: 0 success; 1 a check failed (infeasible endpoint, trajectory violation);
+//! 2 bad input (unreadable or invalid scene or file, bad arguments); 3 no solution within
+//! the limits.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod check_scene;
+mod solve;
+mod verify;
+
+/// Plan dexterous in-hand manipulation (after Saut 2007).
+#[derive(Parser)]
+#[command(name = "dex", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Load and validate a scene; report on its start and goal grasps.
+    CheckScene {
+        /// Scene file, or the name of a bundled scene (`pencil`, `scenes/pencil.toml`).
+        scene: String,
+    },
+    /// Plan a scene and write its trajectory (exit 3 when no solution within the limits).
+    Solve(solve::SolveArgs),
+    /// Re-check a trajectory file against every rule of the format.
+    Verify {
+        /// The trajectory file.
+        file: PathBuf,
+    },
+}
+
+/// An error of the command line: its message and exit code.
+pub struct Failure {
+    pub(crate) message: String,
+    pub(crate) code: u8,
+}
+
+
+impl Failure {
+    /// Bad input (exit 2).
+    pub fn input(message: impl std::fmt::Display) -> Self {
+        Failure { message: message.to_string(), code: 2 }
+    }
+
+    /// A check that failed (exit 1).
+    pub fn check(message: impl std::fmt::Display) -> Self {
+        Failure { message: message.to_string(), code: 1 }
+    }
+}
+
+impl From<dexcore::Error> for Failure {
+    fn from(e: dexcore::Error) -> Self {
+        Failure::input(e)
+    }
+}
+
+/// Finds a scene: the path itself, else `scenes/NAME` or `scenes/NAME.toml` under the current
+/// directory or the repository the program was built from.
+pub fn resolve_scene(name: &str) -> Result<PathBuf, Failure> {
+    let direct = PathBuf::from(name);
+    if direct.is_file() {
+        return Ok(direct);
+    }
+    let roots = [PathBuf::from("."), PathBuf::from(env!("CARGO_MANIFEST_DIR"))];
+    let file_name = Path::new(name).file_name().map(PathBuf::from).unwrap_or_else(|| direct.clone());
+    for root in &roots {
+        for candidate in [root.join("scenes").join(&file_name), root.join("scenes").join(file_name.with_extension("toml"))] {
+            if candidate.is_file() {
+                return Ok(candidate);
+            }
+        }
+    }
+    Err(Failure::input(format!("{name}: no such scene file (looked in ., scenes/ and {}/scenes/)", env!("CARGO_MANIFEST_DIR"))))
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::CheckScene { scene } => check_scene::run(&scene),
+        Command::Solve(args) => solve::run(&args),
+        Command::Verify { file } => verify::run(&file),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("error: {}", f.message);
+            ExitCode::from(f.code)
+        }
+    }
+}

@@ -6,9 +6,30 @@
 //!
 //! - [`math`]: scalar and geometric aliases.
 //! - [`error`]: the error type.
+//! - [`geometry`]: meshes, primitives, object surfaces: sampling, projection, rays (3.3).
+//! - [`kinematics`]: fingers, hand, forward and inverse kinematics (2.1.2-2.1.3).
+//! - [`collision`]: the checker over palm, links, object and obstacles (2.2.1).
+//! - [`grasp`]: friction cones, force closure, grasp quality (2.1.4).
+//! - [`config`]: poses, configurations, metrics (2.1.1, 3.2.3).
+//! - [`path`]: transfer, regrasp and GS_n paths and their validity (2.2.2, 3.1).
+//! - [`manipulation`]: the method of chapter 3: grasp generation, manipulation graph.
+//! - [`planner`]: generic planners: RRT rebound, roadmaps, nearest neighbours, smoothing (1.4-1.5).
+//! - [`scene`]: TOML scenes and hand files.
+//! - [`trajectory`]: trajectory files: export and independent verification.
 #![warn(missing_docs)]
 
+pub mod collision;
+pub mod config;
 pub mod error;
+pub mod geometry;
+pub mod grasp;
+pub mod kinematics;
+pub mod manipulation;
 pub mod math;
+pub mod path;
+pub mod planner;
+pub mod scene;
+pub mod trajectory;
 
 pub use error::{Error, Result};
+pub use scene::Scene;

@@ -14,6 +14,8 @@ pub type Vector3 = nalgebra::Vector3<Real>;
 pub type UnitVector3 = nalgebra::Unit<Vector3>;
 /// A rotation as a unit quaternion.
 pub type UnitQuaternion = nalgebra::UnitQuaternion<Real>;
+/// A quaternion, not necessarily unit.
+pub type Quaternion = nalgebra::Quaternion<Real>;
 /// A rigid transform (rotation then translation).
 pub type Isometry3 = nalgebra::Isometry3<Real>;
 /// A translation.

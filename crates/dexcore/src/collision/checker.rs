@@ -1,0 +1,386 @@
+//! The collision checker: which pairs of bodies are tested and how.
+//!
+//! Pairs tested, for a hand state (object pose, every link pose, which fingers hold the object):
+//! - object against palm and obstacles;
+//! - every link against object, palm (except each finger's first link, joined to it),
+//!   obstacles, the links of other fingers, and the non-adjacent links of its own finger.
+//!
+//! Links are capsules inflated by [`CLEARANCE_MARGIN`], so a valid state keeps that much free
+//! space (and the exported, inscribed meshes keep at least as much). The one allowed contact is a
+//! holding finger's tip link against the object: its exact capsule may penetrate the object by
+//! at most [`TIP_PENETRATION`], the band that lets the fingertip touch it.
+//! Obstacles against the palm are static and not tested.
+
+use parry3d_f64::query;
+use parry3d_f64::shape::{Capsule, Shape, SharedShape};
+
+use super::body::BodyShape;
+use super::segment::segment_segment_distance_squared;
+use crate::kinematics::Hand;
+use crate::math::{Isometry3, Point3, Real};
+
+/// Free space every non-contact pair keeps (metres).
+pub const CLEARANCE_MARGIN: Real = 1e-4;
+/// Largest penetration of a holding fingertip's link into the object (metres). Half the
+/// trajectory format's 1e-4, leaving room for exported-mesh deviation.
+pub const TIP_PENETRATION: Real = 5e-5;
+/// Largest number of links the stack buffers hold.
+const MAX_LINKS: usize = 64;
+
+/// A body of the scene, as named in collision reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Body {
+    /// The palm.
+    Palm,
+    /// Link `link` of finger `finger`.
+    Link {
+        /// Finger index.
+        finger: usize,
+        /// Link index in the finger.
+        link: usize,
+    },
+    /// The manipulated object.
+    Object,
+    /// Obstacle number `0`.
+    Obstacle(usize),
+}
+
+impl std::fmt::Display for Body {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Body::Palm => write!(f, "palm"),
+            Body::Link { finger, link } => write!(f, "finger {finger} link {link}"),
+            Body::Object => write!(f, "object"),
+            Body::Obstacle(i) => write!(f, "obstacle {i}"),
+        }
+    }
+}
+
+/// Two bodies found in contact or penetrating.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Collision {
+    /// First body.
+    pub a: Body,
+    /// Second body.
+    pub b: Body,
+}
+
+/// A static body placed in the world.
+#[derive(Clone)]
+struct Placed {
+    shape: SharedShape,
+    pose: Isometry3,
+    centre: Point3,
+    radius: Real,
+}
+
+impl Placed {
+    fn new(body: &BodyShape, pose: Isometry3) -> Self {
+        Placed {
+            shape: body.shape.clone(),
+            pose: pose * body.local_pose,
+            centre: pose * body.bounding_centre(),
+            radius: body.bounding_radius,
+        }
+    }
+}
+
+/// One link's capsule, in its link frame.
+#[derive(Clone)]
+struct LinkCapsule {
+    exact: Capsule,
+    inflated: Capsule,
+}
+
+/// A link capsule placed in the world (segment ends, inflated radius).
+#[derive(Clone, Copy, Default)]
+struct WorldCapsule {
+    a: Point3,
+    b: Point3,
+    radius: Real,
+}
+
+impl WorldCapsule {
+    fn bounding(&self) -> (Point3, Real) {
+        (nalgebra::center(&self.a, &self.b), 0.5 * (self.b - self.a).norm() + self.radius)
+    }
+}
+
+/// Collision checker over one hand, one object and the obstacles.
+#[derive(Clone)]
+pub struct CollisionChecker {
+    palm: Placed,
+    links: Vec<LinkCapsule>,
+    /// `finger_of[k]` and `index_in_finger[k]` for flat link index `k`.
+    finger_of: Vec<usize>,
+    index_in_finger: Vec<usize>,
+    object: SharedShape,
+    object_centre: Point3,
+    object_radius: Real,
+    obstacles: Vec<Placed>,
+}
+
+fn spheres_apart(c1: &Point3, r1: Real, c2: &Point3, r2: Real) -> bool {
+    (c1 - c2).norm_squared() > (r1 + r2) * (r1 + r2)
+}
+
+impl CollisionChecker {
+    /// Builds the checker. `object` is in the object frame; `object_centre`/`object_radius`
+    /// bound it; obstacles are placed in the world.
+    #[must_use]
+    pub fn new(
+        hand: &Hand,
+        object: SharedShape,
+        object_centre: Point3,
+        object_radius: Real,
+        obstacles: &[(BodyShape, Isometry3)],
+    ) -> Self {
+        let mut links = Vec::new();
+        let mut finger_of = Vec::new();
+        let mut index_in_finger = Vec::new();
+        for (f, finger) in hand.fingers.iter().enumerate() {
+            for (l, g) in finger.links.iter().enumerate() {
+                links.push(LinkCapsule {
+                    exact: Capsule::new(g.a, g.b, g.radius),
+                    inflated: Capsule::new(g.a, g.b, g.radius + CLEARANCE_MARGIN),
+                });
+                finger_of.push(f);
+                index_in_finger.push(l);
+            }
+        }
+        assert!(links.len() <= MAX_LINKS, "at most {MAX_LINKS} links");
+        CollisionChecker {
+            palm: Placed::new(&hand.palm.shape, hand.palm.pose),
+            links,
+            finger_of,
+            index_in_finger,
+            object,
+            object_centre,
+            object_radius,
+            obstacles: obstacles.iter().map(|(b, p)| Placed::new(b, *p)).collect(),
+        }
+    }
+
+    /// Number of links over all fingers (the length of the flat `link_poses` slices).
+    #[must_use]
+    pub fn link_count(&self) -> usize {
+        self.links.len()
+    }
+
+    fn body_of(&self, k: usize) -> Body {
+        Body::Link { finger: self.finger_of[k], link: self.index_in_finger[k] }
+    }
+
+    /// First collision of the whole state, or `None` when it is collision-free.
+    ///
+    /// `link_poses` holds every link's world pose, finger after finger; `holding[f]` tells
+    /// whether finger `f` touches the object with its tip link.
+    #[must_use]
+    pub fn check(&self, object_pose: &Isometry3, link_poses: &[Isometry3], holding: &[bool]) -> Option<Collision> {
+        self.check_object(object_pose).or_else(|| self.check_links(object_pose, link_poses, holding, None))
+    }
+
+    /// First collision involving finger `finger`'s links only (the moving finger of a regrasp).
+    #[must_use]
+    pub fn check_finger(
+        &self,
+        finger: usize,
+        object_pose: &Isometry3,
+        link_poses: &[Isometry3],
+        holding: &[bool],
+    ) -> Option<Collision> {
+        self.check_links(object_pose, link_poses, holding, Some(finger))
+    }
+
+    /// First collision of the object with the palm or an obstacle.
+    #[must_use]
+    pub fn check_object(&self, object_pose: &Isometry3) -> Option<Collision> {
+        let centre = object_pose * self.object_centre;
+        let statics = std::iter::once((Body::Palm, &self.palm))
+            .chain(self.obstacles.iter().enumerate().map(|(i, o)| (Body::Obstacle(i), o)));
+        for (body, placed) in statics {
+            if spheres_apart(&centre, self.object_radius + CLEARANCE_MARGIN, &placed.centre, placed.radius) {
+                continue;
+            }
+            if intersects_with_margin(object_pose, &*self.object, &placed.pose, &*placed.shape) {
+                return Some(Collision { a: Body::Object, b: body });
+            }
+        }
+        None
+    }
+
+    fn world_capsules(&self, link_poses: &[Isometry3], out: &mut [WorldCapsule; MAX_LINKS]) {
+        for (k, link) in self.links.iter().enumerate() {
+            let seg = &link.inflated.segment;
+            out[k] = WorldCapsule { a: link_poses[k] * seg.a, b: link_poses[k] * seg.b, radius: link.inflated.radius };
+        }
+    }
+
+    fn check_links(
+        &self,
+        object_pose: &Isometry3,
+        link_poses: &[Isometry3],
+        holding: &[bool],
+        only_finger: Option<usize>,
+    ) -> Option<Collision> {
+        debug_assert_eq!(link_poses.len(), self.links.len());
+        let mut world = [WorldCapsule::default(); MAX_LINKS];
+        self.world_capsules(link_poses, &mut world);
+        for k in 0..self.links.len() {
+            let finger = self.finger_of[k];
+            if only_finger.is_some_and(|f| f != finger) {
+                continue;
+            }
+            if let Some(c) = self.check_link_against_statics(k, &world[k], link_poses, object_pose, holding) {
+                return Some(c);
+            }
+            if let Some(c) = self.check_link_against_links(k, &world, only_finger) {
+                return Some(c);
+            }
+        }
+        None
+    }
+
+    fn check_link_against_statics(
+        &self,
+        k: usize,
+        capsule: &WorldCapsule,
+        link_poses: &[Isometry3],
+        object_pose: &Isometry3,
+        holding: &[bool],
+    ) -> Option<Collision> {
+        let body = self.body_of(k);
+        let (centre, radius) = capsule.bounding();
+        let pose = &link_poses[k];
+        let link = &self.links[k];
+        // Object.
+        let object_centre = object_pose * self.object_centre;
+        if !spheres_apart(&centre, radius, &object_centre, self.object_radius) {
+            let is_holding_tip = holding[self.finger_of[k]] && self.is_tip(k);
+            let hit = if is_holding_tip {
+                penetrates(pose, &link.exact, object_pose, &*self.object, TIP_PENETRATION)
+            } else {
+                query::intersection_test(pose, &link.inflated, object_pose, &*self.object).unwrap_or(true)
+                    || self.segment_inside_object(capsule, object_pose)
+            };
+            if hit {
+                return Some(Collision { a: body, b: Body::Object });
+            }
+        }
+        // Palm, except for the finger's first link which is joined to it.
+        if self.index_in_finger[k] > 0
+            && !spheres_apart(&centre, radius, &self.palm.centre, self.palm.radius)
+            && query::intersection_test(pose, &link.inflated, &self.palm.pose, &*self.palm.shape).unwrap_or(true)
+        {
+            return Some(Collision { a: body, b: Body::Palm });
+        }
+        for (i, obstacle) in self.obstacles.iter().enumerate() {
+            if !spheres_apart(&centre, radius, &obstacle.centre, obstacle.radius)
+                && query::intersection_test(pose, &link.inflated, &obstacle.pose, &*obstacle.shape).unwrap_or(true)
+            {
+                return Some(Collision { a: body, b: Body::Obstacle(i) });
+            }
+        }
+        None
+    }
+
+    /// A link entirely inside the object touches none of its triangles: test one point.
+    fn segment_inside_object(&self, capsule: &WorldCapsule, object_pose: &Isometry3) -> bool {
+        let local = object_pose.inverse_transform_point(&capsule.a);
+        if (local - self.object_centre).norm() > self.object_radius {
+            return false;
+        }
+        self.object.contains_local_point(&local)
+    }
+
+    fn is_tip(&self, k: usize) -> bool {
+        k + 1 == self.links.len() || self.finger_of[k + 1] != self.finger_of[k]
+    }
+
+    fn check_link_against_links(
+        &self,
+        k: usize,
+        world: &[WorldCapsule; MAX_LINKS],
+        only_finger: Option<usize>,
+    ) -> Option<Collision> {
+        let finger = self.finger_of[k];
+        // Each unordered pair once, unless only one finger moves (then against all others).
+        let start = if only_finger.is_some() { 0 } else { k + 1 };
+        for j in start..self.links.len() {
+            if j == k {
+                continue;
+            }
+            let same_finger = self.finger_of[j] == finger;
+            if same_finger && self.index_in_finger[j].abs_diff(self.index_in_finger[k]) < 2 {
+                continue; // joined by a joint
+            }
+            let (a, b) = (&world[k], &world[j]);
+            let reach = a.radius + b.radius;
+            if segment_segment_distance_squared(&a.a, &a.b, &b.a, &b.b) <= reach * reach {
+                return Some(Collision { a: self.body_of(k), b: self.body_of(j) });
+            }
+        }
+        None
+    }
+
+    /// Smallest distance between tested pairs (negative inside), with holding tips excluded;
+    /// `Real::INFINITY` when there is nothing to measure. Slower than [`Self::check`].
+    #[must_use]
+    pub fn clearance(&self, object_pose: &Isometry3, link_poses: &[Isometry3], holding: &[bool]) -> Real {
+        let mut best = Real::INFINITY;
+        let mut update = |d: Result<Real, _>| {
+            if let Ok(d) = d {
+                best = Real::min(best, d);
+            }
+        };
+        update(query::distance(object_pose, &*self.object, &self.palm.pose, &*self.palm.shape));
+        for o in &self.obstacles {
+            update(query::distance(object_pose, &*self.object, &o.pose, &*o.shape));
+        }
+        for (k, link) in self.links.iter().enumerate() {
+            let pose = &link_poses[k];
+            if !(holding[self.finger_of[k]] && self.is_tip(k)) {
+                update(query::distance(pose, &link.exact, object_pose, &*self.object));
+            }
+            if self.index_in_finger[k] > 0 {
+                update(query::distance(pose, &link.exact, &self.palm.pose, &*self.palm.shape));
+            }
+            for o in &self.obstacles {
+                update(query::distance(pose, &link.exact, &o.pose, &*o.shape));
+            }
+        }
+        let mut world = [WorldCapsule::default(); MAX_LINKS];
+        self.world_capsules(link_poses, &mut world);
+        for k in 0..self.links.len() {
+            for j in k + 1..self.links.len() {
+                if self.finger_of[j] == self.finger_of[k]
+                    && self.index_in_finger[j].abs_diff(self.index_in_finger[k]) < 2
+                {
+                    continue;
+                }
+                let d2 = segment_segment_distance_squared(&world[k].a, &world[k].b, &world[j].a, &world[j].b);
+                best = best.min(d2.sqrt() - self.links[k].exact.radius - self.links[j].exact.radius);
+            }
+        }
+        best
+    }
+}
+
+/// Whether two shapes come closer than [`CLEARANCE_MARGIN`] (the first is already inflated
+/// for links; for the object it is tested with a distance bound).
+fn intersects_with_margin(p1: &Isometry3, s1: &dyn Shape, p2: &Isometry3, s2: &dyn Shape) -> bool {
+    match query::closest_points(p1, s1, p2, s2, CLEARANCE_MARGIN) {
+        Ok(query::ClosestPoints::Disjoint) => false,
+        Ok(_) => true,
+        Err(_) => query::intersection_test(p1, s1, p2, s2).unwrap_or(true),
+    }
+}
+
+/// Whether `s1` penetrates `s2` deeper than `depth`.
+fn penetrates(p1: &Isometry3, s1: &dyn Shape, p2: &Isometry3, s2: &dyn Shape, depth: Real) -> bool {
+    match query::contact(p1, s1, p2, s2, 0.0) {
+        Ok(Some(c)) => c.dist < -depth,
+        Ok(None) => false,
+        Err(_) => true,
+    }
+}

@@ -1,0 +1,13 @@
+//! Collision checking over palm, finger links, object and obstacles, on parry's BVHs
+//! (thesis 2.2.1: CS_free; 3.2.2: collision tests of grasp configurations).
+//!
+//! - [`BodyShape`]: a collision shape (exact primitive or triangle mesh) and its exported mesh.
+//! - [`CollisionChecker`]: which pairs are tested, the contact band of fingertips, clearance.
+//! - [`segment`]: closest points between segments, for capsule-capsule pairs.
+
+mod body;
+mod checker;
+pub mod segment;
+
+pub use body::{BodyShape, ShapeKind};
+pub use checker::{Body, Collision, CollisionChecker, CLEARANCE_MARGIN, TIP_PENETRATION};

@@ -1,0 +1,94 @@
+//! Grasp stability: friction cones, force closure and grasp quality (thesis 2.1.4,
+//! eq. 2.5-2.7).
+//!
+//! - [`ContactModel`], [`Contact`], [`primitive_wrenches`]: the contact models of
+//!   2.1.4.1 (point contact with Coulomb friction, soft finger with elliptic
+//!   approximation) and their linearized cones (eq. 2.5); each contact becomes a few
+//!   primitive wrenches `w_ij = (s_ij, r_i × s_ij / L)` (eq. 2.6), torques about the
+//!   object centre `G` divided by a characteristic length `L` (the bounding-sphere
+//!   radius). The linearizations are inscribed, hence conservative (see `cone.rs`).
+//! - [`GraspAnalyzer::is_force_closure`]: the origin is strictly inside `H(W)`, the hull
+//!   of all primitive wrenches (eq. 2.7), decided by a rank test and a small LP, without
+//!   building the hull. [`GraspAnalyzer::all_sub_grasps_force_closure`]: every grasp with
+//!   one finger lifted is force closure (the acceptance test of 3.2.2).
+//! - [`GraspAnalyzer::epsilon_quality`]: the Ferrari-Canny quality, radius of the largest
+//!   origin-centred ball inside `H(W)` (end of 2.1.4.2), computed on demand.
+//!
+//! Conventions: contacts are in the object frame with OUTWARD normals; fingers push
+//! inward. Create one [`GraspAnalyzer`] per thread and reuse it: it keeps its buffers.
+
+mod cone;
+mod force_closure;
+mod hull;
+mod quality;
+
+pub use cone::{primitive_wrenches, Contact, ContactKind, ContactModel};
+pub use force_closure::{
+    max_pivots, wrenches_force_closure, GraspAnalyzer, DANTZIG_PIVOTS, FEASIBLE_TOL, PIVOT_TOL,
+    RANK_REL_TOL, REDUCED_COST_TOL, ZERO_WRENCH_REL_TOL,
+};
+pub use hull::{AFFINE_REL_TOL, JOGGLE_REL, MAX_POINTS, PLANE_PIVOT_REL_TOL, TOLERANCE_LADDER};
+pub use quality::wrenches_epsilon_quality;
+
+/// Random grasps shared by the tests of the submodules.
+#[cfg(test)]
+pub(crate) mod test_support {
+    use super::{Contact, ContactModel};
+    use crate::math::{Point3, Real, Vector3};
+    use rand::Rng;
+
+    /// A contact on the unit sphere at direction `dir` (normal = position).
+    pub fn sphere_contact(dir: Vector3) -> Contact {
+        let n = dir.normalize();
+        Contact::new(Point3::from(n), n)
+    }
+
+    /// A uniformly random unit vector.
+    pub fn random_direction(rng: &mut impl Rng) -> Vector3 {
+        loop {
+            let v = Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            );
+            let n = v.norm();
+            if n > 0.1 && n <= 1.0 {
+                return v / n;
+            }
+        }
+    }
+
+    /// `n` random contacts on a random ellipsoid (semi-axes in [0.5, 1.5]), with a random
+    /// friction model (`soft`: soft fingers), torque reference slightly off-centre and
+    /// torque scale the bounding radius about it.
+    pub fn random_grasp(
+        rng: &mut impl Rng,
+        n: usize,
+        soft: bool,
+        cone_edges: usize,
+    ) -> (ContactModel, Point3, Vec<Contact>) {
+        let axes = Vector3::new(
+            rng.random_range(0.5..1.5),
+            rng.random_range(0.5..1.5),
+            rng.random_range(0.5..1.5),
+        );
+        let centre = Point3::from(random_direction(rng) * rng.random_range(0.0..0.1));
+        let contacts = (0..n)
+            .map(|_| {
+                let u = random_direction(rng);
+                let t = 1.0 / u.component_div(&axes).norm();
+                let p = u * t;
+                let normal = p.component_div(&axes.component_mul(&axes)).normalize();
+                Contact::new(Point3::from(p), normal)
+            })
+            .collect();
+        let radius = axes.max() + centre.coords.norm();
+        let mu: Real = rng.random_range(0.1..1.0);
+        let model = if soft {
+            ContactModel::soft_finger(mu, rng.random_range(0.01..0.3), cone_edges, radius)
+        } else {
+            ContactModel::point_friction(mu, cone_edges, radius)
+        };
+        (model, centre, contacts)
+    }
+}

@@ -1,0 +1,132 @@
+//! One finger: a serial chain of revolute joints (thesis 2.1.2) and its forward kinematics.
+
+use super::ik::IkSolver;
+use crate::math::{Isometry3, Point3, Real, UnitQuaternion, UnitVector3, Vector3};
+
+/// The largest number of joints a finger may have (fixed-size joint vectors on the hot path).
+pub const MAX_DOF: usize = 8;
+
+/// A revolute joint: a fixed transform from the parent link frame, then a rotation about `axis`.
+#[derive(Clone, Debug)]
+pub struct Joint {
+    /// Pose of the joint frame in the parent link frame (the finger base for the first joint).
+    pub origin: Isometry3,
+    /// Rotation axis in the joint frame.
+    pub axis: UnitVector3,
+    /// Lower and upper limits (radians).
+    pub limits: [Real; 2],
+}
+
+/// Collision geometry of one link, in the link frame: a capsule around the segment `a`-`b`
+/// (a ball when `a == b`).
+#[derive(Clone, Debug)]
+pub struct LinkGeometry {
+    /// First end of the capsule's segment.
+    pub a: Point3,
+    /// Second end of the capsule's segment.
+    pub b: Point3,
+    /// Capsule radius.
+    pub radius: Real,
+}
+
+/// A finger: joints, one link per joint, and a fingertip on the last link.
+///
+/// The fingertip is a ball of `tip_radius` centred at `tip` in the last link's frame; it is the
+/// only part that may touch the object. A contact at object surface point `c` with outward
+/// normal `n` puts the tip centre at `c + tip_radius * n`.
+#[derive(Clone, Debug)]
+pub struct Finger {
+    /// Finger name (from the hand file).
+    pub name: String,
+    /// Pose of the finger base in the palm (world) frame.
+    pub base: Isometry3,
+    /// The joints, base to tip.
+    pub joints: Vec<Joint>,
+    /// Link `i` is moved by joint `i`.
+    pub links: Vec<LinkGeometry>,
+    /// Tip-ball centre in the last link frame.
+    pub tip: Point3,
+    /// Tip-ball radius (0 for a sharp tip).
+    pub tip_radius: Real,
+    /// How the inverse kinematics is solved.
+    pub ik: IkSolver,
+}
+
+impl Finger {
+    /// Number of joints.
+    #[must_use]
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// Index of the link carrying the fingertip.
+    #[must_use]
+    pub fn tip_link(&self) -> usize {
+        self.joints.len() - 1
+    }
+
+    /// Poses of every link in the world frame for joint values `q`, written into `out`
+    /// (`out.len() == dof`).
+    pub fn forward(&self, q: &[Real], out: &mut [Isometry3]) {
+        debug_assert_eq!(q.len(), self.dof());
+        let mut frame = self.base;
+        for (i, joint) in self.joints.iter().enumerate() {
+            frame = frame * joint.origin * UnitQuaternion::from_axis_angle(&joint.axis, q[i]);
+            out[i] = frame;
+        }
+    }
+
+    /// World pose of the last link for joint values `q`.
+    #[must_use]
+    pub fn tip_frame(&self, q: &[Real]) -> Isometry3 {
+        let mut frame = self.base;
+        for (joint, &qi) in self.joints.iter().zip(q) {
+            frame = frame * joint.origin * UnitQuaternion::from_axis_angle(&joint.axis, qi);
+        }
+        frame
+    }
+
+    /// World position of the fingertip centre for joint values `q`.
+    #[must_use]
+    pub fn tip_centre(&self, q: &[Real]) -> Point3 {
+        self.tip_frame(q) * self.tip
+    }
+
+    /// Whether `q` respects every joint limit (with slack `tol`).
+    #[must_use]
+    pub fn within_limits(&self, q: &[Real], tol: Real) -> bool {
+        self.joints.iter().zip(q).all(|(j, &v)| v >= j.limits[0] - tol && v <= j.limits[1] + tol)
+    }
+
+    /// Mid-range joint values (a neutral posture).
+    #[must_use]
+    pub fn mid_range(&self) -> Vec<Real> {
+        self.joints.iter().map(|j| 0.5 * (j.limits[0] + j.limits[1])).collect()
+    }
+
+    /// Solves for joint values putting the tip centre at `target` (world frame). On entry `q`
+    /// is a warm start (used by the numerical solver); on success it holds the solution.
+    /// Returns `false` when out of reach or outside the joint limits.
+    pub fn inverse(&self, target: &Point3, q: &mut [Real]) -> bool {
+        IkSolver::solve(self, target, q)
+    }
+
+    /// Joint values that put the fingertip on an object contact: the tip centre at
+    /// `contact + tip_radius * normal` (world frame).
+    pub fn inverse_contact(&self, contact: &Point3, normal: &Vector3, q: &mut [Real]) -> bool {
+        self.inverse(&(contact + normal * self.tip_radius), q)
+    }
+
+    /// Conservative reachability sphere (thesis 3.2.2): every fingertip centre the finger can
+    /// reach lies in this ball (centre in world frame, radius). Centred at the first joint.
+    #[must_use]
+    pub fn reach_sphere(&self) -> (Point3, Real) {
+        let centre = self.base * self.joints[0].origin * Point3::origin();
+        let mut radius = 0.0;
+        for j in &self.joints[1..] {
+            radius += j.origin.translation.vector.norm();
+        }
+        radius += self.tip.coords.norm();
+        (centre, radius)
+    }
+}

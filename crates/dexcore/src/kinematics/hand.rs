@@ -1,0 +1,52 @@
+//! The hand: a fixed palm and its fingers (thesis 2.1.2, fig. 4.3).
+
+use super::finger::Finger;
+use crate::collision::BodyShape;
+use crate::math::{Isometry3, Real};
+
+/// The fixed palm; its frame is the world frame of the whole problem.
+#[derive(Clone, Debug)]
+pub struct Palm {
+    /// Collision shape.
+    pub shape: BodyShape,
+    /// Pose of the shape in the world frame.
+    pub pose: Isometry3,
+}
+
+/// A hand: a fixed palm and `n` fingers.
+#[derive(Clone, Debug)]
+pub struct Hand {
+    /// Hand name (from the hand file, e.g. `thesis4`).
+    pub name: String,
+    /// The palm.
+    pub palm: Palm,
+    /// The fingers, in file order.
+    pub fingers: Vec<Finger>,
+}
+
+impl Hand {
+    /// Total number of joints.
+    #[must_use]
+    pub fn dof(&self) -> usize {
+        self.fingers.iter().map(Finger::dof).sum()
+    }
+
+    /// Number of fingers.
+    #[must_use]
+    pub fn finger_count(&self) -> usize {
+        self.fingers.len()
+    }
+
+    /// A conservative ball containing every fingertip position (centre, radius), the union of
+    /// the fingers' reachability spheres; the thesis's "reachable zone" of the object (3.2.2).
+    #[must_use]
+    pub fn reach_ball(&self) -> (crate::math::Point3, Real) {
+        let spheres: Vec<_> = self.fingers.iter().map(Finger::reach_sphere).collect();
+        let n = spheres.len() as Real;
+        let centre = crate::math::Point3::from(
+            spheres.iter().map(|(c, _)| c.coords).sum::<crate::math::Vector3>() / n,
+        );
+        let radius = spheres.iter().map(|(c, r)| (c - centre).norm() + r).fold(0.0, Real::max);
+        (centre, radius)
+    }
+}

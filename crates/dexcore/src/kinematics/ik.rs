@@ -1,0 +1,139 @@
+//! Fingertip inverse kinematics (thesis 2.1.3): a closed form for abduction-flexion-flexion
+//! fingers with one consistent solution, damped least squares for any other chain.
+
+use super::finger::{Finger, MAX_DOF};
+use crate::math::{Matrix3, Point3, Real, Vector3};
+
+/// Reach tolerance of the numerical solver (metres).
+const DLS_TOLERANCE: Real = 1e-9;
+/// Damping of the least-squares step (metres).
+const DLS_DAMPING: Real = 1e-3;
+/// Iterations per start of the numerical solver.
+const DLS_ITERATIONS: usize = 60;
+/// Starting postures tried by the numerical solver, as fractions of each joint's range,
+/// after the caller's warm start.
+const DLS_RESTARTS: [Real; 3] = [0.5, 0.25, 0.75];
+
+/// How a finger's inverse kinematics is solved.
+#[derive(Clone, Debug)]
+pub enum IkSolver {
+    /// Abduction about the base z axis, then two flexions about y, links along x:
+    /// `a0` from the abduction axis to the first flexion axis, `a1` between the flexion axes,
+    /// `a2` from the second flexion axis to the tip centre. Closed form; of the two elbow
+    /// solutions the one with non-negative distal flexion is always taken (2.1.3 asks for a
+    /// unique, consistent choice).
+    AbductionFlexionFlexion {
+        /// Abduction-to-flexion offset.
+        a0: Real,
+        /// Proximal link length.
+        a1: Real,
+        /// Distal link length (to the tip centre).
+        a2: Real,
+    },
+    /// Damped least squares on the tip position, any chain.
+    Numerical,
+}
+
+impl IkSolver {
+    /// Solves `finger`'s IK for tip centre `target`; see [`Finger::inverse`].
+    pub fn solve(finger: &Finger, target: &Point3, q: &mut [Real]) -> bool {
+        if !target.coords.iter().all(|v| v.is_finite()) {
+            return false;
+        }
+        match finger.ik {
+            IkSolver::AbductionFlexionFlexion { a0, a1, a2 } => {
+                let local = finger.base.inverse_transform_point(target);
+                match abduction_flexion_flexion(&local, a0, a1, a2) {
+                    Some(sol) if finger.within_limits(&sol, 1e-12) => {
+                        q[..3].copy_from_slice(&sol);
+                        true
+                    }
+                    _ => false,
+                }
+            }
+            IkSolver::Numerical => damped_least_squares(finger, target, q),
+        }
+    }
+}
+
+/// Closed-form IK of the abduction-flexion-flexion chain in its base frame.
+fn abduction_flexion_flexion(t: &Point3, a0: Real, a1: Real, a2: Real) -> Option<[Real; 3]> {
+    let radial = t.x.hypot(t.y);
+    let q1 = if radial > 1e-12 { t.y.atan2(t.x) } else { 0.0 };
+    let u = radial - a0;
+    let w = -t.z;
+    let cos_q3 = (u * u + w * w - a1 * a1 - a2 * a2) / (2.0 * a1 * a2);
+    if !(-1.0..=1.0).contains(&cos_q3) {
+        return None;
+    }
+    let q3 = cos_q3.acos();
+    let q2 = w.atan2(u) - (a2 * q3.sin()).atan2(a1 + a2 * cos_q3);
+    Some([q1, wrap_angle(q2), q3])
+}
+
+/// Wraps an angle into (-pi, pi].
+fn wrap_angle(a: Real) -> Real {
+    let two_pi = std::f64::consts::TAU;
+    let mut r = a % two_pi;
+    if r > std::f64::consts::PI {
+        r -= two_pi;
+    } else if r <= -std::f64::consts::PI {
+        r += two_pi;
+    }
+    r
+}
+
+/// Damped least squares from the warm start, then from fixed postures; deterministic.
+fn damped_least_squares(finger: &Finger, target: &Point3, q: &mut [Real]) -> bool {
+    let dof = finger.dof();
+    let mut trial = [0.0; MAX_DOF];
+    let warm_ok = finger.within_limits(&q[..dof], 0.0) && q[..dof].iter().all(|v| v.is_finite());
+    let starts = usize::from(warm_ok) + DLS_RESTARTS.len();
+    for s in 0..starts {
+        if warm_ok && s == 0 {
+            trial[..dof].copy_from_slice(&q[..dof]);
+        } else {
+            let f = DLS_RESTARTS[s - usize::from(warm_ok)];
+            for (t, j) in trial.iter_mut().zip(&finger.joints) {
+                *t = j.limits[0] + f * (j.limits[1] - j.limits[0]);
+            }
+        }
+        if dls_descend(finger, target, &mut trial[..dof]) {
+            q[..dof].copy_from_slice(&trial[..dof]);
+            return true;
+        }
+    }
+    false
+}
+
+/// One damped-least-squares descent with joint clamping; true when the target is reached.
+fn dls_descend(finger: &Finger, target: &Point3, q: &mut [Real]) -> bool {
+    let dof = finger.dof();
+    let mut frames = [crate::math::Isometry3::identity(); MAX_DOF];
+    for _ in 0..DLS_ITERATIONS {
+        finger.forward(q, &mut frames[..dof]);
+        let tip = frames[dof - 1] * finger.tip;
+        let error = target - tip;
+        if error.norm() < DLS_TOLERANCE {
+            return true;
+        }
+        // Jacobian columns: axis_i x (tip - joint_i), all in the world frame.
+        let mut columns = [Vector3::zeros(); MAX_DOF];
+        for i in 0..dof {
+            let axis = frames[i].rotation * finger.joints[i].axis.into_inner();
+            columns[i] = axis.cross(&(tip - Point3::from(frames[i].translation.vector)));
+        }
+        let mut jjt = Matrix3::identity() * (DLS_DAMPING * DLS_DAMPING);
+        for c in &columns[..dof] {
+            jjt += c * c.transpose();
+        }
+        let Some(inv) = jjt.try_inverse() else { return false };
+        let y = inv * error;
+        for i in 0..dof {
+            let limits = finger.joints[i].limits;
+            q[i] = (q[i] + columns[i].dot(&y)).clamp(limits[0], limits[1]);
+        }
+    }
+    finger.forward(q, &mut frames[..dof]);
+    (target - frames[dof - 1] * finger.tip).norm() < DLS_TOLERANCE * 10.0
+}

@@ -1,0 +1,16 @@
+//! Hand kinematics (thesis 2.1.2-2.1.3): serial fingers of revolute joints on a fixed
+//! palm, forward kinematics of every link, inverse kinematics of the fingertip.
+//!
+//! - [`Finger`]: one serial chain, its link geometry, [`Finger::forward`] and
+//!   [`Finger::inverse`].
+//! - [`IkSolver`]: the closed-form solver of abduction-flexion-flexion fingers (the thesis's
+//!   hand, one consistent solution as 2.1.3 asks) and damped least squares for any other chain.
+//! - [`Hand`]: the palm and its fingers.
+
+mod finger;
+mod hand;
+mod ik;
+
+pub use finger::{Finger, Joint, LinkGeometry, MAX_DOF};
+pub use hand::{Hand, Palm};
+pub use ik::IkSolver;

@@ -1,0 +1,39 @@
+//! Turning a GS_n path into transfer and regrasp paths (thesis 3.2.4, Algorithm 5): try a
+//! transfer then regrasps; if that fails, split the GS_n path at its midpoint and recurse,
+//! until the poses are closer than epsilon (then fail). Deterministic for a given path.
+
+use rand_chacha::ChaCha8Rng;
+
+use super::solution::Segment;
+use super::transfer_regrasp::LocalPlanner;
+use crate::config::Configuration;
+use crate::math::Real;
+use crate::path::{interpolate::configuration_at, PathKind, Scratch};
+
+/// Pose distance (eq. 3.11) below which Algorithm 5 stops splitting.
+pub const DECOMPOSITION_EPSILON: Real = 2e-3;
+/// Deepest recursion (2^depth pieces at most).
+const MAX_DEPTH: usize = 14;
+
+/// Decomposes the GS_n path from `a` to `b` into segments, or `None`.
+pub fn decompose(local: &LocalPlanner, scratch: &mut Scratch, a: &Configuration, b: &Configuration, rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
+    split(local, scratch, a, b, rng, 0)
+}
+
+fn split(local: &LocalPlanner, scratch: &mut Scratch, a: &Configuration, b: &Configuration, rng: &mut ChaCha8Rng, depth: usize) -> Option<Vec<Segment>> {
+    if local.deadline.is_some_and(|d| std::time::Instant::now() >= d) {
+        return None;
+    }
+    if let Some(segments) = local.transfer_then_regrasp(scratch, a, b, rng) {
+        return Some(segments);
+    }
+    let world = local.world;
+    if depth >= MAX_DEPTH || world.metric.distance(&a.object_pose, &b.object_pose) < DECOMPOSITION_EPSILON {
+        return None;
+    }
+    let mut mid = configuration_at(&world.surface, a, b, PathKind::Gsn, 0.5);
+    world.place_and_check(&mut mid, scratch).ok()?;
+    let mut first = split(local, scratch, a, &mid, rng, depth + 1)?;
+    first.extend(split(local, scratch, &mid, b, rng, depth + 1)?);
+    Some(first)
+}

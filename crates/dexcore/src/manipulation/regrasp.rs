@@ -1,0 +1,228 @@
+//! Regrasp paths (thesis 2.2.2, 3.2.3): the object stands still, held by the other fingers;
+//! one finger lifts off its contact, moves collision-free (bidirectional RRT in its joint
+//! space, metric rho of 3.2.3) and lands on its new contact.
+
+use rand_chacha::ChaCha8Rng;
+
+use crate::config::{joint_distance, Configuration};
+use crate::geometry::SurfacePoint;
+use crate::kinematics::MAX_DOF;
+use crate::math::Real;
+use crate::path::{Resolution, Scratch, World};
+use crate::planner::rrt_connect::rrt_connect;
+use crate::planner::shortcut::shortcut;
+use crate::planner::{Budget, MotionProblem, PlannerStatus};
+
+/// Distances (m) the fingertip backs off along the contact normal before and after the free
+/// motion, tried in order: far enough to clear the surface, short enough to stay reachable.
+pub const LIFT_DISTANCES: [Real; 3] = [4e-3, 2e-3, 8e-3];
+/// RRT iterations per regrasp.
+pub const RRT_ITERATIONS: usize = 1500;
+/// Shortcut attempts on a regrasp path.
+const SHORTCUT_ATTEMPTS: usize = 30;
+
+/// Joint vector of one finger.
+pub type FingerJoints = [Real; MAX_DOF];
+
+/// The joint space of one free finger, with everything else fixed.
+pub struct FreeFinger<'a> {
+    world: &'a World,
+    scratch: &'a mut Scratch,
+    /// The configuration with `finger` free; its joints are overwritten per query.
+    base: Configuration,
+    finger: usize,
+    dof: usize,
+    resolution: Resolution,
+}
+
+impl<'a> FreeFinger<'a> {
+    /// The space of `finger` in `base` (whose contact for `finger` must be `None`).
+    pub fn new(world: &'a World, scratch: &'a mut Scratch, base: Configuration, finger: usize, resolution: Resolution) -> Self {
+        let dof = world.hand.fingers[finger].dof();
+        FreeFinger { world, scratch, base, finger, dof, resolution }
+    }
+
+    /// The finger's joints in `config`.
+    #[must_use]
+    pub fn joints_of(&self, config: &Configuration) -> FingerJoints {
+        let mut q = [0.0; MAX_DOF];
+        q[..self.dof].copy_from_slice(self.world.finger_joints(&config.joints, self.finger));
+        q
+    }
+
+    fn set(&mut self, q: &FingerJoints) {
+        let o = self.world.joint_offsets[self.finger];
+        self.base.joints[o..o + self.dof].copy_from_slice(&q[..self.dof]);
+    }
+
+    /// The full configuration with the finger at `q`.
+    pub fn configuration(&mut self, q: &FingerJoints) -> Configuration {
+        self.set(q);
+        self.base.clone()
+    }
+
+    fn valid(&mut self, q: &FingerJoints) -> bool {
+        let finger = &self.world.hand.fingers[self.finger];
+        if !finger.within_limits(&q[..self.dof], 0.0) {
+            return false;
+        }
+        self.set(q);
+        self.world.link_poses(&self.base.joints, &mut self.scratch.link_poses);
+        let holding: Vec<bool> = self.base.holding();
+        self.world.checker.check_finger(self.finger, &self.base.object_pose, &self.scratch.link_poses, &holding).is_none()
+    }
+}
+
+impl MotionProblem for FreeFinger<'_> {
+    type State = FingerJoints;
+
+    fn distance(&self, a: &FingerJoints, b: &FingerJoints) -> Real {
+        joint_distance(&a[..self.dof], &b[..self.dof])
+    }
+
+    fn sample(&mut self, rng: &mut ChaCha8Rng) -> FingerJoints {
+        use rand::Rng;
+        let mut q = [0.0; MAX_DOF];
+        for (v, j) in q.iter_mut().zip(&self.world.hand.fingers[self.finger].joints) {
+            *v = rng.random_range(j.limits[0]..=j.limits[1]);
+        }
+        q
+    }
+
+    fn is_valid(&mut self, s: &FingerJoints) -> bool {
+        self.valid(s)
+    }
+
+    fn last_valid(&mut self, from: &FingerJoints, to: &FingerJoints) -> (FingerJoints, bool) {
+        let largest = (0..self.dof).map(|i| (to[i] - from[i]).abs()).fold(0.0, Real::max);
+        let n = ((largest / self.resolution.joint).ceil() as usize).max(1);
+        let mut last = *from;
+        for i in 1..=n {
+            let s = i as Real / n as Real;
+            let mut q = [0.0; MAX_DOF];
+            for k in 0..self.dof {
+                q[k] = from[k] + (to[k] - from[k]) * s;
+            }
+            if !self.valid(&q) {
+                return (last, false);
+            }
+            last = q;
+        }
+        (*to, true)
+    }
+}
+
+/// Why a regrasp failed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RegraspFailure {
+    /// The other fingers' grasp is not force closure.
+    OthersUnstable,
+    /// No lift-off (or landing) motion along the contact normal is valid.
+    NoClearance,
+    /// The free motion was not found.
+    NoPath,
+    /// The final configuration is invalid.
+    InvalidLanding,
+}
+
+/// A planned regrasp: every configuration from the old contact to the new, finger `finger`
+/// holding at the first and last only.
+#[derive(Clone, Debug)]
+pub struct Regrasp {
+    /// The moving finger.
+    pub finger: usize,
+    /// The configurations, at the joint resolution.
+    pub configurations: Vec<Configuration>,
+}
+
+/// The finger backing off its contact along the normal: the configurations after the
+/// touching one (`config`), finger free, up to `distance` away, at the position resolution.
+fn back_off(world: &World, scratch: &mut Scratch, config: &Configuration, finger: usize, contact: &SurfacePoint, distance: Real, res: &Resolution) -> Option<Vec<Configuration>> {
+    let steps = ((distance / res.position).ceil() as usize).max(2);
+    let mut out: Vec<Configuration> = Vec::with_capacity(steps);
+    let mut current = config.clone();
+    current.contacts[finger] = None;
+    for i in 1..=steps {
+        // The tip centre at contact + (tip_radius + d) * normal.
+        let d = distance * i as Real / steps as Real;
+        let lifted = SurfacePoint { point: contact.point + contact.normal * d, ..*contact };
+        if !world.place_finger(&current.object_pose, finger, &lifted, &mut current.joints) {
+            return None;
+        }
+        if world.check(&current, scratch).is_err() {
+            return None;
+        }
+        let previous = out.last().unwrap_or(config);
+        let jump = previous.joints.iter().zip(&current.joints).map(|(a, b)| (a - b).abs()).fold(0.0, Real::max);
+        if jump > 2.0 * res.joint {
+            return None;
+        }
+        out.push(current.clone());
+    }
+    Some(out)
+}
+
+/// Plans a regrasp of `finger` from its contact in `from` to `to_contact`, the object and the
+/// other fingers fixed. `from` must hold with every finger it lists.
+pub fn plan_regrasp(
+    world: &World,
+    scratch: &mut Scratch,
+    from: &Configuration,
+    finger: usize,
+    to_contact: &SurfacePoint,
+    res: &Resolution,
+    rng: &mut ChaCha8Rng,
+    deadline: Option<std::time::Instant>,
+) -> Result<Regrasp, RegraspFailure> {
+    let old_contact = from.contacts[finger].ok_or(RegraspFailure::NoClearance)?;
+    let mut others = from.clone();
+    others.contacts[finger] = None;
+    if !world.is_stable(&others, scratch) {
+        return Err(RegraspFailure::OthersUnstable);
+    }
+    let mut landing = from.clone();
+    landing.contacts[finger] = Some(*to_contact);
+    if world.place_and_check(&mut landing, scratch).is_err() {
+        return Err(RegraspFailure::InvalidLanding);
+    }
+    let mut last_failure = RegraspFailure::NoClearance;
+    for &lift in &LIFT_DISTANCES {
+        let Some(up) = back_off(world, scratch, from, finger, &old_contact, lift, res) else { continue };
+        let Some(mut down) = back_off(world, scratch, &landing, finger, to_contact, lift, res) else { continue };
+        down.reverse();
+        let start_cfg = up.last().expect("back_off has samples").clone();
+        let goal_cfg = down.first().expect("back_off has samples").clone();
+        let mut space = FreeFinger::new(world, scratch, start_cfg.clone(), finger, *res);
+        let (qs, qg) = (space.joints_of(&start_cfg), space.joints_of(&goal_cfg));
+        let budget = Budget { iterations: RRT_ITERATIONS, deadline };
+        let result = rrt_connect(&mut space, &qs, &qg, &budget, rng);
+        if result.status != PlannerStatus::ExactSolution {
+            last_failure = RegraspFailure::NoPath;
+            if result.status == PlannerStatus::Timeout {
+                return Err(RegraspFailure::NoPath);
+            }
+            continue;
+        }
+        let mut path = result.path;
+        shortcut(&mut space, &mut path, SHORTCUT_ATTEMPTS, rng);
+        let mut configurations = vec![from.clone()];
+        configurations.extend(up);
+        // Densify the free motion at the joint resolution.
+        for w in path.windows(2) {
+            let largest = (0..space.dof).map(|i| (w[1][i] - w[0][i]).abs()).fold(0.0, Real::max);
+            let n = ((largest / res.joint).ceil() as usize).max(1);
+            for i in 1..=n {
+                let s = i as Real / n as Real;
+                let mut q = [0.0; MAX_DOF];
+                for k in 0..space.dof {
+                    q[k] = w[0][k] + (w[1][k] - w[0][k]) * s;
+                }
+                configurations.push(space.configuration(&q));
+            }
+        }
+        configurations.extend(down.into_iter().skip(1));
+        configurations.push(landing.clone());
+        return Ok(Regrasp { finger, configurations });
+    }
+    Err(last_failure)
+}

@@ -1,0 +1,251 @@
+//! The manipulation graph of thesis 3.2 (Algorithm 3): nodes are GS_n configurations, edges
+//! GS_n paths or transfer-regrasp sequences. With probability alpha the planner explores
+//! GS_n (visibility-PRM style, 1.5.1), otherwise it tries to merge two components
+//! (Algorithm 4, with the midpoint-pose heuristic), until start and goal are connected.
+
+use std::time::Instant;
+
+use rand::seq::IndexedRandom;
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+use super::grasp_generation::GraspGenerator;
+use super::solution::Segment;
+use super::transfer_regrasp::LocalPlanner;
+use crate::config::{interpolate_pose, Configuration};
+use crate::math::Real;
+use crate::path::{check_motion, Motion, PathKind, Scratch, World};
+use crate::planner::graph::Graph;
+use crate::planner::nearest::NearestNeighbors;
+use crate::scene::AlphaSchedule;
+
+/// Nearest nodes (over all components) a new sample tries to see.
+pub const VISIBILITY_NEIGHBOURS: usize = 12;
+/// Nodes per component a sample tries to see.
+pub const PER_COMPONENT_TRIES: usize = 2;
+/// Configurations added at the midpoint pose per merge attempt (3.2.3).
+pub const MIDPOINT_CONFIGURATIONS: usize = 3;
+/// Grasp-generation attempts per exploration step.
+pub const GENERATION_ATTEMPTS: usize = 200;
+
+/// How an edge is traversed.
+#[derive(Clone, Debug)]
+pub enum Edge {
+    /// A GS_n path between its ends (decomposed at the end, Algorithm 5).
+    Gsn,
+    /// An already decomposed motion from the lower-index end to the higher.
+    Manipulation(Vec<Segment>),
+}
+
+/// The manipulation graph under construction.
+pub struct Roadmap<'w> {
+    /// The world.
+    pub world: &'w World,
+    /// Node configurations (0 = start, 1 = goal).
+    pub nodes: Vec<Configuration>,
+    /// Edges and components.
+    pub graph: Graph<Edge>,
+    nn: NearestNeighbors,
+    /// Local planner settings.
+    pub local: LocalPlanner<'w>,
+    /// Valid configurations generated.
+    pub nodes_generated: usize,
+    /// Merge attempts.
+    pub merge_attempts: usize,
+    /// Consecutive samples that did not become guards (visibility-PRM's ntry).
+    pub ntry: usize,
+    /// Time in exploration and merging (s).
+    pub explore_time: Real,
+    /// Time merging (s).
+    pub merge_time: Real,
+}
+
+impl<'w> Roadmap<'w> {
+    /// A graph holding the start and the goal.
+    pub fn new(world: &'w World, local: LocalPlanner<'w>, start: Configuration, goal: Configuration) -> Self {
+        let mut r = Roadmap {
+            world,
+            nodes: Vec::new(),
+            graph: Graph::new(),
+            nn: NearestNeighbors::new(),
+            local,
+            nodes_generated: 0,
+            merge_attempts: 0,
+            ntry: 0,
+            explore_time: 0.0,
+            merge_time: 0.0,
+        };
+        r.add_node(start);
+        r.add_node(goal);
+        r
+    }
+
+    fn add_node(&mut self, c: Configuration) -> usize {
+        self.nodes.push(c);
+        let i = self.graph.add_node();
+        let (nodes, metric) = (&self.nodes, &self.world.metric);
+        self.nn.push(|a, b| metric.distance(&nodes[a].object_pose, &nodes[b].object_pose));
+        i
+    }
+
+    fn pose_distance(&self, a: &Configuration, b: &Configuration) -> Real {
+        self.world.metric.distance(&a.object_pose, &b.object_pose)
+    }
+
+    /// Whether start and goal are connected.
+    #[must_use]
+    pub fn solved(&self) -> bool {
+        self.graph.connected(0, 1)
+    }
+
+    /// Inserts a new valid GS_n configuration visibility-PRM style: a guard when it sees no
+    /// component, a connector when it sees two or more; otherwise it is dropped.
+    /// Returns whether it was added.
+    pub fn insert(&mut self, q: Configuration, scratch: &mut Scratch) -> bool {
+        let near = self.nn.k_nearest(VISIBILITY_NEIGHBOURS, |i| self.pose_distance(&q, &self.nodes[i]));
+        let mut seen: Vec<(usize, usize)> = Vec::new(); // (component, node)
+        let mut tries: Vec<(usize, usize)> = Vec::new(); // (component, tries)
+        for (i, _) in near {
+            let comp = self.graph.component(i);
+            if seen.iter().any(|(c, _)| *c == comp) {
+                continue;
+            }
+            let count = tries.iter_mut().find(|(c, _)| *c == comp);
+            match count {
+                Some((_, n)) if *n >= PER_COMPONENT_TRIES => continue,
+                Some((_, n)) => *n += 1,
+                None => tries.push((comp, 1)),
+            }
+            if matches!(check_motion(self.world, scratch, &q, &self.nodes[i], PathKind::Gsn, &self.local.resolution), Motion::Valid) {
+                seen.push((comp, i));
+            }
+        }
+        match seen.len() {
+            0 => {
+                self.add_node(q);
+                self.ntry = 0;
+                true
+            }
+            1 => {
+                self.ntry += 1;
+                false
+            }
+            _ => {
+                let new = self.add_node(q);
+                for (_, i) in seen {
+                    let w = self.pose_distance(&self.nodes[new], &self.nodes[i]);
+                    self.graph.add_edge(new, i, w, Edge::Gsn);
+                }
+                self.ntry += 1;
+                true
+            }
+        }
+    }
+
+    /// One exploration step: a random GS_n configuration, inserted.
+    pub fn explore(&mut self, generator: &mut GraspGenerator, rng: &mut ChaCha8Rng, scratch: &mut Scratch) {
+        if let Some(q) = generator.generate(rng, scratch, GENERATION_ATTEMPTS) {
+            self.nodes_generated += 1;
+            self.insert(q, scratch);
+        }
+    }
+
+    /// One merge attempt (Algorithm 4) between two random components.
+    pub fn merge(&mut self, generator: &mut GraspGenerator, rng: &mut ChaCha8Rng, scratch: &mut Scratch) {
+        self.merge_attempts += 1;
+        let roots = self.graph.component_roots();
+        if roots.len() < 2 {
+            return;
+        }
+        let picked: Vec<usize> = roots.choose_multiple(rng, 2).copied().collect();
+        let (q1, q2) = self.closest_pair(picked[0], picked[1]);
+        let (a, b) = (self.nodes[q1].clone(), self.nodes[q2].clone());
+        let res = self.local.resolution;
+        let s1 = match check_motion(self.world, scratch, &a, &b, PathKind::Gsn, &res) {
+            Motion::Valid => {
+                let w = self.pose_distance(&a, &b);
+                self.graph.add_edge(q1, q2, w, Edge::Gsn);
+                return;
+            }
+            Motion::Blocked { last_valid, .. } => last_valid,
+        };
+        let s2 = match check_motion(self.world, scratch, &b, &a, PathKind::Gsn, &res) {
+            Motion::Valid => a.clone(),
+            Motion::Blocked { last_valid, .. } => last_valid,
+        };
+        // Midpoint heuristic (3.2.3, fig. 3.10): the same pose with several grasps.
+        let mid = interpolate_pose(&a.object_pose, &b.object_pose, 0.5);
+        for _ in 0..MIDPOINT_CONFIGURATIONS {
+            if let Some(q) = generator.attempt_at(&mid, rng, scratch) {
+                self.nodes_generated += 1;
+                self.insert(q, scratch);
+            }
+        }
+        if let Some(segments) = self.local.connect(scratch, &s1, &s2, rng) {
+            let n1 = self.attach(q1, s1, scratch);
+            let n2 = self.attach(q2, s2, scratch);
+            let w = self.pose_distance(&self.nodes[n1], &self.nodes[n2]) + 0.1 * segments.len() as Real;
+            let (lo, hi, segs) = if n1 < n2 { (n1, n2, segments) } else { (n2, n1, reverse_segments(segments)) };
+            self.graph.add_edge(lo, hi, w, Edge::Manipulation(segs));
+        }
+    }
+
+    /// The node for `s`, reached from node `q` by a valid GS_n path (`s` may equal it).
+    fn attach(&mut self, q: usize, s: Configuration, _scratch: &mut Scratch) -> usize {
+        if s == self.nodes[q] {
+            return q;
+        }
+        let w = self.pose_distance(&self.nodes[q], &s);
+        let n = self.add_node(s);
+        self.graph.add_edge(q, n, w, Edge::Gsn);
+        n
+    }
+
+    /// The pair of nodes, one in each component, with the closest object poses.
+    fn closest_pair(&self, c1: usize, c2: usize) -> (usize, usize) {
+        let members = |c: usize| (0..self.nodes.len()).filter(move |&i| self.graph.component(i) == c);
+        let mut best = (Real::INFINITY, 0, 0);
+        for i in members(c1) {
+            for j in members(c2) {
+                let d = self.pose_distance(&self.nodes[i], &self.nodes[j]);
+                if d < best.0 {
+                    best = (d, i, j);
+                }
+            }
+        }
+        (best.1, best.2)
+    }
+
+    /// Algorithm 3's loop until solved, the deadline, or the node limit.
+    pub fn grow(&mut self, alpha: &AlphaSchedule, node_limit: usize, deadline: Instant, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> bool {
+        let mut generator = GraspGenerator::new(self.world);
+        self.grow_with(&mut generator, alpha, node_limit, deadline, rng, scratch)
+    }
+
+    /// As [`Roadmap::grow`] with a caller's generator (to read its statistics).
+    pub fn grow_with(&mut self, generator: &mut GraspGenerator, alpha: &AlphaSchedule, node_limit: usize, deadline: Instant, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> bool {
+        while !self.solved() {
+            if Instant::now() >= deadline || self.nodes_generated >= node_limit {
+                return false;
+            }
+            let t = Instant::now();
+            if rng.random::<Real>() < alpha.value(self.merge_attempts) {
+                self.explore(generator, rng, scratch);
+                self.explore_time += t.elapsed().as_secs_f64();
+            } else {
+                self.merge(generator, rng, scratch);
+                self.merge_time += t.elapsed().as_secs_f64();
+            }
+        }
+        true
+    }
+}
+
+/// The same motion played backwards.
+pub fn reverse_segments(mut segments: Vec<Segment>) -> Vec<Segment> {
+    segments.reverse();
+    for s in &mut segments {
+        s.configurations.reverse();
+    }
+    segments
+}

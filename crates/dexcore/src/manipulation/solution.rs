@@ -1,0 +1,100 @@
+//! A manipulation path (eq. 2.14): alternating transfer and regrasp segments, each a dense
+//! list of configurations, and the statistics of the solve that produced it.
+
+use crate::config::Configuration;
+use crate::math::Real;
+
+/// Kind of a segment.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SegmentKind {
+    /// Grasp fixed, object moving.
+    Transfer,
+    /// Object fixed, one finger moving from one contact to another.
+    Regrasp {
+        /// The moving finger.
+        finger: usize,
+    },
+}
+
+/// One segment: its kind and its configurations, first and last included.
+#[derive(Clone, Debug)]
+pub struct Segment {
+    /// Transfer or regrasp.
+    pub kind: SegmentKind,
+    /// Configurations at the path resolution.
+    pub configurations: Vec<Configuration>,
+}
+
+/// Wall-clock time spent in each phase (s).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct PhaseTimes {
+    /// Exploring GS_n (including endpoint grasps).
+    pub explore: Real,
+    /// Merging components (Algorithm 4).
+    pub merge: Real,
+    /// Decomposing GS_n paths (Algorithm 5).
+    pub decompose: Real,
+    /// Smoothing.
+    pub smooth: Real,
+    /// Everything.
+    pub total: Real,
+}
+
+/// Statistics of one solve.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct SolveStats {
+    /// Time per phase.
+    pub time_s: PhaseTimes,
+    /// Valid GS_n configurations generated (the thesis's "nodes generated").
+    pub nodes_generated: usize,
+    /// Nodes in the manipulation graph.
+    pub graph_nodes: usize,
+    /// Connected components at the end.
+    pub components: usize,
+    /// Transfer segments in the solution.
+    pub transfers: usize,
+    /// Regrasp segments in the solution.
+    pub regrasps: usize,
+    /// Object path length (eq. 3.11 metric, summed over waypoints).
+    pub object_path_length: Real,
+    /// Merge attempts (Algorithm 4 calls).
+    pub merge_attempts: usize,
+    /// Final alpha.
+    pub alpha: Real,
+    /// Grasp-generation attempts and rejections.
+    pub generation: super::GenerationStats,
+}
+
+/// How a solve ended.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum SolveStatus {
+    /// Solved.
+    Solved,
+    /// Start invalid (with the reason).
+    InvalidStart(String),
+    /// Goal invalid (with the reason).
+    InvalidGoal(String),
+    /// Time or node limit reached.
+    NoSolutionWithinLimits,
+    /// Interrupted by the caller.
+    Interrupted,
+}
+
+/// The result of a solve.
+#[derive(Clone, Debug)]
+pub struct Solution {
+    /// How it ended.
+    pub status: SolveStatus,
+    /// The segments, when solved.
+    pub segments: Vec<Segment>,
+    /// Statistics.
+    pub stats: SolveStats,
+}
+
+impl Solution {
+    /// Whether a path was found.
+    #[must_use]
+    pub fn solved(&self) -> bool {
+        self.status == SolveStatus::Solved
+    }
+}

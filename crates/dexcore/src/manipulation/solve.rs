@@ -1,0 +1,272 @@
+//! One whole solve: endpoints, the manipulation graph (Algorithm 3), the graph search, GS_n
+//! smoothing, decomposition (Algorithm 5), and the statistics.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::decompose::decompose;
+use super::grasp_generation::GraspGenerator;
+use super::roadmap::{reverse_segments, Edge, Roadmap};
+use super::solution::{Segment, SegmentKind, Solution, SolveStats, SolveStatus};
+use super::transfer_regrasp::LocalPlanner;
+use crate::config::Configuration;
+use crate::math::Real;
+use crate::path::{check_motion, Motion, PathKind, Resolution, Scratch, World};
+use crate::scene::{AlphaSchedule, Endpoint, EndpointContacts, Scene};
+
+/// Grasp-generation attempts for an `auto` endpoint.
+pub const ENDPOINT_ATTEMPTS: usize = 5000;
+/// Shortcut attempts on the GS_n node path.
+const GSN_SHORTCUTS: usize = 40;
+
+/// Options of a solve; `None` fields take the scene's values.
+#[derive(Clone, Debug, Default)]
+pub struct SolveOptions {
+    /// Seed.
+    pub seed: Option<u64>,
+    /// Time limit (s).
+    pub time_limit: Option<Real>,
+    /// Alpha (a constant overrides the scene's schedule).
+    pub alpha: Option<Real>,
+    /// Node limit.
+    pub node_limit: Option<usize>,
+    /// Set to true from elsewhere to stop the solve.
+    pub interrupt: Option<Arc<AtomicBool>>,
+}
+
+/// Solves a scene.
+#[must_use]
+pub fn solve(scene: &Scene, options: &SolveOptions) -> Solution {
+    let world = World::new(scene);
+    solve_in(&world, scene, options)
+}
+
+/// Solves a scene in an already built world.
+#[must_use]
+pub fn solve_in(world: &World, scene: &Scene, options: &SolveOptions) -> Solution {
+    let started = Instant::now();
+    let seed = options.seed.unwrap_or(scene.planner.seed);
+    let time_limit = options.time_limit.unwrap_or(scene.planner.time_limit);
+    let deadline = started + Duration::from_secs_f64(time_limit.max(0.0));
+    let alpha = options.alpha.map_or(scene.planner.alpha, AlphaSchedule::Fixed);
+    let node_limit = options.node_limit.unwrap_or(scene.planner.node_limit);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut scratch = Scratch::default();
+    let mut generator = GraspGenerator::new(world);
+    let mut stats = SolveStats::default();
+    let finish = |status, segments: Vec<Segment>, mut stats: SolveStats| {
+        stats.time_s.total = started.elapsed().as_secs_f64();
+        Solution { status, segments, stats }
+    };
+
+    // Endpoints, each from its own stream so that adding nodes elsewhere never changes them.
+    let t = Instant::now();
+    let start = match endpoint_configuration(world, &scene.start, &mut generator, &mut scratch, seed, 1) {
+        Ok(c) => c,
+        Err(why) => return finish(SolveStatus::InvalidStart(why), Vec::new(), stats),
+    };
+    let goal = match endpoint_configuration(world, &scene.goal, &mut generator, &mut scratch, seed, 2) {
+        Ok(c) => c,
+        Err(why) => return finish(SolveStatus::InvalidGoal(why), Vec::new(), stats),
+    };
+    stats.time_s.explore += t.elapsed().as_secs_f64();
+
+    let local = LocalPlanner { world, resolution: Resolution::default(), deadline: Some(deadline) };
+    let mut roadmap = Roadmap::new(world, local, start, goal);
+    let interrupt = options.interrupt.clone();
+    let solved = grow_interruptible(&mut roadmap, &mut generator, &alpha, node_limit, deadline, &mut rng, &mut scratch, interrupt.as_deref());
+    stats.time_s.explore += roadmap.explore_time;
+    stats.time_s.merge = roadmap.merge_time;
+    stats.nodes_generated = roadmap.nodes_generated;
+    stats.graph_nodes = roadmap.nodes.len();
+    stats.components = roadmap.graph.component_count();
+    stats.merge_attempts = roadmap.merge_attempts;
+    stats.alpha = alpha.value(roadmap.merge_attempts);
+    stats.generation = generator.stats.clone();
+    if !solved {
+        let interrupted = interrupt.is_some_and(|i| i.load(Ordering::Relaxed));
+        let status = if interrupted { SolveStatus::Interrupted } else { SolveStatus::NoSolutionWithinLimits };
+        return finish(status, Vec::new(), stats);
+    }
+
+    let Some(edges) = roadmap.graph.shortest_path(0, 1) else {
+        return finish(SolveStatus::NoSolutionWithinLimits, Vec::new(), stats);
+    };
+    let steps = node_steps(&roadmap, &edges);
+    let t = Instant::now();
+    let steps = smooth_gsn(&roadmap, steps, &mut rng, &mut scratch);
+    stats.time_s.smooth = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let mut segments = Vec::new();
+    for step in steps {
+        match step {
+            Step::Gsn(a, b) => match decompose(&roadmap.local, &mut scratch, &a, &b, &mut rng) {
+                Some(s) => segments.extend(s),
+                None => {
+                    stats.time_s.decompose = t.elapsed().as_secs_f64();
+                    return finish(SolveStatus::NoSolutionWithinLimits, Vec::new(), stats);
+                }
+            },
+            Step::Motion(s) => segments.extend(s),
+        }
+    }
+    stats.time_s.decompose = t.elapsed().as_secs_f64();
+    let segments = merge_transfers(segments);
+    stats.transfers = segments.iter().filter(|s| s.kind == SegmentKind::Transfer).count();
+    stats.regrasps = segments.len() - stats.transfers;
+    stats.object_path_length = segments
+        .iter()
+        .flat_map(|s| s.configurations.windows(2))
+        .map(|w| world.metric.distance(&w[0].object_pose, &w[1].object_pose))
+        .sum();
+    finish(SolveStatus::Solved, segments, stats)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn grow_interruptible(
+    roadmap: &mut Roadmap,
+    generator: &mut GraspGenerator,
+    alpha: &AlphaSchedule,
+    node_limit: usize,
+    deadline: Instant,
+    rng: &mut ChaCha8Rng,
+    scratch: &mut Scratch,
+    interrupt: Option<&AtomicBool>,
+) -> bool {
+    // Grow in slices so an interrupt is seen within a fraction of a second.
+    loop {
+        let slice_end = (Instant::now() + Duration::from_millis(200)).min(deadline);
+        if roadmap.grow_with(generator, alpha, node_limit, slice_end, rng, scratch) {
+            return true;
+        }
+        if Instant::now() >= deadline || roadmap.nodes_generated >= node_limit || interrupt.is_some_and(|i| i.load(Ordering::Relaxed)) {
+            return false;
+        }
+    }
+}
+
+/// The configuration of an endpoint: explicit contacts placed and checked, or sampled at the
+/// endpoint's pose from a stream derived from the seed.
+fn endpoint_configuration(world: &World, endpoint: &Endpoint, generator: &mut GraspGenerator, scratch: &mut Scratch, seed: u64, stream: u64) -> Result<Configuration, String> {
+    match &endpoint.contacts {
+        EndpointContacts::Explicit(list) => {
+            if list.len() != world.finger_count() {
+                return Err(format!(
+                    "the planner starts and ends with every finger on the object (GS_n); {} of {} fingers given",
+                    list.len(),
+                    world.finger_count()
+                ));
+            }
+            let mut config = world.endpoint_configuration(&endpoint.object_pose, list);
+            world.place_and_check(&mut config, scratch).map_err(|e| e.to_string())?;
+            Ok(config)
+        }
+        EndpointContacts::Auto => {
+            if let Some(c) = world.checker.check_object(&endpoint.object_pose) {
+                return Err(format!("the object collides with {} at this pose", c.b));
+            }
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            rng.set_stream(stream);
+            (0..ENDPOINT_ATTEMPTS)
+                .find_map(|_| generator.attempt_at(&endpoint.object_pose, &mut rng, scratch))
+                .ok_or_else(|| format!("no valid grasp found at this pose in {ENDPOINT_ATTEMPTS} attempts"))
+        }
+    }
+}
+
+/// A step of the solution before decomposition.
+enum Step {
+    Gsn(Configuration, Configuration),
+    Motion(Vec<Segment>),
+}
+
+/// The graph path as steps from start to goal.
+fn node_steps(roadmap: &Roadmap, edges: &[usize]) -> Vec<Step> {
+    let mut at = 0;
+    let mut steps = Vec::new();
+    for &e in edges {
+        let (a, b, _, edge) = roadmap.graph.edge(e);
+        let next = if a == at { b } else { a };
+        match edge {
+            Edge::Gsn => steps.push(Step::Gsn(roadmap.nodes[at].clone(), roadmap.nodes[next].clone())),
+            Edge::Manipulation(segments) => {
+                let forward = at < next;
+                steps.push(Step::Motion(if forward { segments.clone() } else { reverse_segments(segments.clone()) }));
+            }
+        }
+        at = next;
+    }
+    steps
+}
+
+/// Random shortcuts inside each run of consecutive GS_n steps (3.2.5, first step).
+fn smooth_gsn(roadmap: &Roadmap, steps: Vec<Step>, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> Vec<Step> {
+    let mut out = Vec::new();
+    let mut run: Vec<Configuration> = Vec::new();
+    let flush = |run: &mut Vec<Configuration>, out: &mut Vec<Step>, rng: &mut ChaCha8Rng, scratch: &mut Scratch| {
+        if run.len() >= 2 {
+            shortcut_nodes(roadmap, run, rng, scratch);
+            for w in run.windows(2) {
+                out.push(Step::Gsn(w[0].clone(), w[1].clone()));
+            }
+        }
+        run.clear();
+    };
+    for step in steps {
+        match step {
+            Step::Gsn(a, b) => {
+                if run.is_empty() {
+                    run.push(a);
+                }
+                run.push(b);
+            }
+            Step::Motion(s) => {
+                flush(&mut run, &mut out, rng, scratch);
+                out.push(Step::Motion(s));
+            }
+        }
+    }
+    flush(&mut run, &mut out, rng, scratch);
+    out
+}
+
+fn shortcut_nodes(roadmap: &Roadmap, run: &mut Vec<Configuration>, rng: &mut ChaCha8Rng, scratch: &mut Scratch) {
+    let metric = &roadmap.world.metric;
+    for _ in 0..GSN_SHORTCUTS {
+        if run.len() < 3 {
+            return;
+        }
+        let i = rng.random_range(0..run.len() - 2);
+        let j = rng.random_range(i + 2..run.len());
+        let direct = metric.distance(&run[i].object_pose, &run[j].object_pose);
+        let along: Real = run[i..=j].windows(2).map(|w| metric.distance(&w[0].object_pose, &w[1].object_pose)).sum();
+        if direct < along
+            && matches!(check_motion(roadmap.world, scratch, &run[i], &run[j], PathKind::Gsn, &roadmap.local.resolution), Motion::Valid)
+        {
+            run.drain(i + 1..j);
+        }
+    }
+}
+
+/// Joins consecutive transfer segments (same grasp, the object moving on).
+fn merge_transfers(segments: Vec<Segment>) -> Vec<Segment> {
+    let mut out: Vec<Segment> = Vec::new();
+    for s in segments {
+        if s.configurations.len() < 2 && s.kind == SegmentKind::Transfer {
+            continue;
+        }
+        if let Some(last) = out.last_mut() {
+            if last.kind == SegmentKind::Transfer && s.kind == SegmentKind::Transfer {
+                last.configurations.extend(s.configurations.into_iter().skip(1));
+                continue;
+            }
+        }
+        out.push(s);
+    }
+    out
+}
+

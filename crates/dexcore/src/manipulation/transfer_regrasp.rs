@@ -1,0 +1,128 @@
+//! The elementary local methods of thesis 3.2.3 (and of the classical method of 4.2.1):
+//! joining q1 = (p1, g1) and q2 = (p2, g2) by a transfer then a sequence of regrasps, or by
+//! regrasps then a transfer, through one intermediate configuration.
+
+use rand_chacha::ChaCha8Rng;
+
+use super::regrasp::plan_regrasp;
+use super::solution::{Segment, SegmentKind};
+use crate::config::Configuration;
+use crate::geometry::SurfacePoint;
+use crate::path::{motion::sample_motion, PathKind, Resolution, Scratch, World};
+
+/// Regrasp orders tried before giving up (of at most n! orders).
+const MAX_ORDERS: usize = 6;
+
+/// Whether two contacts are the same point.
+fn same_contact(a: &Option<SurfacePoint>, b: &Option<SurfacePoint>) -> bool {
+    match (a, b) {
+        (Some(a), Some(b)) => (a.point - b.point).norm() < 1e-12,
+        (None, None) => true,
+        _ => false,
+    }
+}
+
+/// Context of the local methods.
+pub struct LocalPlanner<'a> {
+    /// The world.
+    pub world: &'a World,
+    /// Path resolution.
+    pub resolution: Resolution,
+    /// Abort time.
+    pub deadline: Option<std::time::Instant>,
+}
+
+impl LocalPlanner<'_> {
+    /// A transfer segment from `a` to the pose of `b` keeping `a`'s grasp; `None` if blocked.
+    pub fn transfer(&self, scratch: &mut Scratch, a: &Configuration, pose_of: &Configuration) -> Option<Segment> {
+        let mut target = a.clone();
+        target.object_pose = pose_of.object_pose;
+        let configurations = sample_motion(self.world, scratch, a, &target, PathKind::Transfer, &self.resolution)?;
+        Some(Segment { kind: SegmentKind::Transfer, configurations })
+    }
+
+    /// Regrasps at `from`'s pose, finger by finger, until the grasp is `to`'s; every
+    /// intermediate grasp is a valid GS_n configuration so the next finger may lift.
+    pub fn regrasps(&self, scratch: &mut Scratch, from: &Configuration, to: &Configuration, rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
+        let moving: Vec<usize> = (0..self.world.finger_count()).filter(|&f| !same_contact(&from.contacts[f], &to.contacts[f])).collect();
+        if moving.is_empty() {
+            return Some(Vec::new());
+        }
+        let mut tried = 0;
+        for order in permutations(&moving) {
+            if tried == MAX_ORDERS {
+                break;
+            }
+            let Some(stations) = self.stations(scratch, from, to, &order) else { continue };
+            tried += 1;
+            if let Some(segments) = self.regrasp_through(scratch, &stations, &order, rng) {
+                return Some(segments);
+            }
+        }
+        None
+    }
+
+    /// The intermediate configurations of a regrasp order (first = `from`), if all valid.
+    fn stations(&self, scratch: &mut Scratch, from: &Configuration, to: &Configuration, order: &[usize]) -> Option<Vec<Configuration>> {
+        let mut stations = vec![from.clone()];
+        let mut current = from.clone();
+        for &f in order {
+            current.contacts[f] = to.contacts[f];
+            self.world.place_and_check(&mut current, scratch).ok()?;
+            stations.push(current.clone());
+        }
+        Some(stations)
+    }
+
+    fn regrasp_through(&self, scratch: &mut Scratch, stations: &[Configuration], order: &[usize], rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
+        let mut segments = Vec::new();
+        for (k, &f) in order.iter().enumerate() {
+            let target = stations[k + 1].contacts[f]?;
+            let r = plan_regrasp(self.world, scratch, &stations[k], f, &target, &self.resolution, rng, self.deadline).ok()?;
+            segments.push(Segment { kind: SegmentKind::Regrasp { finger: f }, configurations: r.configurations });
+        }
+        Some(segments)
+    }
+
+    /// Transfer from `a` to `b`'s pose, then regrasp to `b`'s grasp.
+    pub fn transfer_then_regrasp(&self, scratch: &mut Scratch, a: &Configuration, b: &Configuration, rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
+        let transfer = self.transfer(scratch, a, b)?;
+        let reached = transfer.configurations.last()?.clone();
+        let mut segments = vec![transfer];
+        segments.extend(self.regrasps(scratch, &reached, b, rng)?);
+        Some(segments)
+    }
+
+    /// Regrasp at `a`'s pose to `b`'s grasp, then transfer to `b`'s pose.
+    pub fn regrasp_then_transfer(&self, scratch: &mut Scratch, a: &Configuration, b: &Configuration, rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
+        let mut regrasped = a.clone();
+        regrasped.contacts.clone_from(&b.contacts);
+        self.world.place_and_check(&mut regrasped, scratch).ok()?;
+        let mut segments = self.regrasps(scratch, a, &regrasped, rng)?;
+        let start = segments.last().map_or_else(|| a.clone(), |s| s.configurations.last().cloned().unwrap_or_else(|| a.clone()));
+        segments.push(self.transfer(scratch, &start, b)?);
+        Some(segments)
+    }
+
+    /// Either sequence, transfer-regrasp first.
+    pub fn connect(&self, scratch: &mut Scratch, a: &Configuration, b: &Configuration, rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
+        self.transfer_then_regrasp(scratch, a, b, rng).or_else(|| self.regrasp_then_transfer(scratch, a, b, rng))
+    }
+}
+
+/// All orders of `items`, in lexicographic order of positions (deterministic).
+fn permutations(items: &[usize]) -> Vec<Vec<usize>> {
+    if items.len() <= 1 {
+        return vec![items.to_vec()];
+    }
+    let mut out = Vec::new();
+    for i in 0..items.len() {
+        let mut rest = items.to_vec();
+        let first = rest.remove(i);
+        for mut tail in permutations(&rest) {
+            tail.insert(0, first);
+            out.push(tail);
+        }
+    }
+    out
+}

@@ -1,0 +1,134 @@
+//! Validity of a path at a stated resolution (OMPL's motion validator): every sample is a
+//! valid configuration, and the last valid one is returned when the path is blocked.
+
+use super::interpolate::{configuration_at, PathKind};
+use super::world::{Invalid, Scratch, World};
+use crate::config::{pose::rotation_angle, Configuration};
+use crate::math::Real;
+
+/// Largest steps between checked samples. The defaults are half the continuity limits of the
+/// trajectory format (2 mm, 0.02 rad), so checked samples can be written as waypoints.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Resolution {
+    /// Object translation and contact displacement per step (m).
+    pub position: Real,
+    /// Object rotation per step (rad).
+    pub rotation: Real,
+    /// Joint change per step (rad).
+    pub joint: Real,
+}
+
+impl Default for Resolution {
+    fn default() -> Self {
+        Resolution { position: 1e-3, rotation: 0.01, joint: 0.01 }
+    }
+}
+
+/// Above this many resolution steps of joint motion between two samples the motion is not
+/// continuous enough (an IK branch switch, a singularity, or faster than the trajectory
+/// format's 0.02 rad per waypoint).
+const JOINT_JUMP_FACTOR: Real = 2.0;
+/// Above this many position steps of contact motion between samples, the projection onto a
+/// non-convex surface has jumped.
+const CONTACT_JUMP_FACTOR: Real = 4.0;
+
+/// Outcome of checking a path.
+#[derive(Clone, Debug)]
+pub enum Motion {
+    /// Every sample is valid.
+    Valid,
+    /// The sample after `last_valid` is not.
+    Blocked {
+        /// The last valid configuration (the start when the first step fails).
+        last_valid: Configuration,
+        /// Its path parameter in [0, 1).
+        fraction: Real,
+        /// Why the next sample is invalid.
+        reason: Option<Invalid>,
+    },
+}
+
+/// Number of steps that keeps every step of the `kind` path from `a` to `b` under `res`.
+#[must_use]
+pub fn steps(world: &World, a: &Configuration, b: &Configuration, kind: PathKind, res: &Resolution) -> usize {
+    let dx = (a.object_pose.translation.vector - b.object_pose.translation.vector).norm();
+    let dr = rotation_angle(&a.object_pose.rotation, &b.object_pose.rotation);
+    let mut n = (dx / res.position).max(dr / res.rotation);
+    // The contact points of a moving object also travel in the world: one object radius
+    // per radian of rotation at most.
+    n = n.max(dr * world.surface.characteristic_length() / res.position);
+    if kind == PathKind::Gsn {
+        for (ca, cb) in a.contacts.iter().zip(&b.contacts) {
+            if let (Some(ca), Some(cb)) = (ca, cb) {
+                n = n.max((ca.point - cb.point).norm() / res.position);
+            }
+        }
+    }
+    let dq = a.joints.iter().zip(&b.joints).map(|(x, y)| (x - y).abs()).fold(0.0, Real::max);
+    n = n.max(dq / res.joint);
+    (n.ceil() as usize).max(1)
+}
+
+/// Checks the `kind` path from `a` (assumed valid) to `b`, sample by sample from `a`, and
+/// returns the last valid configuration when it is blocked (RRT rebound, Algorithm 4).
+#[must_use]
+pub fn check_motion(world: &World, scratch: &mut Scratch, a: &Configuration, b: &Configuration, kind: PathKind, res: &Resolution) -> Motion {
+    walk(world, scratch, a, b, kind, res, |_| ())
+}
+
+/// The samples of a valid path at resolution `res`, `a` first and `b` last, with their
+/// joints solved (the waypoints of a trajectory); `None` when the path is blocked.
+#[must_use]
+pub fn sample_motion(world: &World, scratch: &mut Scratch, a: &Configuration, b: &Configuration, kind: PathKind, res: &Resolution) -> Option<Vec<Configuration>> {
+    let mut out = vec![a.clone()];
+    match walk(world, scratch, a, b, kind, res, |c| out.push(c.clone())) {
+        Motion::Valid => Some(out),
+        Motion::Blocked { .. } => None,
+    }
+}
+
+/// Walks the path sample by sample, handing each valid sample after `a` to `visit`.
+fn walk(
+    world: &World,
+    scratch: &mut Scratch,
+    a: &Configuration,
+    b: &Configuration,
+    kind: PathKind,
+    res: &Resolution,
+    mut visit: impl FnMut(&Configuration),
+) -> Motion {
+    let n = steps(world, a, b, kind, res);
+    let mut previous = a.clone();
+    for i in 1..=n {
+        let s = i as Real / n as Real;
+        let mut next = configuration_at(&world.surface, a, b, kind, s);
+        if !matches!(kind, PathKind::Regrasp { .. }) {
+            // Holding fingers follow by IK, warm-started from the previous sample.
+            next.joints.clone_from(&previous.joints);
+        }
+        let outcome = world.place_and_check(&mut next, scratch).and_then(|()| continuity(&previous, &next, res));
+        if let Err(reason) = outcome {
+            return Motion::Blocked { last_valid: previous, fraction: (i - 1) as Real / n as Real, reason: Some(reason) };
+        }
+        visit(&next);
+        previous = next;
+    }
+    Motion::Valid
+}
+
+/// Rejects a step where IK or projection jumped.
+fn continuity(previous: &Configuration, next: &Configuration, res: &Resolution) -> Result<(), Invalid> {
+    let dq = previous.joints.iter().zip(&next.joints).map(|(x, y)| (x - y).abs()).fold(0.0, Real::max);
+    if dq > JOINT_JUMP_FACTOR * res.joint {
+        return Err(Invalid::Discontinuous);
+    }
+    for (ca, cb) in previous.contacts.iter().zip(&next.contacts) {
+        if let (Some(ca), Some(cb)) = (ca, cb) {
+            if (ca.point - cb.point).norm() > CONTACT_JUMP_FACTOR * res.position {
+                return Err(Invalid::Discontinuous);
+            }
+        }
+    }
+    Ok(())
+}
+

@@ -1,0 +1,296 @@
+//! The static problem and the validity of one configuration.
+
+use crate::collision::{Collision, CollisionChecker};
+use crate::config::{Configuration, PoseMetric};
+use crate::geometry::{Surface, SurfacePoint};
+use crate::grasp::{Contact, ContactModel, GraspAnalyzer};
+use crate::kinematics::{Hand, MAX_DOF};
+use crate::math::{Isometry3, Point3, Real};
+use crate::scene::Scene;
+
+/// The planner checks stability with the friction coefficients scaled by this factor, so
+/// that every grasp it accepts is force closure with margin under the scene's model (the
+/// trajectory checker, with other code and rounding, then agrees).
+pub const PLANNING_FRICTION_MARGIN: Real = 0.9;
+
+/// Why a configuration is not valid.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Invalid {
+    /// A holding finger cannot reach its contact (no IK solution within the limits).
+    Unreachable {
+        /// The finger.
+        finger: usize,
+    },
+    /// A joint is outside its limits.
+    JointLimit {
+        /// The finger.
+        finger: usize,
+    },
+    /// Two bodies collide.
+    Collision(Collision),
+    /// The grasp (or one of its required sub-grasps) is not force closure.
+    Unstable,
+    /// Between two samples the IK solution or a projected contact jumped.
+    Discontinuous,
+}
+
+impl std::fmt::Display for Invalid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Invalid::Unreachable { finger } => write!(f, "finger {finger} cannot reach its contact"),
+            Invalid::JointLimit { finger } => write!(f, "finger {finger} is outside its joint limits"),
+            Invalid::Collision(c) => write!(f, "{} collides with {}", c.a, c.b),
+            Invalid::Unstable => write!(f, "grasp is not force closure"),
+            Invalid::Discontinuous => write!(f, "the motion jumps between two samples"),
+        }
+    }
+}
+
+/// Per-thread buffers of the validity checks.
+#[derive(Default)]
+pub struct Scratch {
+    /// Force-closure solver buffers.
+    pub force_closure: GraspAnalyzer,
+    /// Contacts of the current grasp.
+    pub contacts: Vec<Contact>,
+    /// Link poses, finger after finger.
+    pub link_poses: Vec<Isometry3>,
+}
+
+/// The static problem: hand, object, obstacles, collision checker, contact models.
+pub struct World {
+    /// The hand.
+    pub hand: Hand,
+    /// The object surface (object frame).
+    pub surface: Surface,
+    /// The collision checker.
+    pub checker: CollisionChecker,
+    /// The scene's contact model.
+    pub contact_model: ContactModel,
+    /// The model the planner checks with ([`PLANNING_FRICTION_MARGIN`] applied).
+    pub planning_model: ContactModel,
+    /// Object-pose metric (eq. 3.11).
+    pub metric: PoseMetric,
+    /// First flat joint index of each finger.
+    pub joint_offsets: Vec<usize>,
+    /// First flat link index of each finger.
+    pub link_offsets: Vec<usize>,
+}
+
+impl World {
+    /// Builds the world of a scene.
+    #[must_use]
+    pub fn new(scene: &Scene) -> Self {
+        let surface = scene.object.surface.clone();
+        let checker = CollisionChecker::new(
+            &scene.hand,
+            scene.object.body.shape.clone(),
+            surface.centroid(),
+            surface.characteristic_length(),
+            &scene.obstacles,
+        );
+        let mut planning_model = scene.contact_model.clone();
+        planning_model.mu *= PLANNING_FRICTION_MARGIN;
+        planning_model.mu_t *= PLANNING_FRICTION_MARGIN;
+        let mut joint_offsets = Vec::new();
+        let mut link_offsets = Vec::new();
+        let (mut j, mut l) = (0, 0);
+        for f in &scene.hand.fingers {
+            joint_offsets.push(j);
+            link_offsets.push(l);
+            j += f.dof();
+            l += f.links.len();
+        }
+        World {
+            hand: scene.hand.clone(),
+            metric: PoseMetric::new(surface.characteristic_length()),
+            surface,
+            checker,
+            contact_model: scene.contact_model.clone(),
+            planning_model,
+            joint_offsets,
+            link_offsets,
+        }
+    }
+
+    /// Number of fingers.
+    #[must_use]
+    pub fn finger_count(&self) -> usize {
+        self.hand.fingers.len()
+    }
+
+    /// Total number of joints.
+    #[must_use]
+    pub fn dof(&self) -> usize {
+        self.hand.dof()
+    }
+
+    /// The joint values of finger `f` in a flat joint vector.
+    #[must_use]
+    pub fn finger_joints<'a>(&self, joints: &'a [Real], f: usize) -> &'a [Real] {
+        let o = self.joint_offsets[f];
+        &joints[o..o + self.hand.fingers[f].dof()]
+    }
+
+    /// World point and outward normal of an object-frame contact.
+    #[must_use]
+    pub fn contact_in_world(&self, pose: &Isometry3, contact: &SurfacePoint) -> (Point3, crate::math::Vector3) {
+        (pose * contact.point, pose.rotation * contact.normal)
+    }
+
+    /// Solves the IK of finger `f` for `contact` at object pose `pose`, writing its joints
+    /// into `joints` (flat). The current values are the warm start.
+    #[must_use]
+    pub fn place_finger(&self, pose: &Isometry3, f: usize, contact: &SurfacePoint, joints: &mut [Real]) -> bool {
+        let finger = &self.hand.fingers[f];
+        let (p, n) = self.contact_in_world(pose, contact);
+        let o = self.joint_offsets[f];
+        let mut q = [0.0; MAX_DOF];
+        q[..finger.dof()].copy_from_slice(&joints[o..o + finger.dof()]);
+        if finger.inverse_contact(&p, &n, &mut q[..finger.dof()]) {
+            joints[o..o + finger.dof()].copy_from_slice(&q[..finger.dof()]);
+            true
+        } else {
+            false
+        }
+    }
+
+    /// Solves the IK of every holding finger of `config` in place.
+    ///
+    /// # Errors
+    /// [`Invalid::Unreachable`] naming the first finger without a solution.
+    pub fn place_holding_fingers(&self, config: &mut Configuration) -> Result<(), Invalid> {
+        for f in 0..self.finger_count() {
+            if let Some(c) = &config.contacts[f] {
+                if !self.place_finger(&config.object_pose, f, c, &mut config.joints) {
+                    return Err(Invalid::Unreachable { finger: f });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// World poses of every link for flat joint vector `joints`.
+    pub fn link_poses(&self, joints: &[Real], out: &mut Vec<Isometry3>) {
+        out.resize(self.checker.link_count(), Isometry3::identity());
+        for (f, finger) in self.hand.fingers.iter().enumerate() {
+            let o = self.link_offsets[f];
+            finger.forward(self.finger_joints(joints, f), &mut out[o..o + finger.links.len()]);
+        }
+    }
+
+    /// Whether the grasp of `config` is stable enough: with every finger holding, each
+    /// (n-1)-finger sub-grasp is force closure (thesis 3.2.2, so any finger may lift);
+    /// otherwise the held grasp itself is force closure. Uses the planning model.
+    #[must_use]
+    pub fn is_stable(&self, config: &Configuration, scratch: &mut Scratch) -> bool {
+        scratch.contacts.clear();
+        scratch.contacts.extend(config.contacts.iter().flatten().map(|c| Contact { point: c.point, normal: c.normal }));
+        let centre = self.surface.centroid();
+        if config.holding_count() == self.finger_count() {
+            scratch.force_closure.all_sub_grasps_force_closure(&self.planning_model, &centre, &scratch.contacts)
+        } else {
+            scratch.force_closure.is_force_closure(&self.planning_model, &centre, &scratch.contacts)
+        }
+    }
+
+    /// Full validity of a configuration whose joints are already set: limits, collision,
+    /// stability. (Call [`World::place_holding_fingers`] first for a new pose or grasp.)
+    ///
+    /// # Errors
+    /// The first reason found, cheapest checks first.
+    pub fn check(&self, config: &Configuration, scratch: &mut Scratch) -> Result<(), Invalid> {
+        for (f, finger) in self.hand.fingers.iter().enumerate() {
+            if !finger.within_limits(self.finger_joints(&config.joints, f), 1e-9) {
+                return Err(Invalid::JointLimit { finger: f });
+            }
+        }
+        if !self.is_stable(config, scratch) {
+            return Err(Invalid::Unstable);
+        }
+        self.link_poses(&config.joints, &mut scratch.link_poses);
+        let holding = holding_mask(config);
+        if let Some(c) = self.checker.check(&config.object_pose, &scratch.link_poses, &holding[..config.contacts.len()]) {
+            return Err(Invalid::Collision(c));
+        }
+        Ok(())
+    }
+
+    /// Places the holding fingers, then [`World::check`].
+    ///
+    /// # Errors
+    /// As [`World::place_holding_fingers`] and [`World::check`].
+    pub fn place_and_check(&self, config: &mut Configuration, scratch: &mut Scratch) -> Result<(), Invalid> {
+        self.place_holding_fingers(config)?;
+        self.check(config, scratch)
+    }
+}
+
+/// Which fingers hold, as a fixed array (no allocation on the hot path).
+fn holding_mask(config: &Configuration) -> [bool; 16] {
+    let mut mask = [false; 16];
+    for (m, c) in mask.iter_mut().zip(&config.contacts) {
+        *m = c.is_some();
+    }
+    mask
+}
+
+/// What is known about one endpoint (start or goal) of a task.
+#[derive(Clone, Debug)]
+pub struct EndpointReport {
+    /// The configuration (holding fingers placed where reachable; free fingers mid-range).
+    pub configuration: Configuration,
+    /// Fingers whose contact has no IK solution.
+    pub unreachable: Vec<usize>,
+    /// The first collision, if any.
+    pub collision: Option<Collision>,
+    /// Force closure of the held grasp under the scene's model.
+    pub force_closure: bool,
+    /// Epsilon quality under the scene's model (0 when not force closure).
+    pub epsilon: Real,
+    /// Whether every sub-grasp without one finger is force closure (scene's model), when
+    /// every finger holds.
+    pub sub_grasps_force_closure: Option<bool>,
+    /// Validity as the planner sees it (planning model, all checks).
+    pub valid: Result<(), Invalid>,
+}
+
+impl World {
+    /// The configuration of an endpoint with explicit contacts: the listed fingers hold,
+    /// the others rest at mid-range.
+    #[must_use]
+    pub fn endpoint_configuration(&self, pose: &Isometry3, contacts: &[(usize, SurfacePoint)]) -> Configuration {
+        let mut config = Configuration {
+            object_pose: *pose,
+            contacts: vec![None; self.finger_count()],
+            joints: self.hand.fingers.iter().flat_map(crate::kinematics::Finger::mid_range).collect(),
+        };
+        for (f, c) in contacts {
+            config.contacts[*f] = Some(*c);
+        }
+        config
+    }
+
+    /// Reports reachability, collision and stability of an endpoint with explicit contacts.
+    #[must_use]
+    pub fn endpoint_report(&self, pose: &Isometry3, contacts: &[(usize, SurfacePoint)], scratch: &mut Scratch) -> EndpointReport {
+        let mut config = self.endpoint_configuration(pose, contacts);
+        let mut unreachable = Vec::new();
+        for (f, c) in contacts {
+            if !self.place_finger(pose, *f, c, &mut config.joints) {
+                unreachable.push(*f);
+            }
+        }
+        self.link_poses(&config.joints, &mut scratch.link_poses);
+        let holding = config.holding();
+        let collision = self.checker.check(pose, &scratch.link_poses, &holding);
+        let grasp: Vec<Contact> = contacts.iter().map(|(_, c)| Contact { point: c.point, normal: c.normal }).collect();
+        let centre = self.surface.centroid();
+        let force_closure = scratch.force_closure.is_force_closure(&self.contact_model, &centre, &grasp);
+        let epsilon = if force_closure { scratch.force_closure.epsilon_quality(&self.contact_model, &centre, &grasp) } else { 0.0 };
+        let sub_grasps_force_closure = (contacts.len() == self.finger_count())
+            .then(|| scratch.force_closure.all_sub_grasps_force_closure(&self.contact_model, &centre, &grasp));
+        let valid = if unreachable.is_empty() { self.check(&config, scratch) } else { Err(Invalid::Unreachable { finger: unreachable[0] }) };
+        EndpointReport { configuration: config, unreachable, collision, force_closure, epsilon, sub_grasps_force_closure, valid }
+    }
+}

@@ -1,0 +1,76 @@
+//! Generic sampling-based planners (thesis 1.4-1.5), written once over a small set of traits
+//! in OMPL's manner, and used for finger regrasps, the GS_n roadmap and the classical
+//! baseline.
+//!
+//! - [`MotionProblem`]: a state space with sampler and metric, validity, and a local method
+//!   that returns the last valid state (what RRT rebound needs).
+//! - [`rrt_connect`]: bidirectional RRT "rebound" (Algorithm 2).
+//! - [`nearest`]: exact nearest neighbours under any metric.
+//! - [`graph`]: roadmap storage, connected components and Dijkstra.
+//! - [`shortcut`]: random-shortcut smoothing (1.4.3).
+
+pub mod graph;
+pub mod nearest;
+pub mod rrt_connect;
+pub mod shortcut;
+
+use crate::math::Real;
+
+/// Why a planner stopped.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum PlannerStatus {
+    /// A path joins start and goal.
+    ExactSolution,
+    /// The start state is invalid.
+    InvalidStart,
+    /// The goal state is invalid.
+    InvalidGoal,
+    /// The iteration budget ran out.
+    IterationLimit,
+    /// The time budget ran out.
+    Timeout,
+}
+
+/// A planning problem: states, their metric and sampler, validity and a local method.
+pub trait MotionProblem {
+    /// A state.
+    type State: Clone;
+
+    /// Distance between two states (a metric: planners rely on the triangle inequality).
+    fn distance(&self, a: &Self::State, b: &Self::State) -> Real;
+
+    /// A random state (not necessarily valid).
+    fn sample(&mut self, rng: &mut rand_chacha::ChaCha8Rng) -> Self::State;
+
+    /// Whether a state is valid.
+    fn is_valid(&mut self, s: &Self::State) -> bool;
+
+    /// Follows the local path from `from` (valid) toward `to` and returns the last valid
+    /// state on it, and whether that is `to` itself.
+    fn last_valid(&mut self, from: &Self::State, to: &Self::State) -> (Self::State, bool);
+
+    /// Whether the local path from `a` to `b` is valid in full.
+    fn check_motion(&mut self, a: &Self::State, b: &Self::State) -> bool {
+        self.last_valid(a, b).1
+    }
+}
+
+/// When a planner must stop: an iteration budget and a wall-clock deadline.
+///
+/// The deadline only ever aborts; it never changes a decision, so a run that finishes in time
+/// is the same on any machine.
+#[derive(Clone, Copy, Debug)]
+pub struct Budget {
+    /// Most iterations.
+    pub iterations: usize,
+    /// Deadline.
+    pub deadline: Option<std::time::Instant>,
+}
+
+impl Budget {
+    /// Whether the deadline has passed.
+    #[must_use]
+    pub fn expired(&self) -> bool {
+        self.deadline.is_some_and(|d| std::time::Instant::now() >= d)
+    }
+}

@@ -1,0 +1,402 @@
+//! Turning a parsed scene file into a validated [`Scene`].
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use super::hand::{builtin_hand, load_hand};
+use super::spec::{AlphaSpec, ContactsSpec, EndpointSpec, PoseSpec, SceneSpec, ShapeSpec};
+use super::toml_error::parse_toml;
+use crate::collision::{BodyShape, ShapeKind};
+use crate::error::{Error, Result};
+use crate::geometry::{load_mesh, Surface, SurfacePoint, TriangleMesh};
+use crate::grasp::{ContactKind, ContactModel};
+use crate::kinematics::Hand;
+use crate::math::{rotation_from_rpy, Isometry3, Point3, Quaternion, Real, UnitQuaternion, Vector3};
+
+/// Default deviation of a meshed primitive object from its exact surface (m).
+pub const DEFAULT_OBJECT_TOLERANCE: Real = 5e-5;
+/// Default deviation of meshed obstacles (m).
+const OBSTACLE_TOLERANCE: Real = 1e-4;
+/// Farthest an explicit contact point may lie from the object surface (m).
+const CONTACT_ON_SURFACE_TOLERANCE: Real = 1e-3;
+/// Default planner limits.
+const DEFAULT_TIME_LIMIT: Real = 60.0;
+const DEFAULT_NODE_LIMIT: usize = 100_000;
+
+/// Field checks that name the file and the field.
+pub(crate) struct Checks<'a> {
+    pub file: &'a Path,
+}
+
+impl Checks<'_> {
+    pub fn invalid(&self, field: impl Into<String>, reason: impl Into<String>) -> Error {
+        Error::invalid(self.file, field, reason)
+    }
+
+    pub fn finite(&self, field: &str, values: &[Real]) -> Result<()> {
+        match values.iter().position(|v| !v.is_finite()) {
+            None => Ok(()),
+            Some(i) => Err(self.invalid(field, format!("component {i} is {}, not a finite number", values[i]))),
+        }
+    }
+
+    pub fn positive(&self, field: &str, value: Real) -> Result<()> {
+        if value.is_finite() && value > 0.0 {
+            Ok(())
+        } else {
+            Err(self.invalid(field, format!("must be a finite number > 0, got {value}")))
+        }
+    }
+}
+
+/// Builds a pose, checking every number.
+pub(crate) fn pose_from_spec(spec: &PoseSpec, checks: &Checks, field: &str) -> Result<Isometry3> {
+    checks.finite(&format!("{field}.position"), &spec.position)?;
+    let rotation = match (spec.rpy, spec.quaternion) {
+        (Some(_), Some(_)) => return Err(checks.invalid(field, "give either rpy or quaternion, not both")),
+        (Some(rpy), None) => {
+            checks.finite(&format!("{field}.rpy"), &rpy)?;
+            rotation_from_rpy(rpy)
+        }
+        (None, Some(q)) => {
+            checks.finite(&format!("{field}.quaternion"), &q)?;
+            let quat = Quaternion::new(q[0], q[1], q[2], q[3]);
+            let norm = quat.norm();
+            if (norm - 1.0).abs() > 1e-3 {
+                return Err(checks.invalid(format!("{field}.quaternion"), format!("must have unit norm, has norm {norm}")));
+            }
+            UnitQuaternion::new_normalize(quat)
+        }
+        (None, None) => UnitQuaternion::identity(),
+    };
+    Ok(Isometry3::from_parts(Vector3::from(spec.position).into(), rotation))
+}
+
+/// The closed triangle mesh of a shape (primitives tessellated within `tolerance`).
+fn mesh_from_spec(spec: &ShapeSpec, checks: &Checks, field: &str, dir: &Path, tolerance: Real) -> Result<TriangleMesh> {
+    shape_kind(spec, checks, field, dir)?.mesh(tolerance).map_err(|e| checks.invalid(field, e.to_string()))
+}
+
+/// Checks a shape's numbers and loads its mesh file if any.
+fn shape_kind(spec: &ShapeSpec, checks: &Checks, field: &str, dir: &Path) -> Result<ShapeKind> {
+    let f = |name: &str| format!("{field}.{name}");
+    Ok(match spec {
+        ShapeSpec::Sphere { radius } => {
+            checks.positive(&f("radius"), *radius)?;
+            ShapeKind::Sphere { radius: *radius }
+        }
+        ShapeSpec::Box { half_extents } => {
+            for (i, h) in half_extents.iter().enumerate() {
+                checks.positive(&format!("{field}.half_extents[{i}]"), *h)?;
+            }
+            ShapeKind::Box { half_extents: *half_extents }
+        }
+        ShapeSpec::Cylinder { radius, half_height } => {
+            checks.positive(&f("radius"), *radius)?;
+            checks.positive(&f("half_height"), *half_height)?;
+            ShapeKind::Cylinder { radius: *radius, half_height: *half_height }
+        }
+        ShapeSpec::Capsule { radius, half_height } => {
+            checks.positive(&f("radius"), *radius)?;
+            checks.positive(&f("half_height"), *half_height)?;
+            ShapeKind::Capsule { radius: *radius, half_height: *half_height }
+        }
+        ShapeSpec::Torus { major_radius, minor_radius } => {
+            checks.positive(&f("major_radius"), *major_radius)?;
+            checks.positive(&f("minor_radius"), *minor_radius)?;
+            if minor_radius >= major_radius {
+                return Err(checks.invalid(f("minor_radius"), "must be smaller than major_radius"));
+            }
+            ShapeKind::Torus { major_radius: *major_radius, minor_radius: *minor_radius }
+        }
+        ShapeSpec::Mesh { file, scale } => {
+            checks.positive(&f("scale"), *scale)?;
+            let path = dir.join(file);
+            let mesh = load_mesh(&path, *scale)?;
+            mesh.validate(&path)?;
+            ShapeKind::Mesh(Arc::new(mesh))
+        }
+    })
+}
+
+/// Builds the collision shape of a body.
+pub(crate) fn shape_from_spec(spec: &ShapeSpec, checks: &Checks, field: &str, dir: &Path, tolerance: Real) -> Result<BodyShape> {
+    let kind = shape_kind(spec, checks, field, dir)?;
+    BodyShape::new(kind, tolerance).map_err(|reason| checks.invalid(field, reason))
+}
+
+/// How alpha (the probability of exploring GS_n, Algorithm 3) evolves.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AlphaSchedule {
+    /// Constant.
+    Fixed(Real),
+    /// `start`, minus `step` per merge attempt, never below `min` (thesis 4.2.3).
+    Decreasing {
+        /// Initial value.
+        start: Real,
+        /// Decrement per merge attempt.
+        step: Real,
+        /// Floor.
+        min: Real,
+    },
+}
+
+impl AlphaSchedule {
+    /// Alpha after `merge_attempts` merge attempts.
+    #[must_use]
+    pub fn value(&self, merge_attempts: usize) -> Real {
+        match *self {
+            AlphaSchedule::Fixed(a) => a,
+            AlphaSchedule::Decreasing { start, step, min } => (start - step * merge_attempts as Real).max(min),
+        }
+    }
+}
+
+/// Planner parameters of a scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlannerParams {
+    /// Alpha schedule.
+    pub alpha: AlphaSchedule,
+    /// Wall-clock limit (s).
+    pub time_limit: Real,
+    /// Node limit.
+    pub node_limit: usize,
+    /// Seed.
+    pub seed: u64,
+}
+
+/// The object: its surface (sampling, projection, rays) and its collision body.
+#[derive(Clone, Debug)]
+pub struct ObjectModel {
+    /// The object surface in the object frame.
+    pub surface: Surface,
+    /// Its collision body (the same mesh).
+    pub body: BodyShape,
+    /// Human description (`sphere r=0.035`, `mesh bulb.obj`).
+    pub description: String,
+}
+
+/// The grasp of an endpoint.
+#[derive(Clone, Debug)]
+pub enum EndpointContacts {
+    /// To be sampled from the seed.
+    Auto,
+    /// Given: (finger, object-frame surface point), sorted by finger.
+    Explicit(Vec<(usize, SurfacePoint)>),
+}
+
+/// Start or goal.
+#[derive(Clone, Debug)]
+pub struct Endpoint {
+    /// Object pose in the world.
+    pub object_pose: Isometry3,
+    /// The grasp.
+    pub contacts: EndpointContacts,
+}
+
+/// A validated task.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// Name (the file stem unless given).
+    pub name: String,
+    /// What it reproduces.
+    pub description: Option<String>,
+    /// The file it came from.
+    pub file: PathBuf,
+    /// The hand.
+    pub hand: Hand,
+    /// The object.
+    pub object: ObjectModel,
+    /// Fixed obstacles in the world.
+    pub obstacles: Vec<(BodyShape, Isometry3)>,
+    /// Contact model; `torque_scale` is the object's bounding radius about its centroid.
+    pub contact_model: ContactModel,
+    /// Start.
+    pub start: Endpoint,
+    /// Goal.
+    pub goal: Endpoint,
+    /// Planner parameters.
+    pub planner: PlannerParams,
+}
+
+impl Scene {
+    /// Loads and validates a scene file.
+    ///
+    /// # Errors
+    /// Any [`Error`] naming the file, the field (or line and column) and the reason.
+    pub fn load(path: &Path) -> Result<Scene> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.into(), source })?;
+        Scene::from_toml(&text, path)
+    }
+
+    /// Builds a scene from the text of a scene file; `file` names it in messages and anchors
+    /// its relative paths.
+    ///
+    /// # Errors
+    /// As [`Scene::load`].
+    pub fn from_toml(text: &str, file: &Path) -> Result<Scene> {
+        let spec: SceneSpec = parse_toml(text, file)?;
+        let checks = Checks { file };
+        let dir = file.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+        let hand = match builtin_hand(&spec.hand) {
+            Some(hand) => hand?,
+            None => {
+                let path = dir.join(&spec.hand);
+                if !path.exists() {
+                    return Err(checks.invalid("hand", format!("no built-in hand `{}` and no file {}", spec.hand, path.display())));
+                }
+                load_hand(&path)?
+            }
+        };
+        let object = object_from_spec(&spec, &checks, &dir)?;
+        let obstacles = spec
+            .obstacles
+            .iter()
+            .enumerate()
+            .map(|(i, o)| {
+                let field = format!("obstacle[{i}]");
+                Ok((
+                    shape_from_spec(&o.shape, &checks, &format!("{field}.shape"), &dir, OBSTACLE_TOLERANCE)?,
+                    pose_from_spec(&o.pose, &checks, &format!("{field}.pose"))?,
+                ))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let contact_model = contact_model_from_spec(&spec, &checks, object.surface.characteristic_length())?;
+        let n = hand.finger_count();
+        let start = endpoint_from_spec(&spec.start, &checks, "start", &object.surface, n, &contact_model)?;
+        let goal = endpoint_from_spec(&spec.goal, &checks, "goal", &object.surface, n, &contact_model)?;
+        let planner = planner_from_spec(&spec, &checks)?;
+        let name = spec.name.clone().unwrap_or_else(|| {
+            file.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
+        });
+        Ok(Scene { name, description: spec.description, file: file.to_path_buf(), hand, object, obstacles, contact_model, start, goal, planner })
+    }
+}
+
+fn object_from_spec(spec: &SceneSpec, checks: &Checks, dir: &Path) -> Result<ObjectModel> {
+    let tolerance = spec.object.tolerance.unwrap_or(DEFAULT_OBJECT_TOLERANCE);
+    checks.positive("object.tolerance", tolerance)?;
+    let mesh = mesh_from_spec(&spec.object.shape, checks, "object.shape", dir, tolerance)?;
+    let description = describe_shape(&spec.object.shape, mesh.triangles.len());
+    let mesh = Arc::new(mesh);
+    let surface = Surface::with_source((*mesh).clone(), checks.file)?;
+    let body = BodyShape::new(ShapeKind::Mesh(mesh), tolerance).map_err(|r| checks.invalid("object.shape", r))?;
+    Ok(ObjectModel { surface, body, description })
+}
+
+fn describe_shape(spec: &ShapeSpec, triangles: usize) -> String {
+    let what = match spec {
+        ShapeSpec::Sphere { radius } => format!("sphere r={radius}"),
+        ShapeSpec::Box { half_extents: h } => format!("box {}x{}x{}", 2.0 * h[0], 2.0 * h[1], 2.0 * h[2]),
+        ShapeSpec::Cylinder { radius, half_height } => format!("cylinder r={radius} length={}", 2.0 * half_height),
+        ShapeSpec::Capsule { radius, half_height } => format!("capsule r={radius} length={}", 2.0 * half_height),
+        ShapeSpec::Torus { major_radius, minor_radius } => format!("torus R={major_radius} r={minor_radius}"),
+        ShapeSpec::Mesh { file, scale } => format!("mesh {file} (scale {scale})"),
+    };
+    format!("{what}, {triangles} triangles")
+}
+
+fn contact_model_from_spec(spec: &SceneSpec, checks: &Checks, torque_scale: Real) -> Result<ContactModel> {
+    let c = &spec.contact;
+    let kind = match c.model.as_str() {
+        "point_friction" => ContactKind::PointFriction,
+        "soft_finger" => ContactKind::SoftFinger,
+        other => {
+            return Err(checks.invalid("contact.model", format!("unknown model `{other}`, expected point_friction or soft_finger")))
+        }
+    };
+    checks.positive("contact.mu", c.mu)?;
+    if !(c.mu_t.is_finite() && c.mu_t >= 0.0) {
+        return Err(checks.invalid("contact.mu_t", format!("must be a finite number >= 0, got {}", c.mu_t)));
+    }
+    if kind == ContactKind::SoftFinger && c.mu_t <= 0.0 {
+        return Err(checks.invalid("contact.mu_t", "the soft-finger model needs mu_t > 0"));
+    }
+    if !(3..=64).contains(&c.cone_edges) {
+        return Err(checks.invalid("contact.cone_edges", format!("must be between 3 and 64, got {}", c.cone_edges)));
+    }
+    Ok(ContactModel { kind, mu: c.mu, mu_t: c.mu_t, cone_edges: c.cone_edges, torque_scale })
+}
+
+fn endpoint_from_spec(
+    spec: &EndpointSpec,
+    checks: &Checks,
+    field: &str,
+    surface: &Surface,
+    fingers: usize,
+    model: &ContactModel,
+) -> Result<Endpoint> {
+    let object_pose = pose_from_spec(&spec.object_pose, checks, &format!("{field}.object_pose"))?;
+    let contacts = match &spec.contacts {
+        ContactsSpec::Auto => EndpointContacts::Auto,
+        ContactsSpec::Explicit(list) => {
+            let mut out: Vec<(usize, SurfacePoint)> = Vec::new();
+            for (i, c) in list.iter().enumerate() {
+                let cf = format!("{field}.contacts[{i}]");
+                if c.finger >= fingers {
+                    return Err(checks.invalid(format!("{cf}.finger"), format!("no finger {} (the hand has {fingers})", c.finger)));
+                }
+                if out.iter().any(|(f, _)| *f == c.finger) {
+                    return Err(checks.invalid(format!("{cf}.finger"), format!("finger {} is given twice", c.finger)));
+                }
+                checks.finite(&format!("{cf}.point"), &c.point)?;
+                let p = Point3::from(c.point);
+                let on_surface = surface.project(&p);
+                let off = (on_surface.point - p).norm();
+                if off > CONTACT_ON_SURFACE_TOLERANCE {
+                    return Err(checks.invalid(
+                        format!("{cf}.point"),
+                        format!("point is {off:.4} m from the object surface (at most {CONTACT_ON_SURFACE_TOLERANCE} m)"),
+                    ));
+                }
+                out.push((c.finger, on_surface));
+            }
+            let least = if model.kind == ContactKind::PointFriction { 3 } else { 2 };
+            if out.len() < least {
+                return Err(checks.invalid(
+                    format!("{field}.contacts"),
+                    format!("a stable grasp needs at least {least} contacts, {} given", out.len()),
+                ));
+            }
+            out.sort_by_key(|(f, _)| *f);
+            EndpointContacts::Explicit(out)
+        }
+    };
+    Ok(Endpoint { object_pose, contacts })
+}
+
+fn planner_from_spec(spec: &SceneSpec, checks: &Checks) -> Result<PlannerParams> {
+    let p = spec.planner.clone().unwrap_or(super::spec::PlannerSpec { alpha: None, time_limit: None, node_limit: None, seed: None });
+    let alpha = match p.alpha.unwrap_or(AlphaSpec::Fixed(0.8)) {
+        AlphaSpec::Fixed(a) => {
+            check_probability(checks, "planner.alpha", a)?;
+            AlphaSchedule::Fixed(a)
+        }
+        AlphaSpec::Schedule { start, step, min } => {
+            check_probability(checks, "planner.alpha.start", start)?;
+            check_probability(checks, "planner.alpha.min", min)?;
+            if !(step.is_finite() && step >= 0.0) {
+                return Err(checks.invalid("planner.alpha.step", format!("must be a finite number >= 0, got {step}")));
+            }
+            if min > start {
+                return Err(checks.invalid("planner.alpha.min", format!("min {min} is above start {start}")));
+            }
+            AlphaSchedule::Decreasing { start, step, min }
+        }
+    };
+    let time_limit = p.time_limit.unwrap_or(DEFAULT_TIME_LIMIT);
+    checks.positive("planner.time_limit", time_limit)?;
+    let node_limit = p.node_limit.unwrap_or(DEFAULT_NODE_LIMIT);
+    if node_limit < 2 {
+        return Err(checks.invalid("planner.node_limit", "must be at least 2"));
+    }
+    Ok(PlannerParams { alpha, time_limit, node_limit, seed: p.seed.unwrap_or(0) })
+}
+
+fn check_probability(checks: &Checks, field: &str, a: Real) -> Result<()> {
+    if a.is_finite() && a > 0.0 && a < 1.0 {
+        Ok(())
+    } else {
+        Err(checks.invalid(field, format!("must lie strictly between 0 and 1, got {a}")))
+    }
+}

@@ -1,0 +1,15 @@
+//! Scenes and hand files (TOML): what a task is made of, loaded and validated.
+//!
+//! - [`spec`]: the serde schema of scene and hand files (unknown keys rejected).
+//! - [`Scene`]: the validated, built task: hand, object surface, obstacles, contact model,
+//!   start and goal, planner parameters.
+//! - [`load_hand`] / [`builtin_hand`]: hand files, including the built-in `thesis4` (fig. 4.3).
+
+mod build;
+mod hand;
+pub mod spec;
+mod toml_error;
+
+pub use build::{AlphaSchedule, Endpoint, EndpointContacts, ObjectModel, PlannerParams, Scene};
+pub use hand::{builtin_hand, load_hand, BUILTIN_HANDS};
+pub use toml_error::parse_toml;

@@ -1,0 +1,96 @@
+//! `dex check-scene`: load, validate and report.
+
+use dexcore::path::{Scratch, World};
+use dexcore::scene::{Endpoint, EndpointContacts};
+use dexcore::Scene;
+
+use crate::{resolve_scene, Failure};
+
+/// Runs the command; a start or goal that the planner could not use is a failure (exit 1).
+pub fn run(name: &str) -> Result<(), Failure> {
+    let path = resolve_scene(name)?;
+    let scene = Scene::load(&path)?;
+    let world = World::new(&scene);
+    println!("scene {} ({})", scene.name, path.display());
+    if let Some(d) = &scene.description {
+        println!("  {}", d.trim());
+    }
+    let dofs: Vec<String> = scene.hand.fingers.iter().map(|f| f.dof().to_string()).collect();
+    println!(
+        "hand {}: {} fingers, {} DOF ({})",
+        scene.hand.name,
+        scene.hand.finger_count(),
+        scene.hand.dof(),
+        dofs.join("+")
+    );
+    let s = &scene.object.surface;
+    println!(
+        "object: {}; radius {:.4} m about its centroid, area {:.6} m^2",
+        scene.object.description,
+        s.characteristic_length(),
+        s.total_area()
+    );
+    println!("obstacles: {}", scene.obstacles.len());
+    let m = &scene.contact_model;
+    println!("contact: {:?}, mu {}, mu_t {}, {} cone edges, torque scale {:.4} m", m.kind, m.mu, m.mu_t, m.cone_edges, m.torque_scale);
+    let mut scratch = Scratch::default();
+    let mut problems = Vec::new();
+    for (label, endpoint) in [("start", &scene.start), ("goal", &scene.goal)] {
+        if let Some(p) = report_endpoint(&world, label, endpoint, &mut scratch) {
+            problems.push(p);
+        }
+    }
+    if problems.is_empty() {
+        println!("ok");
+        Ok(())
+    } else {
+        Err(Failure::check(format!("{}: {}", path.display(), problems.join("; "))))
+    }
+}
+
+/// Prints one endpoint; returns what makes it unusable, if anything.
+fn report_endpoint(world: &World, label: &str, endpoint: &Endpoint, scratch: &mut Scratch) -> Option<String> {
+    let t = endpoint.object_pose.translation.vector;
+    let (axis, angle) = endpoint.object_pose.rotation.axis_angle().map_or(([0.0, 0.0, 1.0], 0.0), |(a, g)| ([a.x, a.y, a.z], g));
+    println!(
+        "{label}: object at [{:.4}, {:.4}, {:.4}], rotated {angle:.4} rad about [{:.3}, {:.3}, {:.3}]",
+        t.x, t.y, t.z, axis[0], axis[1], axis[2]
+    );
+    if let Some(c) = world.checker.check_object(&endpoint.object_pose) {
+        println!("  object collides: {} with {}", c.a, c.b);
+        return Some(format!("{label}: the object collides with {}", c.b));
+    }
+    let contacts = match &endpoint.contacts {
+        EndpointContacts::Auto => {
+            println!("  contacts: auto (sampled by the planner from the seed)");
+            return None;
+        }
+        EndpointContacts::Explicit(list) => list,
+    };
+    let report = world.endpoint_report(&endpoint.object_pose, contacts, scratch);
+    for (f, c) in contacts {
+        let reach = if report.unreachable.contains(f) { "UNREACHABLE" } else { "reachable" };
+        println!("  finger {f}: contact [{:.4}, {:.4}, {:.4}] {reach}", c.point.x, c.point.y, c.point.z);
+    }
+    match report.collision {
+        Some(c) => println!("  collision: {} with {}", c.a, c.b),
+        None => println!("  collision-free"),
+    }
+    println!(
+        "  force closure: {} (epsilon {:.5}){}",
+        if report.force_closure { "yes" } else { "NO" },
+        report.epsilon,
+        match report.sub_grasps_force_closure {
+            Some(true) => ", every finger can lift",
+            Some(false) => ", but some finger cannot lift (a sub-grasp is not force closure)",
+            None => "",
+        }
+    );
+    match report.valid {
+        Ok(()) => None,
+        Err(reason) => {
+            println!("  not usable by the planner: {reason}");
+            Some(format!("{label} configuration is invalid: {reason}"))
+        }
+    }
+}

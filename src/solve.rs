@@ -1,0 +1,89 @@
+//! `dex solve`: plan a scene and write its trajectory.
+
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+use dexcore::manipulation::{solve, SolveOptions, SolveStatus};
+use dexcore::path::World;
+use dexcore::trajectory::{export, ExportOptions};
+use dexcore::Scene;
+
+use crate::{resolve_scene, Failure};
+
+/// Arguments of `dex solve`.
+#[derive(clap::Args)]
+pub struct SolveArgs {
+    /// Scene file or bundled scene name.
+    pub scene: String,
+    /// Seed (default: the scene's).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Time limit in seconds (default: the scene's).
+    #[arg(long)]
+    pub time_limit: Option<f64>,
+    /// Constant alpha, overriding the scene's schedule.
+    #[arg(long)]
+    pub alpha: Option<f64>,
+    /// Where to write the trajectory (default: SCENE-NAME.json in the current directory).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write zeros for wall-clock times so that runs are identical byte for byte.
+    #[arg(long)]
+    pub reproducible: bool,
+}
+
+/// Runs the command: exit 0 when solved, 3 when not within the limits.
+pub fn run(args: &SolveArgs) -> Result<(), Failure> {
+    let path = resolve_scene(&args.scene)?;
+    let scene = Scene::load(&path)?;
+    if let Some(t) = args.time_limit {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(Failure::input(format!("--time-limit must be a positive number of seconds, got {t}")));
+        }
+    }
+    if let Some(a) = args.alpha {
+        if !(a > 0.0 && a < 1.0) {
+            return Err(Failure::input(format!("--alpha must lie strictly between 0 and 1, got {a}")));
+        }
+    }
+    let world = World::new(&scene);
+    let seed = args.seed.unwrap_or(scene.planner.seed);
+    let interrupt = Arc::new(AtomicBool::new(false));
+    let options = SolveOptions { seed: Some(seed), time_limit: args.time_limit, alpha: args.alpha, node_limit: None, interrupt: Some(interrupt) };
+    let solution = dexcore::manipulation::solve::solve_in(&world, &scene, &options);
+    let _ = solve; // the convenience entry point, for library users
+    let s = &solution.stats;
+    let t = &s.time_s;
+    let verdict = match &solution.status {
+        SolveStatus::Solved => "solved".to_string(),
+        SolveStatus::NoSolutionWithinLimits => "no solution within limits".to_string(),
+        SolveStatus::Interrupted => "interrupted".to_string(),
+        SolveStatus::InvalidStart(why) => return Err(Failure::input(format!("{}: start: {why}", path.display()))),
+        SolveStatus::InvalidGoal(why) => return Err(Failure::input(format!("{}: goal: {why}", path.display()))),
+    };
+    println!("{} (seed {seed}): {verdict}", scene.name);
+    println!(
+        "  time {:.3} s: explore {:.3}, merge {:.3}, decompose {:.3}, smooth {:.3}",
+        t.total, t.explore, t.merge, t.decompose, t.smooth
+    );
+    println!(
+        "  nodes generated {}, graph nodes {}, components {}, merge attempts {}, final alpha {:.2}",
+        s.nodes_generated, s.graph_nodes, s.components, s.merge_attempts, s.alpha
+    );
+    let g = &s.generation;
+    println!(
+        "  grasp generation: {} attempts, {} valid; rejected: object collision {}, out of reach {}, no IK {}, collision {}, unstable {}",
+        g.attempts, g.successes, g.object_collision, g.out_of_reach, g.no_ik, g.collision, g.unstable
+    );
+    if !solution.solved() {
+        return Err(Failure { message: format!("{}: no solution within limits", scene.name), code: 3 });
+    }
+    println!("  transfers {}, regrasps {}, object path length {:.4}", s.transfers, s.regrasps, s.object_path_length);
+    let file = export(&scene, &world, &solution, seed, ExportOptions { reproducible: args.reproducible })?;
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("{}.json", scene.name)));
+    let text = serde_json::to_string(&file).map_err(|e| Failure::input(format!("cannot encode the trajectory: {e}")))?;
+    std::fs::write(&out, text).map_err(|e| Failure::input(format!("{}: cannot write: {e}", out.display())))?;
+    println!("  trajectory: {} ({} waypoints)", out.display(), file.waypoints.len());
+    Ok(())
+}
