@@ -90,6 +90,9 @@ impl Placed {
 struct LinkCapsule {
     exact: Capsule,
     inflated: Capsule,
+    /// Shrunk by [`TIP_PENETRATION`]: penetrating by at most that much is this capsule not
+    /// intersecting, a boolean GJK query instead of a penetration depth (EPA).
+    tip_band: Capsule,
 }
 
 /// A link capsule placed in the world (segment ends, inflated radius).
@@ -143,6 +146,7 @@ impl CollisionChecker {
                 links.push(LinkCapsule {
                     exact: Capsule::new(g.a, g.b, g.radius),
                     inflated: Capsule::new(g.a, g.b, g.radius + CLEARANCE_MARGIN),
+                    tip_band: Capsule::new(g.a, g.b, (g.radius - TIP_PENETRATION).max(0.0)),
                 });
                 finger_of.push(f);
                 index_in_finger.push(l);
@@ -257,12 +261,9 @@ impl CollisionChecker {
         let object_centre = object_pose * self.object_centre;
         if !spheres_apart(&centre, radius, &object_centre, self.object_radius) {
             let is_holding_tip = holding[self.finger_of[k]] && self.is_tip(k);
-            let hit = if is_holding_tip {
-                penetrates(pose, &link.exact, object_pose, &*self.object, TIP_PENETRATION)
-            } else {
-                query::intersection_test(pose, &link.inflated, object_pose, &*self.object).unwrap_or(true)
-                    || self.segment_inside_object(capsule, object_pose)
-            };
+            let probe = if is_holding_tip { &link.tip_band } else { &link.inflated };
+            let hit = query::intersection_test(pose, probe, object_pose, &*self.object).unwrap_or(true)
+                || self.segment_inside_object(capsule, object_pose);
             if hit {
                 return Some(Collision { a: body, b: Body::Object });
             }
@@ -373,14 +374,5 @@ fn intersects_with_margin(p1: &Isometry3, s1: &dyn Shape, p2: &Isometry3, s2: &d
         Ok(query::ClosestPoints::Disjoint) => false,
         Ok(_) => true,
         Err(_) => query::intersection_test(p1, s1, p2, s2).unwrap_or(true),
-    }
-}
-
-/// Whether `s1` penetrates `s2` deeper than `depth`.
-fn penetrates(p1: &Isometry3, s1: &dyn Shape, p2: &Isometry3, s2: &dyn Shape, depth: Real) -> bool {
-    match query::contact(p1, s1, p2, s2, 0.0) {
-        Ok(Some(c)) => c.dist < -depth,
-        Ok(None) => false,
-        Err(_) => true,
     }
 }

@@ -10,7 +10,7 @@ use crate::config::Configuration;
 use crate::math::Real;
 use crate::path::{interpolate::configuration_at, PathKind, Scratch};
 
-/// Pose distance (eq. 3.11) below which Algorithm 5 stops splitting.
+/// GS_n distance ([`gsn_distance`]) below which Algorithm 5 stops splitting.
 pub const DECOMPOSITION_EPSILON: Real = 2e-3;
 /// Deepest recursion (2^depth pieces at most).
 const MAX_DEPTH: usize = 14;
@@ -28,7 +28,7 @@ fn split(local: &LocalPlanner, scratch: &mut Scratch, a: &Configuration, b: &Con
         return Some(segments);
     }
     let world = local.world;
-    if depth >= MAX_DEPTH || world.metric.distance(&a.object_pose, &b.object_pose) < DECOMPOSITION_EPSILON {
+    if depth >= MAX_DEPTH || gsn_distance(local, a, b) < DECOMPOSITION_EPSILON {
         return None;
     }
     let mut mid = configuration_at(&world.surface, a, b, PathKind::Gsn, 0.5);
@@ -37,3 +37,18 @@ fn split(local: &LocalPlanner, scratch: &mut Scratch, a: &Configuration, b: &Con
     first.extend(split(local, scratch, &mid, b, rng, depth + 1)?);
     Some(first)
 }
+
+/// The thesis splits while the poses differ by epsilon; a GS_n path may also slide the
+/// contacts at a fixed pose, so the distance here adds the largest contact displacement
+/// divided by the object's radius to the pose distance of eq. 3.11.
+fn gsn_distance(local: &LocalPlanner, a: &Configuration, b: &Configuration) -> Real {
+    let world = local.world;
+    let slide = a
+        .contacts
+        .iter()
+        .zip(&b.contacts)
+        .filter_map(|(x, y)| Some((x.as_ref()?.point - y.as_ref()?.point).norm()))
+        .fold(0.0, Real::max);
+    world.metric.distance(&a.object_pose, &b.object_pose) + slide / world.surface.characteristic_length()
+}
+

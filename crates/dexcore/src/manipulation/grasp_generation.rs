@@ -16,11 +16,11 @@ use rand::Rng;
 
 use crate::config::Configuration;
 use crate::geometry::SurfacePoint;
-use crate::math::{Isometry3, Point3, Real, UnitQuaternion};
+use crate::math::{Isometry3, Point3, Real, UnitQuaternion, Vector3};
 use crate::path::{Invalid, Scratch, World};
 
 /// Contacts tried per finger before the pose is given up.
-const CONTACT_TRIES: usize = 8;
+const CONTACT_TRIES: usize = 40;
 /// Probability that an attempt uses the antipodal pairing heuristic.
 const ANTIPODAL_PROBABILITY: Real = 0.5;
 
@@ -56,56 +56,110 @@ impl GenerationStats {
     }
 }
 
-/// The zone where object poses are drawn: a box around the points from which every finger
-/// can reach the object (its centre within each finger's reach plus the object radius).
+/// Fingertip positions sampled per finger to estimate its workspace.
+const WORKSPACE_SAMPLES: usize = 4000;
+/// Voxels per object radius in the pose zone's grid.
+const VOXELS_PER_RADIUS: Real = 4.0;
+
+/// The zone where object positions are drawn (thesis 3.2.2, "a coarse estimate of the zone
+/// the fingers reach"): the voxels for which every finger's fingertip workspace (sampled
+/// within the joint limits) has a point at a distance from the object's centre between the
+/// object's inradius and its bounding radius, each plus the tip radius: where a fingertip
+/// can touch the object's surface. Much tighter than the reachability spheres, which ignore
+/// joint limits and the object's shape.
 #[derive(Clone, Debug)]
 pub struct PoseZone {
-    lower: Point3,
-    upper: Point3,
-    spheres: Vec<(Point3, Real)>,
+    origin: Point3,
+    voxel: Real,
+    /// Feasible voxels as (i, j, k) grid coordinates, in increasing order.
+    cells: Vec<[u32; 3]>,
 }
 
 impl PoseZone {
-    /// The zone of a world.
+    /// The zone of a world (deterministic: its own fixed-seed sampling).
     #[must_use]
     pub fn new(world: &World) -> Self {
-        let r_obj = world.surface.characteristic_length();
-        let spheres: Vec<_> = world
-            .hand
-            .fingers
-            .iter()
-            .map(|f| {
-                let (c, r) = f.reach_sphere();
-                (c, r + f.tip_radius + r_obj)
-            })
-            .collect();
-        let mut lower = Point3::new(Real::MIN, Real::MIN, Real::MIN);
-        let mut upper = Point3::new(Real::MAX, Real::MAX, Real::MAX);
-        for (c, r) in &spheres {
-            for k in 0..3 {
-                lower[k] = lower[k].max(c[k] - r);
-                upper[k] = upper[k].min(c[k] + r);
+        use rand::SeedableRng;
+        let reach = world.surface.characteristic_length();
+        let centroid = world.surface.centroid();
+        let inradius = if world.surface.contains(&centroid) { world.surface.distance_to_surface(&centroid) } else { 0.0 };
+        let voxel = reach / VOXELS_PER_RADIUS;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5eed_2007);
+        let tips: Vec<Vec<Point3>> = world.hand.fingers.iter().map(|f| {
+            (0..WORKSPACE_SAMPLES).map(|_| {
+                let q: Vec<Real> = f.joints.iter().map(|j| rng.random_range(j.limits[0]..=j.limits[1])).collect();
+                f.tip_centre(&q)
+            }).collect()
+        }).collect();
+        let radius = |f: usize| reach + world.hand.fingers[f].tip_radius;
+        let mut lower = Point3::new(Real::MAX, Real::MAX, Real::MAX);
+        let mut upper = Point3::new(Real::MIN, Real::MIN, Real::MIN);
+        for (f, t) in tips.iter().enumerate() {
+            for p in t {
+                lower = lower.inf(&(p - Vector3::repeat(radius(f))));
+                upper = upper.sup(&(p + Vector3::repeat(radius(f))));
             }
         }
-        PoseZone { lower, upper, spheres }
+        let dims: Vec<usize> = (0..3).map(|k| (((upper[k] - lower[k]) / voxel).ceil() as usize).max(1)).collect();
+        let index = |i: usize, j: usize, k: usize| (i * dims[1] + j) * dims[2] + k;
+        let mut count = vec![0u8; dims[0] * dims[1] * dims[2]];
+        let mut marked = vec![false; count.len()];
+        let half_diagonal = 0.5 * voxel * (3.0 as Real).sqrt();
+        for (f, t) in tips.iter().enumerate() {
+            marked.iter_mut().for_each(|m| *m = false);
+            let r = radius(f);
+            let r_min = (inradius + world.hand.fingers[f].tip_radius - half_diagonal).max(0.0);
+            let span = (r / voxel).ceil() as isize + 1;
+            for p in t {
+                let c: Vec<isize> = (0..3).map(|k| ((p[k] - lower[k]) / voxel) as isize).collect();
+                for di in -span..=span {
+                    for dj in -span..=span {
+                        for dk in -span..=span {
+                            let (i, j, k) = (c[0] + di, c[1] + dj, c[2] + dk);
+                            if i < 0 || j < 0 || k < 0 || i >= dims[0] as isize || j >= dims[1] as isize || k >= dims[2] as isize {
+                                continue;
+                            }
+                            let centre = lower + Vector3::new(i as Real + 0.5, j as Real + 0.5, k as Real + 0.5) * voxel;
+                            let d = (centre - p).norm();
+                            if d <= r + half_diagonal && d >= r_min {
+                                marked[index(i as usize, j as usize, k as usize)] = true;
+                            }
+                        }
+                    }
+                }
+            }
+            for (c, m) in count.iter_mut().zip(&marked) {
+                *c += u8::from(*m);
+            }
+        }
+        let n = world.finger_count() as u8;
+        let mut cells = Vec::new();
+        for i in 0..dims[0] {
+            for j in 0..dims[1] {
+                for k in 0..dims[2] {
+                    if count[index(i, j, k)] == n {
+                        cells.push([i as u32, j as u32, k as u32]);
+                    }
+                }
+            }
+        }
+        PoseZone { origin: lower, voxel, cells }
     }
 
-    /// A position inside every sphere, by rejection in the box (None when the zone is empty).
+    /// Number of feasible voxels (0: no position lets every finger reach the object).
+    #[must_use]
+    pub fn volume_cells(&self) -> usize {
+        self.cells.len()
+    }
+
+    /// A uniformly distributed position of the zone (None when it is empty).
     pub fn sample_position(&self, rng: &mut impl Rng) -> Option<Point3> {
-        if (0..3).any(|k| self.lower[k] >= self.upper[k]) {
+        if self.cells.is_empty() {
             return None;
         }
-        for _ in 0..64 {
-            let p = Point3::new(
-                rng.random_range(self.lower.x..self.upper.x),
-                rng.random_range(self.lower.y..self.upper.y),
-                rng.random_range(self.lower.z..self.upper.z),
-            );
-            if self.spheres.iter().all(|(c, r)| (p - c).norm_squared() <= r * r) {
-                return Some(p);
-            }
-        }
-        None
+        let c = self.cells[rng.random_range(0..self.cells.len())];
+        let offset = Vector3::new(rng.random::<Real>() + c[0] as Real, rng.random::<Real>() + c[1] as Real, rng.random::<Real>() + c[2] as Real);
+        Some(self.origin + offset * self.voxel)
     }
 }
 

@@ -7,7 +7,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::config::{joint_distance, Configuration};
 use crate::geometry::SurfacePoint;
 use crate::kinematics::MAX_DOF;
-use crate::math::Real;
+use crate::math::{Real, Vector3};
 use crate::path::{Resolution, Scratch, World};
 use crate::planner::rrt_connect::rrt_connect;
 use crate::planner::shortcut::shortcut;
@@ -135,17 +135,93 @@ pub struct Regrasp {
     pub configurations: Vec<Configuration>,
 }
 
-/// The finger backing off its contact along the normal: the configurations after the
-/// touching one (`config`), finger free, up to `distance` away, at the position resolution.
+/// The finger backing off its contact: the configurations after the touching one
+/// (`config`), finger free, its tip centre moved `distance` from where it touched, at a
+/// quarter of the position resolution.
 fn back_off(world: &World, scratch: &mut Scratch, config: &Configuration, finger: usize, contact: &SurfacePoint, distance: Real, res: &Resolution) -> Option<Vec<Configuration>> {
-    let steps = ((distance / res.position).ceil() as usize).max(2);
+    lift_directions(world, config, finger, contact)
+        .into_iter()
+        .find_map(|direction| back_off_along(world, scratch, config, finger, contact, &direction, distance, res))
+        .or_else(|| lift_in_joint_space(world, scratch, config, finger, contact, distance, res))
+}
+
+/// Joint-space lift, for a finger at a joint limit that cannot move its tip in a straight
+/// line: move the joints along J^T d for the lift directions d (the joint motion whose tip
+/// velocity has a positive component along d), clamped to the limits, until the tip centre
+/// is `distance` farther from the contact.
+fn lift_in_joint_space(world: &World, scratch: &mut Scratch, config: &Configuration, finger: usize, contact: &SurfacePoint, distance: Real, res: &Resolution) -> Option<Vec<Configuration>> {
+    let f = &world.hand.fingers[finger];
+    let dof = f.dof();
+    let o = world.joint_offsets[finger];
+    let q0: Vec<Real> = config.joints[o..o + dof].to_vec();
+    let tip0 = f.tip_centre(&q0);
+    let h = 1e-6;
+    let jacobian: Vec<Vector3> = (0..dof)
+        .map(|j| {
+            let mut q = q0.clone();
+            q[j] += h;
+            (f.tip_centre(&q) - tip0) / h
+        })
+        .collect();
+    for local_direction in lift_directions(world, config, finger, contact) {
+        let d = config.object_pose.rotation * local_direction;
+        let mut u: Vec<Real> = jacobian.iter().map(|c| c.dot(&d)).collect();
+        let norm = u.iter().map(|x| x * x).sum::<Real>().sqrt();
+        if norm < 1e-9 {
+            continue;
+        }
+        u.iter_mut().for_each(|x| *x /= norm);
+        let mut out: Vec<Configuration> = Vec::new();
+        let mut current = config.clone();
+        current.contacts[finger] = None;
+        let mut q = q0.clone();
+        let step = 0.5 * res.joint;
+        for _ in 0..200 {
+            for (k, j) in f.joints.iter().enumerate() {
+                q[k] = (q[k] + u[k] * step).clamp(j.limits[0], j.limits[1]);
+            }
+            current.joints[o..o + dof].copy_from_slice(&q);
+            if world.check(&current, scratch).is_err() {
+                break;
+            }
+            out.push(current.clone());
+            let moved = (f.tip_centre(&q) - tip0).norm();
+            if moved >= distance && (f.tip_centre(&q) - tip0).dot(&d) > 0.5 * moved {
+                return Some(out);
+            }
+        }
+    }
+    None
+}
+
+/// Directions (object frame) in which a fingertip may leave its contact: the normal, then
+/// toward the finger's base (a stretched finger cannot move along the normal), then between.
+fn lift_directions(world: &World, config: &Configuration, finger: usize, contact: &SurfacePoint) -> Vec<Vector3> {
+    let (base, _) = world.hand.fingers[finger].reach_sphere();
+    let to_base = (config.object_pose.inverse_transform_point(&base) - contact.point).normalize();
+    let mut out = vec![contact.normal];
+    if to_base.dot(&contact.normal) > 0.2 {
+        out.push(to_base);
+    }
+    out.push((contact.normal + to_base).normalize());
+    out
+}
+
+/// [`back_off`] along one direction.
+#[allow(clippy::too_many_arguments)]
+fn back_off_along(world: &World, scratch: &mut Scratch, config: &Configuration, finger: usize, contact: &SurfacePoint, direction: &Vector3, distance: Real, res: &Resolution) -> Option<Vec<Configuration>> {
+    if !(direction.dot(&contact.normal) > 0.0) {
+        return None;
+    }
+    // Finer than the path resolution: near the surface the joints move fast per millimetre.
+    let steps = ((4.0 * distance / res.position).ceil() as usize).max(2);
     let mut out: Vec<Configuration> = Vec::with_capacity(steps);
     let mut current = config.clone();
     current.contacts[finger] = None;
     for i in 1..=steps {
-        // The tip centre at contact + (tip_radius + d) * normal.
+        // The tip centre at contact + tip_radius * normal + d * direction.
         let d = distance * i as Real / steps as Real;
-        let lifted = SurfacePoint { point: contact.point + contact.normal * d, ..*contact };
+        let lifted = SurfacePoint { point: contact.point + direction * d, ..*contact };
         if !world.place_finger(&current.object_pose, finger, &lifted, &mut current.joints) {
             return None;
         }

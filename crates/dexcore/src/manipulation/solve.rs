@@ -256,7 +256,7 @@ fn shortcut_nodes(roadmap: &Roadmap, run: &mut Vec<Configuration>, rng: &mut Cha
 fn merge_transfers(segments: Vec<Segment>) -> Vec<Segment> {
     let mut out: Vec<Segment> = Vec::new();
     for s in segments {
-        if s.configurations.len() < 2 && s.kind == SegmentKind::Transfer {
+        if s.kind == SegmentKind::Transfer && !object_moves(&s) {
             continue;
         }
         if let Some(last) = out.last_mut() {
@@ -270,3 +270,9 @@ fn merge_transfers(segments: Vec<Segment>) -> Vec<Segment> {
     out
 }
 
+
+/// Whether the object moves during a segment (a transfer that does not is dropped).
+fn object_moves(s: &Segment) -> bool {
+    let (Some(a), Some(b)) = (s.configurations.first(), s.configurations.last()) else { return false };
+    a.object_pose != b.object_pose
+}

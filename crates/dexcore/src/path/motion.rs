@@ -87,6 +87,9 @@ pub fn sample_motion(world: &World, scratch: &mut Scratch, a: &Configuration, b:
     }
 }
 
+/// Halvings of one step allowed when the joints move faster than the resolution.
+const MAX_STEP_SPLITS: usize = 5;
+
 /// Walks the path sample by sample, handing each valid sample after `a` to `visit`.
 fn walk(
     world: &World,
@@ -98,22 +101,51 @@ fn walk(
     mut visit: impl FnMut(&Configuration),
 ) -> Motion {
     let n = steps(world, a, b, kind, res);
-    let mut previous = a.clone();
+    let mut walker = Walker { world, a, b, kind, res, previous: a.clone(), at: 0.0 };
     for i in 1..=n {
-        let s = i as Real / n as Real;
-        let mut next = configuration_at(&world.surface, a, b, kind, s);
-        if !matches!(kind, PathKind::Regrasp { .. }) {
-            // Holding fingers follow by IK, warm-started from the previous sample.
-            next.joints.clone_from(&previous.joints);
+        if let Err(reason) = walker.reach(scratch, i as Real / n as Real, 0, &mut visit) {
+            return Motion::Blocked { last_valid: walker.previous, fraction: walker.at, reason: Some(reason) };
         }
-        let outcome = world.place_and_check(&mut next, scratch).and_then(|()| continuity(&previous, &next, res));
-        if let Err(reason) = outcome {
-            return Motion::Blocked { last_valid: previous, fraction: (i - 1) as Real / n as Real, reason: Some(reason) };
-        }
-        visit(&next);
-        previous = next;
     }
     Motion::Valid
+}
+
+/// The state of a walk along a path: the last valid sample and its parameter.
+struct Walker<'a> {
+    world: &'a World,
+    a: &'a Configuration,
+    b: &'a Configuration,
+    kind: PathKind,
+    res: &'a Resolution,
+    previous: Configuration,
+    at: Real,
+}
+
+impl Walker<'_> {
+    /// Advances from the last valid sample to parameter `s`, halving the step (up to
+    /// [`MAX_STEP_SPLITS`] times) where the joints would move faster than the resolution.
+    fn reach(&mut self, scratch: &mut Scratch, s: Real, depth: usize, visit: &mut impl FnMut(&Configuration)) -> Result<(), Invalid> {
+        let mut next = configuration_at(&self.world.surface, self.a, self.b, self.kind, s);
+        if !matches!(self.kind, PathKind::Regrasp { .. }) {
+            // Holding fingers follow by IK, warm-started from the previous sample.
+            next.joints.clone_from(&self.previous.joints);
+        }
+        self.world.place_and_check(&mut next, scratch)?;
+        match continuity(&self.previous, &next, self.res) {
+            Ok(()) => {
+                visit(&next);
+                self.previous = next;
+                self.at = s;
+                Ok(())
+            }
+            Err(_) if depth < MAX_STEP_SPLITS => {
+                let mid = 0.5 * (self.at + s);
+                self.reach(scratch, mid, depth + 1, visit)?;
+                self.reach(scratch, s, depth + 1, visit)
+            }
+            Err(e) => Err(e),
+        }
+    }
 }
 
 /// Rejects a step where IK or projection jumped.
