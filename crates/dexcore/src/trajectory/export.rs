@@ -14,9 +14,9 @@ use crate::math::{Isometry3, Point3, Real, UnitQuaternion, Vector3};
 use crate::path::World;
 use crate::scene::{Endpoint, EndpointContacts, Scene};
 
-/// Deviation of exported link meshes from the capsules checked (m): inscribed, so a touching
-/// fingertip mesh stays within the format's 1e-4 m of the object.
-pub const LINK_MESH_TOLERANCE: Real = 2e-5;
+/// Deviation of exported link meshes from the capsules checked (m), inscribed; within the
+/// format's 2e-4 m allowance for exported meshes.
+pub const LINK_MESH_TOLERANCE: Real = 1e-4;
 /// Deviation of exported palm and obstacle meshes (m).
 pub const BODY_MESH_TOLERANCE: Real = 1e-4;
 

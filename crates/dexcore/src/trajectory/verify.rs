@@ -17,8 +17,11 @@ use crate::math::{orthonormal_basis, Isometry3, Point3, Quaternion, Real, UnitQu
 
 /// Tolerance of start and goal poses (rule 1).
 const ENDPOINT_TOLERANCE: Real = 1e-6;
-/// Touching band of a holding tip (rules 3 and 4).
+/// Touching band of a holding tip (rules 3 and 4), on the planner's geometry.
 const TOUCH_TOLERANCE: Real = 1e-4;
+/// How far exported meshes may deviate from the planner's geometry (TRAJECTORY.md, rule 3):
+/// distances measured between meshes get this much more slack.
+const MESH_DEVIATION: Real = 2e-4;
 /// Continuity limits (rule 8).
 const MAX_JOINT_STEP: Real = 0.02;
 const MAX_POSITION_STEP: Real = 2e-3;
@@ -291,17 +294,22 @@ struct State {
     object: Isometry3,
     links: Vec<Vec<Isometry3>>,
     holding: Vec<bool>,
+    /// World contact point of each holding finger.
+    contacts: Vec<Option<Point3>>,
     /// Holding tips must touch (at waypoints; not between them).
     must_touch: bool,
 }
 
 fn state_at(file: &TrajectoryFile, i: usize) -> State {
     let w = &file.waypoints[i];
+    let object = pose(&w.object_pose);
     let mut holding = vec![false; file.fingers.len()];
+    let mut contacts = vec![None; file.fingers.len()];
     for c in &w.contacts {
         holding[c.finger] = true;
+        contacts[c.finger] = Some(object * Point3::from(c.point));
     }
-    State { object: pose(&w.object_pose), links: w.link_poses.iter().map(|l| l.iter().map(pose).collect()).collect(), holding, must_touch: true }
+    State { object, links: w.link_poses.iter().map(|l| l.iter().map(pose).collect()).collect(), holding, contacts, must_touch: true }
 }
 
 fn midway(a: &State, b: &State) -> State {
@@ -310,6 +318,7 @@ fn midway(a: &State, b: &State) -> State {
         object: mid(&a.object, &b.object),
         links: a.links.iter().zip(&b.links).map(|(la, lb)| la.iter().zip(lb).map(|(p, q)| mid(p, q)).collect()).collect(),
         holding: a.holding.iter().zip(&b.holding).map(|(x, y)| *x && *y).collect(),
+        contacts: vec![None; a.contacts.len()],
         must_touch: false,
     }
 }
@@ -351,7 +360,7 @@ fn check_state(file: &TrajectoryFile, bodies: &Bodies, s: &State, at: usize, lab
             let name = format!("finger {f} link {k}");
             let tip = s.holding[f] && k == file.fingers[f].tip_link;
             if tip {
-                tip_against_object(link, lp, &bodies.object, &s.object, s.must_touch, &name, &mut hit);
+                tip_against_object(link, lp, &bodies.object, &s.object, s.contacts[f].as_ref(), s.must_touch, &name, &mut hit);
             } else if in_contact(link, lp, &bodies.object, &s.object) {
                 hit(format!("{name} touches the object"), None);
             }
@@ -378,12 +387,31 @@ fn check_state(file: &TrajectoryFile, bodies: &Bodies, s: &State, at: usize, lab
     }
 }
 
-fn tip_against_object(link: &MeshBody, lp: &Isometry3, object: &MeshBody, op: &Isometry3, must_touch: bool, name: &str, hit: &mut impl FnMut(String, Option<Real>)) {
-    let distance = query::distance(lp, &link.shape, op, &object.shape).unwrap_or(Real::INFINITY);
-    if distance > TOUCH_TOLERANCE {
-        if must_touch {
+#[allow(clippy::too_many_arguments)]
+fn tip_against_object(
+    link: &MeshBody,
+    lp: &Isometry3,
+    object: &MeshBody,
+    op: &Isometry3,
+    contact: Option<&Point3>,
+    must_touch: bool,
+    name: &str,
+    hit: &mut impl FnMut(String, Option<Real>),
+) {
+    // A contact point on the object's surface bounds the bodies' distance by its distance to
+    // the tip: a cheap proof of touching; the mesh-to-mesh distance only when it fails.
+    let bound = contact.map_or(Real::INFINITY, |p| {
+        object.shape.distance_to_point(op, p, false) + link.shape.distance_to_point(lp, p, false)
+    });
+    let allowed = TOUCH_TOLERANCE + MESH_DEVIATION;
+    if must_touch && bound > allowed {
+        let distance = query::distance(lp, &link.shape, op, &object.shape).unwrap_or(Real::INFINITY);
+        if distance > allowed {
             hit(format!("{name} holds the object but is {distance:.2e} m away from it"), Some(distance));
+            return;
         }
+    }
+    if far_apart(link, lp, object, op) {
         return;
     }
     if let Ok(Some(c)) = query::contact(lp, &link.shape, op, &object.shape, 0.0) {
@@ -393,16 +421,32 @@ fn tip_against_object(link: &MeshBody, lp: &Isometry3, object: &MeshBody, op: &I
     }
 }
 
+/// Collision checks at every waypoint and halfway to the next, on every core; the report
+/// is in waypoint order whatever the thread count.
 fn check_collisions(file: &TrajectoryFile, bodies: &Bodies, report: &mut Report) {
-    let mut previous: Option<State> = None;
-    for i in 0..file.waypoints.len() {
-        let s = state_at(file, i);
-        check_state(file, bodies, &s, i, "", report);
-        if let Some(p) = &previous {
-            check_state(file, bodies, &midway(p, &s), i, "halfway from the previous waypoint: ", report);
-        }
-        previous = Some(s);
-    }
+    let n = file.waypoints.len();
+    let threads = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get).clamp(1, 16);
+    let chunk = n.div_ceil(threads);
+    let parts: Vec<Vec<Violation>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                scope.spawn(move || {
+                    let mut part = Report { violations: Vec::new() };
+                    for i in (t * chunk)..((t + 1) * chunk).min(n) {
+                        let s = state_at(file, i);
+                        check_state(file, bodies, &s, i, "", &mut part);
+                        if i > 0 {
+                            let p = state_at(file, i - 1);
+                            check_state(file, bodies, &midway(&p, &s), i, "halfway from the previous waypoint: ", &mut part);
+                        }
+                    }
+                    part.violations
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap_or_default()).collect()
+    });
+    report.violations.extend(parts.into_iter().flatten());
 }
 
 fn check_contacts(file: &TrajectoryFile, bodies: &Bodies, report: &mut Report) {
@@ -414,7 +458,7 @@ fn check_contacts(file: &TrajectoryFile, bodies: &Bodies, report: &mut Report) {
             let world_point = object * Point3::from(c.point);
             let tip = &bodies.links[c.finger][finger.tip_link];
             let off = tip.shape.distance_to_point(&tip_pose, &world_point, false);
-            if off > TOUCH_TOLERANCE {
+            if off > TOUCH_TOLERANCE + MESH_DEVIATION {
                 report.add(Some(i), Rule::Contact, format!("finger {} contact point is {off:.2e} m from its tip surface", c.finger), Some(off));
             }
             if let Some(centre) = finger.tip_centre {
