@@ -11,12 +11,12 @@ pub fn run(name: &str) -> Result<(), Failure> {
     let path = resolve_scene(name)?;
     let scene = Scene::load(&path)?;
     let world = World::new(&scene);
-    println!("scene {} ({})", scene.name, path.display());
+    out!("scene {} ({})", scene.name, path.display());
     if let Some(d) = &scene.description {
-        println!("  {}", d.trim());
+        out!("  {}", d.trim());
     }
     let dofs: Vec<String> = scene.hand.fingers.iter().map(|f| f.dof().to_string()).collect();
-    println!(
+    out!(
         "hand {}: {} fingers, {} DOF ({})",
         scene.hand.name,
         scene.hand.finger_count(),
@@ -24,15 +24,15 @@ pub fn run(name: &str) -> Result<(), Failure> {
         dofs.join("+")
     );
     let s = &scene.object.surface;
-    println!(
+    out!(
         "object: {}; radius {:.4} m about its centroid, area {:.6} m^2",
         scene.object.description,
         s.characteristic_length(),
         s.total_area()
     );
-    println!("obstacles: {}", scene.obstacles.len());
+    out!("obstacles: {}", scene.obstacles.len());
     let m = &scene.contact_model;
-    println!("contact: {:?}, mu {}, mu_t {}, {} cone edges, torque scale {:.4} m", m.kind, m.mu, m.mu_t, m.cone_edges, m.torque_scale);
+    out!("contact: {:?}, mu {}, mu_t {}, {} cone edges, torque scale {:.4} m", m.kind, m.mu, m.mu_t, m.cone_edges, m.torque_scale);
     let mut scratch = Scratch::default();
     let mut problems = Vec::new();
     for (label, endpoint) in [("start", &scene.start), ("goal", &scene.goal)] {
@@ -41,7 +41,7 @@ pub fn run(name: &str) -> Result<(), Failure> {
         }
     }
     if problems.is_empty() {
-        println!("ok");
+        out!("ok");
         Ok(())
     } else {
         Err(Failure::check(format!("{}: {}", path.display(), problems.join("; "))))
@@ -52,17 +52,17 @@ pub fn run(name: &str) -> Result<(), Failure> {
 fn report_endpoint(world: &World, label: &str, endpoint: &Endpoint, scratch: &mut Scratch) -> Option<String> {
     let t = endpoint.object_pose.translation.vector;
     let (axis, angle) = endpoint.object_pose.rotation.axis_angle().map_or(([0.0, 0.0, 1.0], 0.0), |(a, g)| ([a.x, a.y, a.z], g));
-    println!(
+    out!(
         "{label}: object at [{:.4}, {:.4}, {:.4}], rotated {angle:.4} rad about [{:.3}, {:.3}, {:.3}]",
         t.x, t.y, t.z, axis[0], axis[1], axis[2]
     );
     if let Some(c) = world.checker.check_object(&endpoint.object_pose) {
-        println!("  object collides: {} with {}", c.a, c.b);
+        out!("  object collides: {} with {}", c.a, c.b);
         return Some(format!("{label}: the object collides with {}", c.b));
     }
     let contacts = match &endpoint.contacts {
         EndpointContacts::Auto => {
-            println!("  contacts: auto (sampled by the planner from the seed)");
+            out!("  contacts: auto (sampled by the planner from the seed)");
             return None;
         }
         EndpointContacts::Explicit(list) => list,
@@ -70,13 +70,13 @@ fn report_endpoint(world: &World, label: &str, endpoint: &Endpoint, scratch: &mu
     let report = world.endpoint_report(&endpoint.object_pose, contacts, scratch);
     for (f, c) in contacts {
         let reach = if report.unreachable.contains(f) { "UNREACHABLE" } else { "reachable" };
-        println!("  finger {f}: contact [{:.4}, {:.4}, {:.4}] {reach}", c.point.x, c.point.y, c.point.z);
+        out!("  finger {f}: contact [{:.4}, {:.4}, {:.4}] {reach}", c.point.x, c.point.y, c.point.z);
     }
     match report.collision {
-        Some(c) => println!("  collision: {} with {}", c.a, c.b),
-        None => println!("  collision-free"),
+        Some(c) => out!("  collision: {} with {}", c.a, c.b),
+        None => out!("  collision-free"),
     }
-    println!(
+    out!(
         "  force closure: {} (epsilon {:.5}){}",
         if report.force_closure { "yes" } else { "NO" },
         report.epsilon,
@@ -89,7 +89,7 @@ fn report_endpoint(world: &World, label: &str, endpoint: &Endpoint, scratch: &mu
     match report.valid {
         Ok(()) => None,
         Err(reason) => {
-            println!("  not usable by the planner: {reason}");
+            out!("  not usable by the planner: {reason}");
             Some(format!("{label} configuration is invalid: {reason}"))
         }
     }

@@ -62,28 +62,28 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
         SolveStatus::InvalidStart(why) => return Err(Failure::input(format!("{}: start: {why}", path.display()))),
         SolveStatus::InvalidGoal(why) => return Err(Failure::input(format!("{}: goal: {why}", path.display()))),
     };
-    println!("{} (seed {seed}): {verdict}", scene.name);
-    println!(
+    out!("{} (seed {seed}): {verdict}", scene.name);
+    out!(
         "  time {:.3} s: explore {:.3}, merge {:.3}, decompose {:.3}, smooth {:.3}",
         t.total, t.explore, t.merge, t.decompose, t.smooth
     );
-    println!(
+    out!(
         "  nodes generated {}, graph nodes {}, components {}, merge attempts {}, final alpha {:.2}",
         s.nodes_generated, s.graph_nodes, s.components, s.merge_attempts, s.alpha
     );
     let g = &s.generation;
-    println!(
+    out!(
         "  grasp generation: {} attempts, {} valid; rejected: object collision {}, out of reach {}, no IK {}, collision {}, unstable {}",
         g.attempts, g.successes, g.object_collision, g.out_of_reach, g.no_ik, g.collision, g.unstable
     );
     if !solution.solved() {
         return Err(Failure { message: format!("{}: no solution within limits", scene.name), code: 3 });
     }
-    println!("  transfers {}, regrasps {}, object path length {:.4}", s.transfers, s.regrasps, s.object_path_length);
+    out!("  transfers {}, regrasps {}, object path length {:.4}", s.transfers, s.regrasps, s.object_path_length);
     let file = export(&scene, &world, &solution, seed, ExportOptions { reproducible: args.reproducible })?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("{}.json", scene.name)));
     let text = serde_json::to_string(&file).map_err(|e| Failure::input(format!("cannot encode the trajectory: {e}")))?;
     std::fs::write(&out, text).map_err(|e| Failure::input(format!("{}: cannot write: {e}", out.display())))?;
-    println!("  trajectory: {} ({} waypoints)", out.display(), file.waypoints.len());
+    out!("  trajectory: {} ({} waypoints)", out.display(), file.waypoints.len());
     Ok(())
 }

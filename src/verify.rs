@@ -13,11 +13,11 @@ pub fn run(path: &Path) -> Result<(), Failure> {
         .map_err(|e| Failure::input(format!("{}:{}:{}: not a dexcore-trajectory/1 file: {e}", path.display(), e.line(), e.column())))?;
     let violations = verify(&file);
     if violations.is_empty() {
-        println!("{}: valid ({} waypoints, {} segments)", path.display(), file.waypoints.len(), file.segments.len());
+        out!("{}: valid ({} waypoints, {} segments)", path.display(), file.waypoints.len(), file.segments.len());
         return Ok(());
     }
     for v in &violations {
-        println!("{v}");
+        out!("{v}");
     }
     Err(Failure::check(format!("{}: {} violation(s)", path.display(), violations.len())))
 }

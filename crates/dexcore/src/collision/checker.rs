@@ -118,6 +118,8 @@ pub struct CollisionChecker {
     finger_of: Vec<usize>,
     index_in_finger: Vec<usize>,
     object: SharedShape,
+    /// The object's triangle mesh, when it is one (the fast capsule test needs it).
+    object_mesh: Option<parry3d_f64::shape::TriMesh>,
     object_centre: Point3,
     object_radius: Real,
     obstacles: Vec<Placed>,
@@ -158,6 +160,7 @@ impl CollisionChecker {
             links,
             finger_of,
             index_in_finger,
+            object_mesh: object.as_trimesh().cloned(),
             object,
             object_centre,
             object_radius,
@@ -262,8 +265,7 @@ impl CollisionChecker {
         if !spheres_apart(&centre, radius, &object_centre, self.object_radius) {
             let is_holding_tip = holding[self.finger_of[k]] && self.is_tip(k);
             let probe = if is_holding_tip { &link.tip_band } else { &link.inflated };
-            let hit = query::intersection_test(pose, probe, object_pose, &*self.object).unwrap_or(true)
-                || self.segment_inside_object(capsule, object_pose);
+            let hit = self.capsule_touches_object(pose, probe, object_pose) || self.segment_inside_object(capsule, object_pose);
             if hit {
                 return Some(Collision { a: body, b: Body::Object });
             }
@@ -283,6 +285,18 @@ impl CollisionChecker {
             }
         }
         None
+    }
+
+    /// Whether a link capsule (in its link frame at `pose`) touches the object's surface.
+    fn capsule_touches_object(&self, pose: &Isometry3, capsule: &Capsule, object_pose: &Isometry3) -> bool {
+        match &self.object_mesh {
+            Some(mesh) => {
+                let to_object = object_pose.inverse() * pose;
+                let (a, b) = (to_object * capsule.segment.a, to_object * capsule.segment.b);
+                super::capsule_mesh::capsule_touches_mesh(mesh, &a, &b, capsule.radius)
+            }
+            None => query::intersection_test(pose, capsule, object_pose, &*self.object).unwrap_or(true),
+        }
     }
 
     /// A link entirely inside the object touches none of its triangles: test one point.

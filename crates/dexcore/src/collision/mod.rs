@@ -4,8 +4,10 @@
 //! - [`BodyShape`]: a collision shape (exact primitive or triangle mesh) and its exported mesh.
 //! - [`CollisionChecker`]: which pairs are tested, the contact band of fingertips, clearance.
 //! - [`segment`]: closest points between segments, for capsule-capsule pairs.
+//! - [`capsule_mesh`]: capsule against triangle mesh by closed-form segment-triangle distance.
 
-mod body;
+pub mod body;
+pub mod capsule_mesh;
 mod checker;
 pub mod segment;
 

@@ -14,7 +14,7 @@ use super::solution::Segment;
 use super::transfer_regrasp::LocalPlanner;
 use crate::config::{interpolate_pose, Configuration};
 use crate::math::Real;
-use crate::path::{check_motion, Motion, PathKind, Scratch, World};
+use crate::path::{check_motion, Motion, PathKind, Resolution, Scratch, World};
 use crate::planner::graph::Graph;
 use crate::planner::nearest::NearestNeighbors;
 use crate::scene::AlphaSchedule;
@@ -27,6 +27,12 @@ pub const PER_COMPONENT_TRIES: usize = 2;
 pub const MIDPOINT_CONFIGURATIONS: usize = 3;
 /// Grasp-generation attempts per exploration step.
 pub const GENERATION_ATTEMPTS: usize = 200;
+/// How much coarser than the trajectory resolution GS_n paths of the graph are checked.
+/// Every transfer and regrasp the solution is made of is checked again at the fine
+/// resolution when Algorithm 5 decomposes the path, so a coarse check can only cost a
+/// failed decomposition, never an invalid trajectory; it makes exploration several times
+/// cheaper (GS_n path checks dominate the profile).
+pub const GRAPH_RESOLUTION_FACTOR: Real = 3.0;
 
 /// How an edge is traversed.
 #[derive(Clone, Debug)]
@@ -48,6 +54,8 @@ pub struct Roadmap<'w> {
     nn: NearestNeighbors,
     /// Local planner settings.
     pub local: LocalPlanner<'w>,
+    /// Resolution of the graph's GS_n path checks.
+    pub graph_resolution: Resolution,
     /// Valid configurations generated.
     pub nodes_generated: usize,
     /// Merge attempts.
@@ -68,6 +76,11 @@ impl<'w> Roadmap<'w> {
             nodes: Vec::new(),
             graph: Graph::new(),
             nn: NearestNeighbors::new(),
+            graph_resolution: Resolution {
+                position: local.resolution.position * GRAPH_RESOLUTION_FACTOR,
+                rotation: local.resolution.rotation * GRAPH_RESOLUTION_FACTOR,
+                joint: local.resolution.joint * GRAPH_RESOLUTION_FACTOR,
+            },
             local,
             nodes_generated: 0,
             merge_attempts: 0,
@@ -116,7 +129,7 @@ impl<'w> Roadmap<'w> {
                 Some((_, n)) => *n += 1,
                 None => tries.push((comp, 1)),
             }
-            if matches!(check_motion(self.world, scratch, &q, &self.nodes[i], PathKind::Gsn, &self.local.resolution), Motion::Valid) {
+            if matches!(check_motion(self.world, scratch, &q, &self.nodes[i], PathKind::Gsn, &self.graph_resolution), Motion::Valid) {
                 seen.push((comp, i));
             }
         }
@@ -160,7 +173,7 @@ impl<'w> Roadmap<'w> {
         let picked: Vec<usize> = roots.choose_multiple(rng, 2).copied().collect();
         let (q1, q2) = self.closest_pair(picked[0], picked[1]);
         let (a, b) = (self.nodes[q1].clone(), self.nodes[q2].clone());
-        let res = self.local.resolution;
+        let res = self.graph_resolution;
         let s1 = match check_motion(self.world, scratch, &a, &b, PathKind::Gsn, &res) {
             Motion::Valid => {
                 let w = self.pose_distance(&a, &b);
@@ -188,6 +201,13 @@ impl<'w> Roadmap<'w> {
             let (lo, hi, segs) = if n1 < n2 { (n1, n2, segments) } else { (n2, n1, reverse_segments(segments)) };
             self.graph.add_edge(lo, hi, w, Edge::Manipulation(segs));
         }
+    }
+
+    /// Drops edge `e` from the graph (its decomposition failed); the components are
+    /// recomputed, so the planner goes on growing the graph.
+    pub fn drop_edge(&mut self, e: usize) {
+        let graph = std::mem::replace(&mut self.graph, Graph::new());
+        self.graph = graph.filtered(|i| i != e);
     }
 
     /// The node for `s`, reached from node `q` by a valid GS_n path (`s` may equal it).

@@ -59,6 +59,8 @@ pub struct SolveStats {
     pub object_path_length: Real,
     /// Merge attempts (Algorithm 4 calls).
     pub merge_attempts: usize,
+    /// Graph paths whose decomposition failed (their edge dropped, the search resumed).
+    pub decomposition_failures: usize,
     /// Final alpha.
     pub alpha: Real,
     /// Grasp-generation attempts and rejections.

@@ -73,48 +73,41 @@ pub fn solve_in(world: &World, scene: &Scene, options: &SolveOptions) -> Solutio
         Ok(c) => c,
         Err(why) => return finish(SolveStatus::InvalidGoal(why), Vec::new(), stats),
     };
-    stats.time_s.explore += t.elapsed().as_secs_f64();
+    let endpoint_time = t.elapsed().as_secs_f64();
 
     let local = LocalPlanner { world, resolution: Resolution::default(), deadline: Some(deadline) };
     let mut roadmap = Roadmap::new(world, local, start, goal);
     let interrupt = options.interrupt.clone();
-    let solved = grow_interruptible(&mut roadmap, &mut generator, &alpha, node_limit, deadline, &mut rng, &mut scratch, interrupt.as_deref());
-    stats.time_s.explore += roadmap.explore_time;
-    stats.time_s.merge = roadmap.merge_time;
-    stats.nodes_generated = roadmap.nodes_generated;
-    stats.graph_nodes = roadmap.nodes.len();
-    stats.components = roadmap.graph.component_count();
-    stats.merge_attempts = roadmap.merge_attempts;
-    stats.alpha = alpha.value(roadmap.merge_attempts);
-    stats.generation = generator.stats.clone();
-    if !solved {
-        let interrupted = interrupt.is_some_and(|i| i.load(Ordering::Relaxed));
-        let status = if interrupted { SolveStatus::Interrupted } else { SolveStatus::NoSolutionWithinLimits };
-        return finish(status, Vec::new(), stats);
-    }
-
-    let Some(edges) = roadmap.graph.shortest_path(0, 1) else {
-        return finish(SolveStatus::NoSolutionWithinLimits, Vec::new(), stats);
-    };
-    let steps = node_steps(&roadmap, &edges);
-    let t = Instant::now();
-    let steps = smooth_gsn(&roadmap, steps, &mut rng, &mut scratch);
-    stats.time_s.smooth = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let mut segments = Vec::new();
-    for step in steps {
-        match step {
-            Step::Gsn(a, b) => match decompose(&roadmap.local, &mut scratch, &a, &b, &mut rng) {
-                Some(s) => segments.extend(s),
-                None => {
-                    stats.time_s.decompose = t.elapsed().as_secs_f64();
-                    return finish(SolveStatus::NoSolutionWithinLimits, Vec::new(), stats);
-                }
-            },
-            Step::Motion(s) => segments.extend(s),
+    let mut smoothing = true;
+    let segments = loop {
+        let solved = grow_interruptible(&mut roadmap, &mut generator, &alpha, node_limit, deadline, &mut rng, &mut scratch, interrupt.as_deref());
+        record_graph_stats(&mut stats, &roadmap, &generator, &alpha, endpoint_time);
+        if !solved {
+            let interrupted = interrupt.as_deref().is_some_and(|i| i.load(Ordering::Relaxed));
+            let status = if interrupted { SolveStatus::Interrupted } else { SolveStatus::NoSolutionWithinLimits };
+            return finish(status, Vec::new(), stats);
         }
-    }
-    stats.time_s.decompose = t.elapsed().as_secs_f64();
+        let Some(edges) = roadmap.graph.shortest_path(0, 1) else {
+            return finish(SolveStatus::NoSolutionWithinLimits, Vec::new(), stats);
+        };
+        let mut steps = node_steps(&roadmap, &edges);
+        if smoothing {
+            let t = Instant::now();
+            steps = smooth_gsn(&roadmap, steps, &mut rng, &mut scratch);
+            stats.time_s.smooth += t.elapsed().as_secs_f64();
+        }
+        let t = Instant::now();
+        let outcome = decompose_steps(&roadmap, steps, &mut rng, &mut scratch);
+        stats.time_s.decompose += t.elapsed().as_secs_f64();
+        match outcome {
+            Ok(segments) => break segments,
+            // A graph edge that cannot be decomposed is dropped and the graph grown on; a
+            // failed shortcut only turns smoothing off.
+            Err(Some(edge)) => roadmap.drop_edge(edge),
+            Err(None) => smoothing = false,
+        }
+        stats.decomposition_failures += 1;
+    };
     let segments = merge_transfers(segments);
     stats.transfers = segments.iter().filter(|s| s.kind == SegmentKind::Transfer).count();
     stats.regrasps = segments.len() - stats.transfers;
@@ -178,9 +171,34 @@ fn endpoint_configuration(world: &World, endpoint: &Endpoint, generator: &mut Gr
     }
 }
 
-/// A step of the solution before decomposition.
+fn record_graph_stats(stats: &mut SolveStats, roadmap: &Roadmap, generator: &GraspGenerator, alpha: &AlphaSchedule, endpoint_time: Real) {
+    stats.time_s.explore = endpoint_time + roadmap.explore_time;
+    stats.time_s.merge = roadmap.merge_time;
+    stats.nodes_generated = roadmap.nodes_generated;
+    stats.graph_nodes = roadmap.nodes.len();
+    stats.components = roadmap.graph.component_count();
+    stats.merge_attempts = roadmap.merge_attempts;
+    stats.alpha = alpha.value(roadmap.merge_attempts);
+    stats.generation = generator.stats.clone();
+}
+
+/// Decomposes every GS_n step (Algorithm 5); on failure, the graph edge of the failed step
+/// (`None` for a smoothing shortcut).
+fn decompose_steps(roadmap: &Roadmap, steps: Vec<Step>, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> Result<Vec<Segment>, Option<usize>> {
+    let mut segments = Vec::new();
+    for step in steps {
+        match step {
+            Step::Gsn(a, b, edge) => segments.extend(decompose(&roadmap.local, scratch, &a, &b, rng).ok_or(edge)?),
+            Step::Motion(s) => segments.extend(s),
+        }
+    }
+    Ok(segments)
+}
+
+/// A step of the solution before decomposition: a GS_n path (with its graph edge, `None`
+/// for a smoothing shortcut) or an already decomposed motion.
 enum Step {
-    Gsn(Configuration, Configuration),
+    Gsn(Configuration, Configuration, Option<usize>),
     Motion(Vec<Segment>),
 }
 
@@ -192,7 +210,7 @@ fn node_steps(roadmap: &Roadmap, edges: &[usize]) -> Vec<Step> {
         let (a, b, _, edge) = roadmap.graph.edge(e);
         let next = if a == at { b } else { a };
         match edge {
-            Edge::Gsn => steps.push(Step::Gsn(roadmap.nodes[at].clone(), roadmap.nodes[next].clone())),
+            Edge::Gsn => steps.push(Step::Gsn(roadmap.nodes[at].clone(), roadmap.nodes[next].clone(), Some(e))),
             Edge::Manipulation(segments) => {
                 let forward = at < next;
                 steps.push(Step::Motion(if forward { segments.clone() } else { reverse_segments(segments.clone()) }));
@@ -203,38 +221,43 @@ fn node_steps(roadmap: &Roadmap, edges: &[usize]) -> Vec<Step> {
     steps
 }
 
-/// Random shortcuts inside each run of consecutive GS_n steps (3.2.5, first step).
+/// Random shortcuts inside each run of consecutive GS_n steps (3.2.5, first step). Steps
+/// kept from the graph keep their edge; shortcuts have none.
 fn smooth_gsn(roadmap: &Roadmap, steps: Vec<Step>, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> Vec<Step> {
     let mut out = Vec::new();
+    // A run: its nodes and, between nodes k and k+1, the graph edge if it is one.
     let mut run: Vec<Configuration> = Vec::new();
-    let flush = |run: &mut Vec<Configuration>, out: &mut Vec<Step>, rng: &mut ChaCha8Rng, scratch: &mut Scratch| {
+    let mut run_edges: Vec<Option<usize>> = Vec::new();
+    let flush = |run: &mut Vec<Configuration>, run_edges: &mut Vec<Option<usize>>, out: &mut Vec<Step>, rng: &mut ChaCha8Rng, scratch: &mut Scratch| {
         if run.len() >= 2 {
-            shortcut_nodes(roadmap, run, rng, scratch);
-            for w in run.windows(2) {
-                out.push(Step::Gsn(w[0].clone(), w[1].clone()));
+            shortcut_nodes(roadmap, run, run_edges, rng, scratch);
+            for (w, e) in run.windows(2).zip(run_edges.iter()) {
+                out.push(Step::Gsn(w[0].clone(), w[1].clone(), *e));
             }
         }
         run.clear();
+        run_edges.clear();
     };
     for step in steps {
         match step {
-            Step::Gsn(a, b) => {
+            Step::Gsn(a, b, e) => {
                 if run.is_empty() {
                     run.push(a);
                 }
                 run.push(b);
+                run_edges.push(e);
             }
             Step::Motion(s) => {
-                flush(&mut run, &mut out, rng, scratch);
+                flush(&mut run, &mut run_edges, &mut out, rng, scratch);
                 out.push(Step::Motion(s));
             }
         }
     }
-    flush(&mut run, &mut out, rng, scratch);
+    flush(&mut run, &mut run_edges, &mut out, rng, scratch);
     out
 }
 
-fn shortcut_nodes(roadmap: &Roadmap, run: &mut Vec<Configuration>, rng: &mut ChaCha8Rng, scratch: &mut Scratch) {
+fn shortcut_nodes(roadmap: &Roadmap, run: &mut Vec<Configuration>, edges: &mut Vec<Option<usize>>, rng: &mut ChaCha8Rng, scratch: &mut Scratch) {
     let metric = &roadmap.world.metric;
     for _ in 0..GSN_SHORTCUTS {
         if run.len() < 3 {
@@ -245,9 +268,10 @@ fn shortcut_nodes(roadmap: &Roadmap, run: &mut Vec<Configuration>, rng: &mut Cha
         let direct = metric.distance(&run[i].object_pose, &run[j].object_pose);
         let along: Real = run[i..=j].windows(2).map(|w| metric.distance(&w[0].object_pose, &w[1].object_pose)).sum();
         if direct < along
-            && matches!(check_motion(roadmap.world, scratch, &run[i], &run[j], PathKind::Gsn, &roadmap.local.resolution), Motion::Valid)
+            && matches!(check_motion(roadmap.world, scratch, &run[i], &run[j], PathKind::Gsn, &roadmap.graph_resolution), Motion::Valid)
         {
             run.drain(i + 1..j);
+            edges.splice(i..j, [None]);
         }
     }
 }

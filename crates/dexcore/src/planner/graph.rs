@@ -62,6 +62,22 @@ impl<E> Graph<E> {
         e
     }
 
+    /// The same nodes with only the edges `keep` accepts (edge indices change; components are
+    /// recomputed). Used to drop an edge that turned out unusable.
+    #[must_use]
+    pub fn filtered(self, keep: impl Fn(usize) -> bool) -> Self {
+        let mut g = Graph::new();
+        for _ in 0..self.node_count() {
+            g.add_node();
+        }
+        for (e, (a, b, w, p)) in self.edges.into_iter().enumerate() {
+            if keep(e) {
+                g.add_edge(a, b, w, p);
+            }
+        }
+        g
+    }
+
     /// The payload and ends of edge `e`.
     #[must_use]
     pub fn edge(&self, e: usize) -> (usize, usize, Real, &E) {

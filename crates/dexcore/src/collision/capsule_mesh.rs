@@ -1,0 +1,167 @@
+//! Capsule against triangle mesh, exactly and without GJK: the mesh's BVH gives the
+//! triangles whose boxes meet the capsule's box, and each is tested by the closed-form
+//! segment-triangle distance (Ericson, *Real-Time Collision Detection*, 5.1.5, 5.1.9, 5.3.6).
+//! Profiling the planner showed parry's generic GJK capsule-triangle test dominating; this
+//! is several times faster and exact.
+
+use parry3d_f64::bounding_volume::Aabb;
+use parry3d_f64::shape::TriMesh;
+
+use super::segment::segment_segment_distance_squared;
+use crate::math::{Point3, Real, Vector3};
+
+/// Whether the capsule (segment `a`-`b`, `radius`, in the mesh frame) comes within its radius
+/// of any triangle of `mesh` (surface contact; a capsule wholly inside is not detected here).
+#[must_use]
+pub fn capsule_touches_mesh(mesh: &TriMesh, a: &Point3, b: &Point3, radius: Real) -> bool {
+    let r = Vector3::repeat(radius);
+    let aabb = Aabb::new(a.inf(b) - r, a.sup(b) + r);
+    let r2 = radius * radius;
+    let vertices = mesh.vertices();
+    let indices = mesh.indices();
+    let touches = mesh.bvh().intersect_aabb(&aabb).any(|t| {
+        let [i, j, k] = indices[t as usize];
+        let tri = [vertices[i as usize], vertices[j as usize], vertices[k as usize]];
+        segment_triangle_distance_squared(a, b, &tri) <= r2
+    });
+    touches
+}
+
+/// Squared distance between segment `p`-`q` and a triangle.
+#[must_use]
+pub fn segment_triangle_distance_squared(p: &Point3, q: &Point3, tri: &[Point3; 3]) -> Real {
+    if segment_crosses_triangle(p, q, tri) {
+        return 0.0;
+    }
+    let mut best = point_triangle_distance_squared(p, tri).min(point_triangle_distance_squared(q, tri));
+    for e in 0..3 {
+        best = best.min(segment_segment_distance_squared(p, q, &tri[e], &tri[(e + 1) % 3]));
+    }
+    best
+}
+
+/// Whether the segment passes through the triangle (Möller-Trumbore on the segment).
+fn segment_crosses_triangle(p: &Point3, q: &Point3, tri: &[Point3; 3]) -> bool {
+    let d = q - p;
+    let e1 = tri[1] - tri[0];
+    let e2 = tri[2] - tri[0];
+    let h = d.cross(&e2);
+    let det = e1.dot(&h);
+    if det.abs() < 1e-300 {
+        return false;
+    }
+    let inv = 1.0 / det;
+    let s = p - tri[0];
+    let u = inv * s.dot(&h);
+    if !(0.0..=1.0).contains(&u) {
+        return false;
+    }
+    let qv = s.cross(&e1);
+    let v = inv * d.dot(&qv);
+    if v < 0.0 || u + v > 1.0 {
+        return false;
+    }
+    let t = inv * e2.dot(&qv);
+    (0.0..=1.0).contains(&t)
+}
+
+/// Squared distance from a point to a triangle (Ericson 5.1.5, closest point by regions).
+#[must_use]
+pub fn point_triangle_distance_squared(p: &Point3, tri: &[Point3; 3]) -> Real {
+    let [a, b, c] = tri;
+    let ab = b - a;
+    let ac = c - a;
+    let ap = p - a;
+    let d1 = ab.dot(&ap);
+    let d2 = ac.dot(&ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return ap.norm_squared();
+    }
+    let bp = p - b;
+    let d3 = ab.dot(&bp);
+    let d4 = ac.dot(&bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return bp.norm_squared();
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return (p - (a + ab * v)).norm_squared();
+    }
+    let cp = p - c;
+    let d5 = ab.dot(&cp);
+    let d6 = ac.dot(&cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return cp.norm_squared();
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return (p - (a + ac * w)).norm_squared();
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (p - (b + (c - b) * w)).norm_squared();
+    }
+    let denom = 1.0 / (va + vb + vc);
+    let v = vb * denom;
+    let w = vc * denom;
+    (p - (a + ab * v + ac * w)).norm_squared()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use parry3d_f64::query::{self, PointQuery};
+    use parry3d_f64::shape::{Capsule, Triangle};
+    use rand::{Rng, SeedableRng};
+
+    fn random_point(rng: &mut impl Rng) -> Point3 {
+        Point3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))
+    }
+
+    #[test]
+    fn point_triangle_matches_parry() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for _ in 0..2000 {
+            let tri = [random_point(&mut rng), random_point(&mut rng), random_point(&mut rng)];
+            let p = random_point(&mut rng);
+            let exact = Triangle::new(tri[0], tri[1], tri[2]).distance_to_local_point(&p, true);
+            assert!((point_triangle_distance_squared(&p, &tri).sqrt() - exact).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn segment_triangle_matches_parry_capsule_distance() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(6);
+        for _ in 0..2000 {
+            let tri = [random_point(&mut rng), random_point(&mut rng), random_point(&mut rng)];
+            let (p, q) = (random_point(&mut rng), random_point(&mut rng));
+            let ours = segment_triangle_distance_squared(&p, &q, &tri).sqrt();
+            let id = crate::math::Isometry3::identity();
+            let theirs = query::distance(&id, &Capsule::new(p, q, 0.0), &id, &Triangle::new(tri[0], tri[1], tri[2])).unwrap();
+            assert!((ours - theirs).abs() < 1e-7, "{ours} vs {theirs}");
+        }
+    }
+
+    #[test]
+    fn capsule_mesh_test_agrees_with_parry_intersection() {
+        let mesh = crate::geometry::primitives::sphere(1.0, 1e-2).unwrap();
+        let tri = crate::collision::body::parry_trimesh(&mesh).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let id = crate::math::Isometry3::identity();
+        let (mut hits, mut misses) = (0, 0);
+        for _ in 0..1000 {
+            let a = random_point(&mut rng) * 1.6;
+            let b = a + (random_point(&mut rng) - Point3::origin()) * 0.5;
+            let r = rng.random_range(0.01..0.2);
+            let ours = capsule_touches_mesh(&tri, &a, &b, r);
+            let theirs = query::intersection_test(&id, &Capsule::new(a, b, r), &id, &tri).unwrap();
+            // A capsule wholly inside touches no triangle; parry's test is surface-based too.
+            assert_eq!(ours, theirs, "a {a:?} b {b:?} r {r}");
+            if ours { hits += 1 } else { misses += 1 }
+        }
+        assert!(hits > 100 && misses > 100, "{hits} hits, {misses} misses");
+    }
+}
