@@ -390,3 +390,55 @@ fn intersects_with_margin(p1: &Isometry3, s1: &dyn Shape, p2: &Isometry3, s2: &d
         Err(_) => query::intersection_test(p1, s1, p2, s2).unwrap_or(true),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Scene;
+    use std::path::Path;
+
+    fn sphere_scene() -> Scene {
+        Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml")).expect("bundled scene")
+    }
+
+    fn poses(scene: &Scene, joints: &[Vec<Real>]) -> Vec<Isometry3> {
+        let mut out = Vec::new();
+        for (f, q) in scene.hand.fingers.iter().zip(joints) {
+            let mut p = vec![Isometry3::identity(); f.dof()];
+            f.forward(q, &mut p);
+            out.extend(p);
+        }
+        out
+    }
+
+    #[test]
+    fn straight_fingers_clear_a_high_object_and_hit_a_low_one() {
+        let scene = sphere_scene();
+        let checker = CollisionChecker::new(&scene.hand, scene.object.body.shape.clone(), scene.object.surface.centroid(), scene.object.surface.characteristic_length(), &[]);
+        let straight: Vec<Vec<Real>> = scene.hand.fingers.iter().map(|f| vec![0.0; f.dof()]).collect();
+        let links = poses(&scene, &straight);
+        let free = [false; 4];
+        let high = Isometry3::translation(0.0, 0.0, 0.3);
+        assert_eq!(checker.check(&high, &links, &free), None);
+        // Resting on the palm: the object touches it.
+        let low = Isometry3::translation(0.0, 0.0, 0.03);
+        assert_eq!(checker.check(&low, &links, &free), Some(Collision { a: Body::Object, b: Body::Palm }));
+        // Pushed against the finger at 45 degrees, at its height: that finger's link touches it.
+        let among = Isometry3::translation(0.02, 0.02, 0.08);
+        let hit = checker.check(&among, &links, &free).expect("collides");
+        assert!(matches!(hit.a, Body::Link { .. }) && hit.b == Body::Object, "{hit:?}");
+        assert!(checker.clearance(&high, &links, &free) > 0.0);
+    }
+
+    #[test]
+    fn fingers_folded_into_each_other_collide() {
+        let scene = sphere_scene();
+        let checker = CollisionChecker::new(&scene.hand, scene.object.body.shape.clone(), scene.object.surface.centroid(), scene.object.surface.characteristic_length(), &[]);
+        // Every finger curled fully inward: the tips meet on the axis.
+        let curled: Vec<Vec<Real>> = scene.hand.fingers.iter().map(|_| vec![0.0, 0.75, 0.8]).collect();
+        let links = poses(&scene, &curled);
+        let far = Isometry3::translation(0.0, 0.0, 1.0);
+        let hit = checker.check(&far, &links, &[false; 4]).expect("fingers collide");
+        assert!(matches!((hit.a, hit.b), (Body::Link { .. }, Body::Link { .. })), "{hit:?}");
+    }
+}

@@ -43,12 +43,12 @@ impl IkSolver {
         match finger.ik {
             IkSolver::AbductionFlexionFlexion { a0, a1, a2 } => {
                 let local = finger.base.inverse_transform_point(target);
-                match abduction_flexion_flexion(&local, a0, a1, a2) {
-                    Some(sol) if finger.within_limits(&sol, 1e-12) => {
+                match abduction_flexion_flexion(&local, a0, a1, a2).into_iter().flatten().find(|s| finger.within_limits(s, 1e-12)) {
+                    Some(sol) => {
                         q[..3].copy_from_slice(&sol);
                         true
                     }
-                    _ => false,
+                    None => false,
                 }
             }
             IkSolver::Numerical => damped_least_squares(finger, target, q),
@@ -56,10 +56,20 @@ impl IkSolver {
     }
 }
 
-/// Closed-form IK of the abduction-flexion-flexion chain in its base frame.
-fn abduction_flexion_flexion(t: &Point3, a0: Real, a1: Real, a2: Real) -> Option<[Real; 3]> {
+/// Closed-form IK of the abduction-flexion-flexion chain in its base frame: every solution
+/// with non-negative distal flexion, the abduction pointing at the target first and then
+/// away from it (the finger curled back over its base). [`IkSolver::solve`] keeps the first
+/// within the limits, a consistent choice.
+fn abduction_flexion_flexion(t: &Point3, a0: Real, a1: Real, a2: Real) -> [Option<[Real; 3]>; 2] {
     let radial = t.x.hypot(t.y);
-    let q1 = if radial > 1e-12 { t.y.atan2(t.x) } else { 0.0 };
+    let toward = if radial > 1e-12 { t.y.atan2(t.x) } else { 0.0 };
+    let away = wrap_angle(toward + std::f64::consts::PI);
+    [planar(toward, radial, t, a0, a1, a2), planar(away, -radial, t, a0, a1, a2)]
+}
+
+/// The two flexions for abduction `q1`, with the target at signed distance `radial` along
+/// the abducted x axis.
+fn planar(q1: Real, radial: Real, t: &Point3, a0: Real, a1: Real, a2: Real) -> Option<[Real; 3]> {
     let u = radial - a0;
     let w = -t.z;
     let cos_q3 = (u * u + w * w - a1 * a1 - a2 * a2) / (2.0 * a1 * a2);
@@ -136,4 +146,76 @@ fn dls_descend(finger: &Finger, target: &Point3, q: &mut [Real]) -> bool {
     }
     finger.forward(q, &mut frames[..dof]);
     (target - frames[dof - 1] * finger.tip).norm() < DLS_TOLERANCE * 10.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::{Finger, Joint, LinkGeometry};
+    use crate::math::{Isometry3, UnitQuaternion, Vector3};
+    use rand::{Rng, SeedableRng};
+
+    fn thesis_finger(ik: IkSolver) -> Finger {
+        let offsets = [0.0, 0.0, 0.06];
+        let axes = [Vector3::z_axis(), Vector3::y_axis(), Vector3::y_axis()];
+        let limits = [[-0.6, 0.6], [-0.7, 1.6], [0.0, 1.9]];
+        Finger {
+            name: "f".into(),
+            base: Isometry3::from_parts(Vector3::new(0.045, 0.0, 0.012).into(), UnitQuaternion::from_euler_angles(0.3, -1.2, 0.4)),
+            joints: (0..3).map(|j| Joint { origin: Isometry3::translation(offsets[j], 0.0, 0.0), axis: axes[j], limits: limits[j] }).collect(),
+            links: (0..3).map(|_| LinkGeometry { a: Point3::origin(), b: Point3::new(0.05, 0.0, 0.0), radius: 0.007 }).collect(),
+            tip: Point3::new(0.05, 0.0, 0.0),
+            tip_radius: 0.007,
+            ik,
+        }
+    }
+
+    fn random_q(f: &Finger, rng: &mut impl Rng) -> Vec<Real> {
+        f.joints.iter().map(|j| rng.random_range(j.limits[0]..j.limits[1])).collect()
+    }
+
+    #[test]
+    fn closed_form_inverts_forward_kinematics_within_limits() {
+        let f = thesis_finger(IkSolver::AbductionFlexionFlexion { a0: 0.0, a1: 0.06, a2: 0.05 });
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for _ in 0..2000 {
+            let q = random_q(&f, &mut rng);
+            let target = f.tip_centre(&q);
+            let mut sol = [0.0; 3];
+            assert!(f.inverse(&target, &mut sol), "no solution for {q:?}");
+            // Unique solution on the q3 >= 0 branch: the same joints come back.
+            for k in 0..3 {
+                assert!((sol[k] - q[k]).abs() < 1e-7, "{sol:?} vs {q:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn out_of_reach_and_nan_targets_have_no_solution() {
+        let f = thesis_finger(IkSolver::AbductionFlexionFlexion { a0: 0.0, a1: 0.06, a2: 0.05 });
+        let mut q = [0.0; 3];
+        let far = f.base * Point3::new(0.2, 0.0, 0.0);
+        assert!(!f.inverse(&far, &mut q));
+        assert!(!f.inverse(&Point3::new(Real::NAN, 0.0, 0.0), &mut q));
+        // Close to the base: only reachable folded past the distal limit.
+        assert!(!f.inverse(&(f.base * Point3::new(0.005, 0.0, 0.0)), &mut q));
+    }
+
+    #[test]
+    fn damped_least_squares_reaches_what_forward_kinematics_gives() {
+        let f = thesis_finger(IkSolver::Numerical);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+        let mut solved = 0;
+        for _ in 0..300 {
+            let q = random_q(&f, &mut rng);
+            let target = f.tip_centre(&q);
+            let mut sol = f.mid_range();
+            if f.inverse(&target, &mut sol) {
+                solved += 1;
+                assert!((f.tip_centre(&sol) - target).norm() < 1e-7);
+                assert!(f.within_limits(&sol, 1e-12));
+            }
+        }
+        assert!(solved >= 280, "DLS solved {solved}/300 reachable targets");
+    }
 }

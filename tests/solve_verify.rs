@@ -1,0 +1,143 @@
+//! `dex solve` and `dex verify` together: the sphere task over seeds, determinism, and the
+//! checker rejecting trajectories corrupted on purpose, each by the right rule.
+
+use std::sync::OnceLock;
+
+use dexcore::trajectory::{verify, Rule, TrajectoryFile};
+
+use crate::common::{dex, stdout, temp_dir};
+
+/// Solves the sphere with `seed` into a file and returns its path (None when not solved).
+fn solve_sphere(seed: u64, name: &str) -> Option<std::path::PathBuf> {
+    let dir = temp_dir(name);
+    let out = dir.join("sphere.json");
+    let o = dex(&["solve", "sphere", "--seed", &seed.to_string(), "--time-limit", "10", "--reproducible", "--out", out.to_str().unwrap()]);
+    match o.status.code() {
+        Some(0) => Some(out),
+        Some(3) => None,
+        c => panic!("dex solve exit {c:?}: {}", String::from_utf8_lossy(&o.stderr)),
+    }
+}
+
+fn load(path: &std::path::Path) -> TrajectoryFile {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn sphere_is_solved_on_most_seeds_and_every_solution_verifies() {
+    let mut solved = 0;
+    for seed in 0..6 {
+        if let Some(path) = solve_sphere(seed, &format!("sphere-{seed}")) {
+            solved += 1;
+            let o = dex(&["verify", path.to_str().unwrap()]);
+            assert_eq!(o.status.code(), Some(0), "seed {seed}: {}", stdout(&o));
+        }
+    }
+    assert!(solved >= 5, "solved {solved}/6 seeds within 10 s");
+}
+
+#[test]
+fn the_same_seed_gives_the_same_file_byte_for_byte() {
+    let a = solve_sphere(1, "det-a").expect("seed 1 solves");
+    let b = solve_sphere(1, "det-b").expect("seed 1 solves");
+    assert!(std::fs::read(a).unwrap() == std::fs::read(b).unwrap(), "files differ");
+}
+
+/// A short valid trajectory: the first segments of a solution, its goal moved to where they
+/// end. Built once, shared by the corruption tests.
+fn fixture() -> &'static TrajectoryFile {
+    static FILE: OnceLock<TrajectoryFile> = OnceLock::new();
+    FILE.get_or_init(|| {
+        let mut f = load(&solve_sphere(1, "fixture").expect("seed 1 solves"));
+        let keep = 8.min(f.segments.len());
+        let last = f.segments[keep - 1].last;
+        f.segments.truncate(keep);
+        f.waypoints.truncate(last + 1);
+        f.goal.object_pose = f.waypoints[last].object_pose;
+        f.goal.contacts = None;
+        assert!(f.segments.iter().any(|s| s.kind == "transfer") && f.segments.iter().any(|s| s.kind == "regrasp"));
+        f
+    })
+}
+
+fn rules(f: &TrajectoryFile) -> Vec<Rule> {
+    verify(f).into_iter().map(|v| v.rule).collect()
+}
+
+fn first_segment(f: &TrajectoryFile, kind: &str) -> usize {
+    f.segments.iter().position(|s| s.kind == kind && s.last - s.first >= 4).expect("a long enough segment")
+}
+
+#[test]
+fn the_fixture_itself_is_valid() {
+    let v = verify(fixture());
+    assert!(v.is_empty(), "{:?}", v.iter().map(ToString::to_string).collect::<Vec<_>>());
+}
+
+#[test]
+fn a_contact_moved_during_a_transfer_breaks_rule_6() {
+    let mut f = fixture().clone();
+    let s = &f.segments[first_segment(&f, "transfer")];
+    let w = (s.first + s.last) / 2;
+    f.waypoints[w].contacts[0].point[0] += 1e-3;
+    assert!(rules(&f).contains(&Rule::Transfer), "{:?}", rules(&f));
+}
+
+#[test]
+fn the_object_moved_during_a_regrasp_breaks_rule_7() {
+    let mut f = fixture().clone();
+    let s = &f.segments[first_segment(&f, "regrasp")];
+    let w = (s.first + s.last) / 2;
+    f.waypoints[w].object_pose.position[2] += 5e-4;
+    assert!(rules(&f).contains(&Rule::Regrasp), "{:?}", rules(&f));
+}
+
+#[test]
+fn a_link_pushed_into_an_obstacle_breaks_rule_3() {
+    let mut f = fixture().clone();
+    // An obstacle placed around finger 0's middle link at one waypoint.
+    let w = f.waypoints.len() / 2;
+    let mut obstacle = f.palm.clone();
+    obstacle.pose = f.waypoints[w].link_poses[0][1];
+    f.obstacles.push(obstacle);
+    let v = verify(&f);
+    assert!(v.iter().any(|v| v.rule == Rule::Collision && v.message.contains("obstacle 0")), "{v:?}");
+}
+
+#[test]
+fn a_grasp_reduced_to_two_contacts_breaks_rule_5() {
+    let mut f = fixture().clone();
+    let w = f.segments[first_segment(&f, "transfer")].first + 1;
+    f.waypoints[w].contacts.truncate(2);
+    assert!(rules(&f).contains(&Rule::Stability), "{:?}", rules(&f));
+}
+
+#[test]
+fn skipped_waypoints_break_rule_8() {
+    let mut f = fixture().clone();
+    let si = first_segment(&f, "transfer");
+    let start = f.segments[si].first + 1;
+    let removed = 3;
+    f.waypoints.drain(start..start + removed);
+    f.segments[si].last -= removed;
+    for s in &mut f.segments[si + 1..] {
+        s.first -= removed;
+        s.last -= removed;
+    }
+    assert!(rules(&f).contains(&Rule::Continuity), "{:?}", rules(&f));
+}
+
+#[test]
+fn joints_outside_their_limits_break_rule_2() {
+    let mut f = fixture().clone();
+    f.waypoints[0].joints[1][2] = 5.0;
+    assert!(rules(&f).contains(&Rule::JointLimits), "{:?}", rules(&f));
+}
+
+#[test]
+fn a_link_pose_inconsistent_with_the_joints_breaks_rule_9() {
+    let mut f = fixture().clone();
+    let w = f.waypoints.len() / 3;
+    f.waypoints[w].joints[2][0] += 0.01;
+    assert!(rules(&f).contains(&Rule::Kinematics), "{:?}", rules(&f));
+}
