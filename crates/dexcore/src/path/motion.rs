@@ -164,3 +164,73 @@ fn continuity(previous: &Configuration, next: &Configuration, res: &Resolution) 
     Ok(())
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::manipulation::GraspGenerator;
+    use crate::scene::Scene;
+    use rand::SeedableRng;
+
+    fn world() -> (Scene, World) {
+        let scene = Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml")).unwrap();
+        let world = World::new(&scene);
+        (scene, world)
+    }
+
+    fn two_grasps(scene: &Scene, world: &World, scratch: &mut Scratch) -> (Configuration, Configuration) {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
+        let mut g = GraspGenerator::new(world);
+        let mut next = || (0..20_000).find_map(|_| g.attempt_at(&scene.start.object_pose, &mut rng, scratch)).unwrap();
+        (next(), next())
+    }
+
+    #[test]
+    fn gsn_samples_stay_on_the_surface_and_are_valid() {
+        let (scene, world) = world();
+        let mut scratch = Scratch::default();
+        let (a, b) = two_grasps(&scene, &world, &mut scratch);
+        let mut samples = Vec::new();
+        let outcome = walk(&world, &mut scratch, &a, &b, PathKind::Gsn, &Resolution::default(), |c| samples.push(c.clone()));
+        let checked = match outcome {
+            Motion::Valid => samples.len(),
+            Motion::Blocked { fraction, ref last_valid, .. } => {
+                assert!(fraction < 1.0);
+                assert_eq!(Some(last_valid), samples.last().or(Some(&a)));
+                samples.len()
+            }
+        };
+        assert!(checked > 10, "the path should get somewhere before any block ({checked} samples)");
+        for c in &samples[..checked] {
+            for p in c.contacts.iter().flatten() {
+                assert!(world.surface.distance_to_surface(&p.point) < 1e-9);
+            }
+            let mut copy = c.clone();
+            assert!(world.place_and_check(&mut copy, &mut scratch).is_ok());
+        }
+        for w in samples.windows(2) {
+            let dq = w[0].joints.iter().zip(&w[1].joints).map(|(x, y)| (x - y).abs()).fold(0.0, Real::max);
+            assert!(dq <= 0.02 + 1e-12, "joint step {dq}");
+        }
+    }
+
+    #[test]
+    fn a_transfer_keeps_the_grasp_and_a_blocked_path_returns_its_last_valid_sample() {
+        let (scene, world) = world();
+        let mut scratch = Scratch::default();
+        let (a, _) = two_grasps(&scene, &world, &mut scratch);
+        // Down through the palm: blocked on the way, the last valid sample is above it.
+        let mut down = a.clone();
+        down.object_pose.translation.vector.z -= 0.2;
+        match check_motion(&world, &mut scratch, &a, &down, PathKind::Transfer, &Resolution::default()) {
+            Motion::Valid => panic!("a transfer through the palm cannot be valid"),
+            Motion::Blocked { last_valid, fraction, reason } => {
+                assert!(reason.is_some() && fraction < 1.0);
+                assert_eq!(last_valid.contacts, a.contacts);
+                assert!(last_valid.object_pose.translation.vector.z <= a.object_pose.translation.vector.z);
+                let mut copy = last_valid.clone();
+                assert!(world.place_and_check(&mut copy, &mut scratch).is_ok());
+            }
+        }
+    }
+}

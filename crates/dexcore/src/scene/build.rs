@@ -400,3 +400,58 @@ fn check_probability(checks: &Checks, field: &str, a: Real) -> Result<()> {
         Err(checks.invalid(field, format!("must lie strictly between 0 and 1, got {a}")))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sphere_text() -> String {
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml")).unwrap()
+    }
+
+    fn load(text: &str) -> Result<Scene> {
+        Scene::from_toml(text, &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/test.toml"))
+    }
+
+    #[test]
+    fn the_bundled_sphere_scene_builds_the_thesis_hand() {
+        let s = load(&sphere_text()).unwrap();
+        assert_eq!(s.hand.finger_count(), 4);
+        assert_eq!(s.hand.dof(), 12);
+        assert!((s.contact_model.mu - 0.8).abs() < 1e-12 && s.contact_model.cone_edges == 8);
+        assert!((s.object.surface.characteristic_length() - 0.035).abs() < 1e-4);
+        assert_eq!(s.planner.alpha, AlphaSchedule::Fixed(0.9));
+        // Fingers 90 degrees apart around the palm axis.
+        let bases: Vec<_> = s.hand.fingers.iter().map(|f| f.base.translation.vector).collect();
+        for w in bases.windows(2) {
+            assert!((w[0].dot(&w[1]) - 0.012 * 0.012).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn alpha_schedules_decrease_to_their_floor() {
+        let text = sphere_text().replace("alpha = 0.9", "alpha = { start = 0.5, step = 0.05, min = 0.3 }");
+        let s = load(&text).unwrap();
+        assert!((s.planner.alpha.value(0) - 0.5).abs() < 1e-12);
+        assert!((s.planner.alpha.value(2) - 0.4).abs() < 1e-12);
+        assert!((s.planner.alpha.value(100) - 0.3).abs() < 1e-12);
+        let bad = sphere_text().replace("alpha = 0.9", "alpha = 1.5");
+        assert!(load(&bad).unwrap_err().to_string().contains("planner.alpha"));
+    }
+
+    #[test]
+    fn explicit_contacts_are_projected_and_checked() {
+        let contacts = "contacts = [ { finger = 0, point = [0.035, 0.0, 0.0] }, { finger = 1, point = [0.0, 0.035, 0.0] }, { finger = 2, point = [-0.035, 0.0, 0.0] } ]";
+        let s = load(&sphere_text().replacen("contacts = \"auto\"", contacts, 1)).unwrap();
+        let EndpointContacts::Explicit(list) = &s.start.contacts else { panic!("explicit") };
+        assert_eq!(list.len(), 3);
+        assert!(list.iter().all(|(_, p)| (p.point.coords.norm() - 0.035).abs() < 1e-4));
+        let off = contacts.replace("[0.035, 0.0, 0.0]", "[0.05, 0.0, 0.0]");
+        let e = load(&sphere_text().replacen("contacts = \"auto\"", &off, 1)).unwrap_err().to_string();
+        assert!(e.contains("start.contacts[0].point") && e.contains("from the object surface"), "{e}");
+        let twice = contacts.replace("finger = 1", "finger = 0");
+        assert!(load(&sphere_text().replacen("contacts = \"auto\"", &twice, 1)).unwrap_err().to_string().contains("given twice"));
+        let unknown_hand = sphere_text().replace("hand = \"thesis4\"", "hand = \"nohand\"");
+        assert!(load(&unknown_hand).unwrap_err().to_string().contains("no built-in hand `nohand`"));
+    }
+}
