@@ -68,8 +68,8 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
         t.total, t.explore, t.merge, t.decompose, t.smooth
     );
     out!(
-        "  nodes generated {}, graph nodes {}, components {}, merge attempts {}, final alpha {:.2}",
-        s.nodes_generated, s.graph_nodes, s.components, s.merge_attempts, s.alpha
+        "  nodes generated {}, graph nodes {}, components {}, merge attempts {}, final alpha {:.2}, failed decompositions {}",
+        s.nodes_generated, s.graph_nodes, s.components, s.merge_attempts, s.alpha, s.decomposition_failures
     );
     let g = &s.generation;
     out!(

@@ -15,9 +15,16 @@ pub const DECOMPOSITION_EPSILON: Real = 2e-3;
 /// Deepest recursion (2^depth pieces at most).
 const MAX_DEPTH: usize = 14;
 
+/// Regrasp plannings one GS_n edge's decomposition may use before the edge is given up
+/// (and dropped from the graph by the solver).
+pub const REGRASPS_PER_EDGE: usize = 400;
+
 /// Decomposes the GS_n path from `a` to `b` into segments, or `None`.
 pub fn decompose(local: &LocalPlanner, scratch: &mut Scratch, a: &Configuration, b: &Configuration, rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
-    split(local, scratch, a, b, rng, 0)
+    let saved = local.regrasp_budget.replace(REGRASPS_PER_EDGE);
+    let result = split(local, scratch, a, b, rng, 0);
+    local.regrasp_budget.set(saved);
+    result
 }
 
 fn split(local: &LocalPlanner, scratch: &mut Scratch, a: &Configuration, b: &Configuration, rng: &mut ChaCha8Rng, depth: usize) -> Option<Vec<Segment>> {

@@ -75,7 +75,7 @@ pub fn solve_in(world: &World, scene: &Scene, options: &SolveOptions) -> Solutio
     };
     let endpoint_time = t.elapsed().as_secs_f64();
 
-    let local = LocalPlanner { world, resolution: Resolution::default(), deadline: Some(deadline) };
+    let local = LocalPlanner::new(world, Resolution::default(), Some(deadline));
     let mut roadmap = Roadmap::new(world, local, start, goal);
     let interrupt = options.interrupt.clone();
     let mut smoothing = true;

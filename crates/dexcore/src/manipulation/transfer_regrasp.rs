@@ -2,6 +2,8 @@
 //! joining q1 = (p1, g1) and q2 = (p2, g2) by a transfer then a sequence of regrasps, or by
 //! regrasps then a transfer, through one intermediate configuration.
 
+use std::cell::Cell;
+
 use rand_chacha::ChaCha8Rng;
 
 use super::regrasp::plan_regrasp;
@@ -30,9 +32,28 @@ pub struct LocalPlanner<'a> {
     pub resolution: Resolution,
     /// Abort time.
     pub deadline: Option<std::time::Instant>,
+    /// Regrasp plannings left before the local methods give up (a count, not a time, so
+    /// that giving up is the same on every machine).
+    pub regrasp_budget: Cell<usize>,
 }
 
-impl LocalPlanner<'_> {
+impl<'a> LocalPlanner<'a> {
+    /// Local methods over `world` with an unlimited regrasp budget.
+    #[must_use]
+    pub fn new(world: &'a World, resolution: Resolution, deadline: Option<std::time::Instant>) -> Self {
+        LocalPlanner { world, resolution, deadline, regrasp_budget: Cell::new(usize::MAX) }
+    }
+
+    /// Takes one regrasp planning from the budget; false when it is spent.
+    fn spend_regrasp(&self) -> bool {
+        let left = self.regrasp_budget.get();
+        if left == 0 {
+            return false;
+        }
+        self.regrasp_budget.set(left - 1);
+        true
+    }
+
     /// A transfer segment from `a` to the pose of `b` keeping `a`'s grasp; `None` if blocked.
     pub fn transfer(&self, scratch: &mut Scratch, a: &Configuration, pose_of: &Configuration) -> Option<Segment> {
         let mut target = a.clone();
@@ -78,6 +99,9 @@ impl LocalPlanner<'_> {
         let mut segments = Vec::new();
         for (k, &f) in order.iter().enumerate() {
             let target = stations[k + 1].contacts[f]?;
+            if !self.spend_regrasp() {
+                return None;
+            }
             let r = plan_regrasp(self.world, scratch, &stations[k], f, &target, &self.resolution, rng, self.deadline).ok()?;
             segments.push(Segment { kind: SegmentKind::Regrasp { finger: f }, configurations: r.configurations });
         }
