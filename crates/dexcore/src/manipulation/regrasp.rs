@@ -258,7 +258,9 @@ pub fn plan_regrasp(
     }
     let mut landing = from.clone();
     landing.contacts[finger] = Some(*to_contact);
-    if world.place_and_check(&mut landing, scratch).is_err() {
+    // The landed grasp must be force closure; which of its sub-grasps must be too is the
+    // caller's choice (the next finger to lift).
+    if world.place_holding_fingers(&mut landing).is_err() || world.check_with(&landing, scratch, false).is_err() {
         return Err(RegraspFailure::InvalidLanding);
     }
     let mut last_failure = RegraspFailure::NoClearance;

@@ -84,12 +84,21 @@ impl<'a> LocalPlanner<'a> {
     }
 
     /// The intermediate configurations of a regrasp order (first = `from`), if all valid.
+    /// A station between two regrasps must be reachable, collision-free and force closure,
+    /// and the grasp without the next finger to lift must be force closure (thesis 2.2.2:
+    /// the other fingers hold while one moves); it need not have every sub-grasp stable.
     fn stations(&self, scratch: &mut Scratch, from: &Configuration, to: &Configuration, order: &[usize]) -> Option<Vec<Configuration>> {
         let mut stations = vec![from.clone()];
         let mut current = from.clone();
-        for &f in order {
+        for (k, &f) in order.iter().enumerate() {
+            let mut lifted = current.clone();
+            lifted.contacts[f] = None;
+            if !self.world.is_force_closure(&lifted, scratch) {
+                return None;
+            }
             current.contacts[f] = to.contacts[f];
-            self.world.place_and_check(&mut current, scratch).ok()?;
+            self.world.place_holding_fingers(&mut current).ok()?;
+            self.world.check_with(&current, scratch, k + 1 == order.len()).ok()?;
             stations.push(current.clone());
         }
         Some(stations)

@@ -194,18 +194,37 @@ impl World {
         }
     }
 
+    /// Whether the held grasp itself is force closure (planning model).
+    #[must_use]
+    pub fn is_force_closure(&self, config: &Configuration, scratch: &mut Scratch) -> bool {
+        scratch.contacts.clear();
+        scratch.contacts.extend(config.contacts.iter().flatten().map(|c| Contact { point: c.point, normal: c.normal }));
+        scratch.force_closure.is_force_closure(&self.planning_model, &self.surface.centroid(), &scratch.contacts)
+    }
+
     /// Full validity of a configuration whose joints are already set: limits, collision,
     /// stability. (Call [`World::place_holding_fingers`] first for a new pose or grasp.)
     ///
     /// # Errors
     /// The first reason found, cheapest checks first.
     pub fn check(&self, config: &Configuration, scratch: &mut Scratch) -> Result<(), Invalid> {
+        self.check_with(config, scratch, true)
+    }
+
+    /// As [`World::check`]; with `sub_grasps` false a full grasp need only be force closure
+    /// itself (a station between two regrasps, where the regrasp planner checks the grasp
+    /// without the finger about to lift).
+    ///
+    /// # Errors
+    /// The first reason found, cheapest checks first.
+    pub fn check_with(&self, config: &Configuration, scratch: &mut Scratch, sub_grasps: bool) -> Result<(), Invalid> {
         for (f, finger) in self.hand.fingers.iter().enumerate() {
             if !finger.within_limits(self.finger_joints(&config.joints, f), 1e-9) {
                 return Err(Invalid::JointLimit { finger: f });
             }
         }
-        if !self.is_stable(config, scratch) {
+        let stable = if sub_grasps { self.is_stable(config, scratch) } else { self.is_force_closure(config, scratch) };
+        if !stable {
             return Err(Invalid::Unstable);
         }
         self.link_poses(&config.joints, &mut scratch.link_poses);
