@@ -1,5 +1,7 @@
 //! `dex check-scene`: load, validate and report.
 
+use dexcore::manipulation::solve::endpoint_configuration;
+use dexcore::manipulation::GraspGenerator;
 use dexcore::path::{Scratch, World};
 use dexcore::scene::{Endpoint, EndpointContacts};
 use dexcore::Scene;
@@ -35,8 +37,8 @@ pub fn run(name: &str) -> Result<(), Failure> {
     out!("contact: {:?}, mu {}, mu_t {}, {} cone edges, torque scale {:.4} m", m.kind, m.mu, m.mu_t, m.cone_edges, m.torque_scale);
     let mut scratch = Scratch::default();
     let mut problems = Vec::new();
-    for (label, endpoint) in [("start", &scene.start), ("goal", &scene.goal)] {
-        if let Some(p) = report_endpoint(&world, label, endpoint, &mut scratch) {
+    for (stream, label, endpoint) in [(1, "start", &scene.start), (2, "goal", &scene.goal)] {
+        if let Some(p) = report_endpoint(&world, label, endpoint, &mut scratch, scene.planner.seed, stream) {
             problems.push(p);
         }
     }
@@ -49,7 +51,7 @@ pub fn run(name: &str) -> Result<(), Failure> {
 }
 
 /// Prints one endpoint; returns what makes it unusable, if anything.
-fn report_endpoint(world: &World, label: &str, endpoint: &Endpoint, scratch: &mut Scratch) -> Option<String> {
+fn report_endpoint(world: &World, label: &str, endpoint: &Endpoint, scratch: &mut Scratch, seed: u64, stream: u64) -> Option<String> {
     let t = endpoint.object_pose.translation.vector;
     let (axis, angle) = endpoint.object_pose.rotation.axis_angle().map_or(([0.0, 0.0, 1.0], 0.0), |(a, g)| ([a.x, a.y, a.z], g));
     out!(
@@ -60,10 +62,21 @@ fn report_endpoint(world: &World, label: &str, endpoint: &Endpoint, scratch: &mu
         out!("  object collides: {} with {}", c.a, c.b);
         return Some(format!("{label}: the object collides with {}", c.b));
     }
+    let sampled: Vec<(usize, dexcore::geometry::SurfacePoint)>;
     let contacts = match &endpoint.contacts {
         EndpointContacts::Auto => {
-            out!("  contacts: auto (sampled by the planner from the seed)");
-            return None;
+            let mut generator = GraspGenerator::new(world);
+            match endpoint_configuration(world, endpoint, &mut generator, scratch, seed, stream) {
+                Ok(c) => {
+                    out!("  contacts: auto; the planner's grasp for seed {seed}, found in {} attempts:", generator.stats.attempts);
+                    sampled = c.contacts.iter().enumerate().filter_map(|(f, p)| p.map(|p| (f, p))).collect();
+                    &sampled
+                }
+                Err(why) => {
+                    out!("  contacts: auto, but {why}");
+                    return Some(format!("{label}: {why}"));
+                }
+            }
         }
         EndpointContacts::Explicit(list) => list,
     };

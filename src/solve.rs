@@ -4,7 +4,8 @@ use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
-use dexcore::manipulation::{solve, SolveOptions, SolveStatus};
+use dexcore::manipulation::solve::solve_in;
+use dexcore::manipulation::{SolveOptions, SolveStatus};
 use dexcore::path::World;
 use dexcore::trajectory::{export, ExportOptions};
 use dexcore::Scene;
@@ -51,8 +52,7 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
     let seed = args.seed.unwrap_or(scene.planner.seed);
     let interrupt = Arc::new(AtomicBool::new(false));
     let options = SolveOptions { seed: Some(seed), time_limit: args.time_limit, alpha: args.alpha, node_limit: None, interrupt: Some(interrupt) };
-    let solution = dexcore::manipulation::solve::solve_in(&world, &scene, &options);
-    let _ = solve; // the convenience entry point, for library users
+    let solution = solve_in(&world, &scene, &options);
     let s = &solution.stats;
     let t = &s.time_s;
     let verdict = match &solution.status {

@@ -143,8 +143,12 @@ fn grow_interruptible(
 }
 
 /// The configuration of an endpoint: explicit contacts placed and checked, or sampled at the
-/// endpoint's pose from a stream derived from the seed.
-fn endpoint_configuration(world: &World, endpoint: &Endpoint, generator: &mut GraspGenerator, scratch: &mut Scratch, seed: u64, stream: u64) -> Result<Configuration, String> {
+/// endpoint's pose from a stream derived from the seed (stream 1 for the start, 2 for the
+/// goal: what [`solve`] uses).
+///
+/// # Errors
+/// Why the endpoint cannot be used.
+pub fn endpoint_configuration(world: &World, endpoint: &Endpoint, generator: &mut GraspGenerator, scratch: &mut Scratch, seed: u64, stream: u64) -> Result<Configuration, String> {
     match &endpoint.contacts {
         EndpointContacts::Explicit(list) => {
             if list.len() != world.finger_count() {
