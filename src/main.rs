@@ -17,6 +17,7 @@ macro_rules! out {
     }};
 }
 
+mod bench;
 mod check_scene;
 mod solve;
 mod verify;
@@ -38,6 +39,8 @@ enum Command {
     },
     /// Plan a scene and write its trajectory (exit 3 when no solution within the limits).
     Solve(solve::SolveArgs),
+    /// Planner statistics over seeds (thesis tables 4.1-4.5).
+    Bench(bench::BenchArgs),
     /// Re-check a trajectory file against every rule of the format.
     Verify {
         /// The trajectory file.
@@ -94,6 +97,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::CheckScene { scene } => check_scene::run(&scene),
         Command::Solve(args) => solve::run(&args),
+        Command::Bench(args) => bench::run(&args),
         Command::Verify { file } => verify::run(&file),
     };
     match result {

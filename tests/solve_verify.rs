@@ -141,3 +141,26 @@ fn a_link_pose_inconsistent_with_the_joints_breaks_rule_9() {
     f.waypoints[w].joints[2][0] += 0.01;
     assert!(rules(&f).contains(&Rule::Kinematics), "{:?}", rules(&f));
 }
+
+#[test]
+fn bench_on_two_threads_gives_the_serial_results() {
+    let dir = temp_dir("bench");
+    let table = |threads: &str, name: &str| {
+        let csv = dir.join(name);
+        let o = dex(&["bench", "sphere", "--runs", "3", "--seed-base", "6", "--time-limit", "10", "--threads", threads, "--csv", csv.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(stdout(&o).contains("sphere: 3 runs"), "{}", stdout(&o));
+        // Everything but the wall-clock columns.
+        std::fs::read_to_string(csv)
+            .unwrap()
+            .lines()
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                format!("{},{},{},{}", f[0], f[1], f[2], f[8])
+            })
+            .collect::<Vec<_>>()
+    };
+    let serial = table("1", "serial.csv");
+    assert_eq!(serial.len(), 4);
+    assert_eq!(serial, table("2", "parallel.csv"));
+}
