@@ -341,7 +341,7 @@ pub fn wrenches_force_closure(wrenches: &[Wrench]) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::super::test_support::{random_grasp, sphere_contact};
+    use super::super::test_support::{equator, random_grasp, tetrahedron};
     use super::*;
     use crate::math::Vector3;
     use rand::SeedableRng;
@@ -351,28 +351,6 @@ mod tests {
         ContactModel::point_friction(mu, 8, 1.0)
     }
 
-    /// Contacts on the unit sphere's equator at the given angles (degrees).
-    fn equator(angles: &[Real]) -> Vec<Contact> {
-        angles
-            .iter()
-            .map(|a| {
-                let t = a.to_radians();
-                sphere_contact(Vector3::new(t.cos(), t.sin(), 0.0))
-            })
-            .collect()
-    }
-
-    fn tetrahedron() -> Vec<Contact> {
-        [
-            [1.0, 1.0, 1.0],
-            [1.0, -1.0, -1.0],
-            [-1.0, 1.0, -1.0],
-            [-1.0, -1.0, 1.0],
-        ]
-        .iter()
-        .map(|v| sphere_contact(Vector3::new(v[0], v[1], v[2])))
-        .collect()
-    }
 
     #[test]
     fn two_antipodal_point_contacts_are_never_force_closure() {

@@ -43,6 +43,30 @@ pub(crate) mod test_support {
         Contact::new(Point3::from(n), n)
     }
 
+    /// Contacts on the unit sphere's equator at the given angles (degrees).
+    pub fn equator(angles: &[Real]) -> Vec<Contact> {
+        angles
+            .iter()
+            .map(|a| {
+                let t = a.to_radians();
+                sphere_contact(Vector3::new(t.cos(), t.sin(), 0.0))
+            })
+            .collect()
+    }
+
+    /// Four contacts at the vertices of a regular tetrahedron on the unit sphere.
+    pub fn tetrahedron() -> Vec<Contact> {
+        [
+            [1.0, 1.0, 1.0],
+            [1.0, -1.0, -1.0],
+            [-1.0, 1.0, -1.0],
+            [-1.0, -1.0, 1.0],
+        ]
+        .iter()
+        .map(|v| sphere_contact(Vector3::new(v[0], v[1], v[2])))
+        .collect()
+    }
+
     /// A uniformly random unit vector.
     pub fn random_direction(rng: &mut impl Rng) -> Vector3 {
         loop {

@@ -55,7 +55,7 @@ fn hull_only_epsilon(wrenches: &[Wrench]) -> Real {
 
 #[cfg(test)]
 mod tests {
-    use super::super::test_support::{random_grasp, sphere_contact};
+    use super::super::test_support::{random_grasp, sphere_contact, tetrahedron};
     use super::super::{primitive_wrenches, wrenches_force_closure};
     use super::*;
     use crate::math::Vector3;
@@ -206,15 +206,7 @@ mod tests {
                 sphere_contact(Vector3::new(t.cos(), t.sin(), 0.0))
             })
             .collect();
-        let tetra: Vec<Contact> = [
-            [1.0, 1.0, 1.0],
-            [1.0, -1.0, -1.0],
-            [-1.0, 1.0, -1.0],
-            [-1.0, -1.0, 1.0],
-        ]
-        .iter()
-        .map(|v| sphere_contact(Vector3::new(v[0], v[1], v[2])))
-        .collect();
+        let tetra: Vec<Contact> = tetrahedron();
         let antipodal = &equator[..1]
             .iter()
             .chain(&[sphere_contact(Vector3::new(-1.0, 0.0, 0.0))])
@@ -256,15 +248,7 @@ mod tests {
     #[test]
     fn quality_grows_with_friction() {
         let mut an = GraspAnalyzer::new();
-        let tetra: Vec<Contact> = [
-            [1.0, 1.0, 1.0],
-            [1.0, -1.0, -1.0],
-            [-1.0, 1.0, -1.0],
-            [-1.0, -1.0, 1.0],
-        ]
-        .iter()
-        .map(|v| sphere_contact(Vector3::new(v[0], v[1], v[2])))
-        .collect();
+        let tetra: Vec<Contact> = tetrahedron();
         let mut last = 0.0;
         for mu in [0.1, 0.3, 0.6, 1.0] {
             let eps = an.epsilon_quality(
