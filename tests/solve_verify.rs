@@ -164,3 +164,17 @@ fn bench_on_two_threads_gives_the_serial_results() {
     assert_eq!(serial.len(), 4);
     assert_eq!(serial, table("2", "parallel.csv"));
 }
+
+#[test]
+fn box_is_solved_across_its_edges_and_verifies() {
+    // Seeds that solve quickly (BENCHMARKS.md has all seeds); the box's faces split GS_4,
+    // so these runs exercise merging (Algorithm 4) and regrasps across edges.
+    for seed in [7, 8] {
+        let dir = temp_dir(&format!("box-{seed}"));
+        let out = dir.join("box.json");
+        let o = dex(&["solve", "box", "--seed", &seed.to_string(), "--time-limit", "30", "--out", out.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(0), "seed {seed}: {}", stdout(&o));
+        let v = dex(&["verify", out.to_str().unwrap()]);
+        assert_eq!(v.status.code(), Some(0), "seed {seed}: {}", stdout(&v));
+    }
+}
