@@ -102,3 +102,25 @@ fn bad_arguments_are_input_errors() {
     assert_input_error(&["solve", "sphere", "--alpha", "1.5"], &["--alpha"]);
     assert_input_error(&["check-scene", "no-such-scene"], &["no-such-scene", "no such scene"]);
 }
+
+#[test]
+fn a_run_out_of_time_ends_with_statistics_and_exit_3() {
+    let out = dex(&["solve", "sphere", "--seed", "4", "--time-limit", "0.2"]);
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+    let text = stdout(&out);
+    assert!(text.contains("no solution within limits") && text.contains("nodes generated"), "{text}");
+    assert!(stderr(&out).contains("no solution within limits"));
+}
+
+#[test]
+fn an_unreachable_goal_is_refused_before_planning() {
+    let dir = temp_dir("unreachable");
+    let text = sphere_scene().replace(
+        "object_pose = { position = [0.0, 0.0, 0.09], rpy = [3.141592653589793, 0.0, 0.0] }",
+        "object_pose = { position = [0.0, 0.0, 0.5], rpy = [3.141592653589793, 0.0, 0.0] }",
+    );
+    let p = write(&dir, "far.toml", &text);
+    assert_input_error(&["solve", p.to_str().unwrap(), "--time-limit", "5"], &["far.toml", "goal:", "no valid grasp"]);
+    let check = dex(&["check-scene", p.to_str().unwrap()]);
+    assert_eq!(check.status.code(), Some(1), "{}", stderr(&check));
+}
