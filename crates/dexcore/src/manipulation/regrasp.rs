@@ -15,7 +15,7 @@ use crate::planner::{Budget, MotionProblem, PlannerStatus};
 
 /// Distances (m) the fingertip backs off along the contact normal before and after the free
 /// motion, tried in order: far enough to clear the surface, short enough to stay reachable.
-pub const LIFT_DISTANCES: [Real; 3] = [4e-3, 2e-3, 8e-3];
+pub const LIFT_DISTANCES: [Real; 4] = [4e-3, 2e-3, 8e-3, 1e-3];
 /// RRT iterations per regrasp.
 pub const RRT_ITERATIONS: usize = 1500;
 /// Shortcut attempts on a regrasp path.
