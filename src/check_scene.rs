@@ -99,6 +99,12 @@ fn report_endpoint(world: &World, label: &str, endpoint: &Endpoint, scratch: &mu
             None => "",
         }
     );
+    // The planner's own verdict first: it also needs every finger on the object.
+    let mut generator = GraspGenerator::new(world);
+    if let Err(why) = endpoint_configuration(world, endpoint, &mut generator, scratch, seed, stream) {
+        out!("  not usable by the planner: {why}");
+        return Some(format!("{label}: {why}"));
+    }
     match report.valid {
         Ok(()) => None,
         Err(reason) => {

@@ -92,7 +92,7 @@ fn start_grasp_not_force_closure_is_reported() {
     let out = dex(&["check-scene", p.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     assert!(stdout(&out).contains("force closure: NO"), "{}", stdout(&out));
-    assert!(stderr(&out).contains("start configuration is invalid"), "{}", stderr(&out));
+    assert!(stderr(&out).contains("start: "), "{}", stderr(&out));
     // The planner refuses it too, before planning.
     assert_input_error(&["solve", p.to_str().unwrap(), "--time-limit", "5"], &["notfc.toml", "start:"]);
 }
@@ -123,4 +123,15 @@ fn an_unreachable_goal_is_refused_before_planning() {
     assert_input_error(&["solve", p.to_str().unwrap(), "--time-limit", "5"], &["far.toml", "goal:", "no valid grasp"]);
     let check = dex(&["check-scene", p.to_str().unwrap()]);
     assert_eq!(check.status.code(), Some(1), "{}", stderr(&check));
+}
+
+#[test]
+fn a_three_finger_start_is_reported_as_unusable_by_check_scene() {
+    // Valid as a grasp, but the planner starts with every finger on the object (GS_n).
+    let dir = temp_dir("three");
+    let contacts = "contacts = [ { finger = 0, point = [0.035, 0.0, 0.0] }, { finger = 1, point = [-0.0175, 0.0303, 0.0] }, { finger = 2, point = [-0.0175, -0.0303, 0.0] } ]";
+    let p = write(&dir, "three.toml", &sphere_scene().replacen("contacts = \"auto\"", contacts, 1));
+    let out = dex(&["check-scene", p.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1), "{}", stdout(&out));
+    assert!(stderr(&out).contains("start: the planner starts and ends with every finger on the object"), "{}", stderr(&out));
 }

@@ -24,8 +24,8 @@ pub const CLEARANCE_MARGIN: Real = 1e-4;
 /// Largest penetration of a holding fingertip's link into the object (metres). Half the
 /// trajectory format's 1e-4, leaving room for exported-mesh deviation.
 pub const TIP_PENETRATION: Real = 5e-5;
-/// Largest number of links the stack buffers hold.
-const MAX_LINKS: usize = 64;
+/// Largest number of links the stack buffers hold (hand files are checked against it).
+pub const MAX_LINKS: usize = 64;
 
 /// A body of the scene, as named in collision reports.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -154,7 +154,7 @@ impl CollisionChecker {
                 index_in_finger.push(l);
             }
         }
-        assert!(links.len() <= MAX_LINKS, "at most {MAX_LINKS} links");
+        debug_assert!(links.len() <= MAX_LINKS, "hand loading enforces at most {MAX_LINKS} links");
         CollisionChecker {
             palm: Placed::new(&hand.palm.shape, hand.palm.pose),
             links,

@@ -12,4 +12,4 @@ mod checker;
 pub mod segment;
 
 pub use body::{BodyShape, ShapeKind};
-pub use checker::{Body, Collision, CollisionChecker, CLEARANCE_MARGIN, TIP_PENETRATION};
+pub use checker::{Body, Collision, CollisionChecker, CLEARANCE_MARGIN, MAX_LINKS, TIP_PENETRATION};

@@ -5,6 +5,8 @@ use crate::math::{Isometry3, Point3, Real, UnitQuaternion, UnitVector3, Vector3}
 
 /// The largest number of joints a finger may have (fixed-size joint vectors on the hot path).
 pub const MAX_DOF: usize = 8;
+/// The largest number of fingers of a hand (fixed-size masks on the hot path).
+pub const MAX_FINGERS: usize = 16;
 
 /// A revolute joint: a fixed transform from the parent link frame, then a rotation about `axis`.
 #[derive(Clone, Debug)]

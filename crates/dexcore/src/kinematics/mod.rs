@@ -11,6 +11,6 @@ mod finger;
 mod hand;
 mod ik;
 
-pub use finger::{Finger, Joint, LinkGeometry, MAX_DOF};
+pub use finger::{Finger, Joint, LinkGeometry, MAX_DOF, MAX_FINGERS};
 pub use hand::{Hand, Palm};
 pub use ik::IkSolver;

@@ -33,13 +33,16 @@ pub struct FreeFinger<'a> {
     finger: usize,
     dof: usize,
     resolution: Resolution,
+    /// Which fingers hold in `base` (fixed during the regrasp).
+    holding: Vec<bool>,
 }
 
 impl<'a> FreeFinger<'a> {
     /// The space of `finger` in `base` (whose contact for `finger` must be `None`).
     pub fn new(world: &'a World, scratch: &'a mut Scratch, base: Configuration, finger: usize, resolution: Resolution) -> Self {
         let dof = world.hand.fingers[finger].dof();
-        FreeFinger { world, scratch, base, finger, dof, resolution }
+        let holding = base.holding();
+        FreeFinger { world, scratch, base, finger, dof, resolution, holding }
     }
 
     /// The finger's joints in `config`.
@@ -68,8 +71,7 @@ impl<'a> FreeFinger<'a> {
         }
         self.set(q);
         self.world.link_poses(&self.base.joints, &mut self.scratch.link_poses);
-        let holding: Vec<bool> = self.base.holding();
-        self.world.checker.check_finger(self.finger, &self.base.object_pose, &self.scratch.link_poses, &holding).is_none()
+        self.world.checker.check_finger(self.finger, &self.base.object_pose, &self.scratch.link_poses, &self.holding).is_none()
     }
 }
 

@@ -195,8 +195,8 @@ impl<'w> Roadmap<'w> {
             }
         }
         if let Some(segments) = self.local.connect(scratch, &s1, &s2, rng) {
-            let n1 = self.attach(q1, s1, scratch);
-            let n2 = self.attach(q2, s2, scratch);
+            let n1 = self.attach(q1, s1);
+            let n2 = self.attach(q2, s2);
             let w = self.pose_distance(&self.nodes[n1], &self.nodes[n2]) + 0.1 * segments.len() as Real;
             let (lo, hi, segs) = if n1 < n2 { (n1, n2, segments) } else { (n2, n1, reverse_segments(segments)) };
             self.graph.add_edge(lo, hi, w, Edge::Manipulation(segs));
@@ -211,7 +211,7 @@ impl<'w> Roadmap<'w> {
     }
 
     /// The node for `s`, reached from node `q` by a valid GS_n path (`s` may equal it).
-    fn attach(&mut self, q: usize, s: Configuration, _scratch: &mut Scratch) -> usize {
+    fn attach(&mut self, q: usize, s: Configuration) -> usize {
         if s == self.nodes[q] {
             return q;
         }
@@ -236,14 +236,9 @@ impl<'w> Roadmap<'w> {
         (best.1, best.2)
     }
 
-    /// Algorithm 3's loop until solved, the deadline, or the node limit.
-    pub fn grow(&mut self, alpha: &AlphaSchedule, node_limit: usize, deadline: Instant, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> bool {
-        let mut generator = GraspGenerator::new(self.world);
-        self.grow_with(&mut generator, alpha, node_limit, deadline, rng, scratch)
-    }
-
-    /// As [`Roadmap::grow`] with a caller's generator (to read its statistics).
-    pub fn grow_with(&mut self, generator: &mut GraspGenerator, alpha: &AlphaSchedule, node_limit: usize, deadline: Instant, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> bool {
+    /// Algorithm 3's loop until solved, the deadline, or the node limit; `generator` keeps
+    /// the grasp-generation statistics.
+    pub fn grow(&mut self, generator: &mut GraspGenerator, alpha: &AlphaSchedule, node_limit: usize, deadline: Instant, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> bool {
         while !self.solved() {
             if Instant::now() >= deadline || self.nodes_generated >= node_limit {
                 return false;

@@ -133,7 +133,7 @@ fn grow_interruptible(
     // Grow in slices so an interrupt is seen within a fraction of a second.
     loop {
         let slice_end = (Instant::now() + Duration::from_millis(200)).min(deadline);
-        if roadmap.grow_with(generator, alpha, node_limit, slice_end, rng, scratch) {
+        if roadmap.grow(generator, alpha, node_limit, slice_end, rng, scratch) {
             return true;
         }
         if Instant::now() >= deadline || roadmap.nodes_generated >= node_limit || interrupt.is_some_and(|i| i.load(Ordering::Relaxed)) {

@@ -4,7 +4,7 @@ use crate::collision::{Collision, CollisionChecker};
 use crate::config::{Configuration, PoseMetric};
 use crate::geometry::{Surface, SurfacePoint};
 use crate::grasp::{Contact, ContactModel, GraspAnalyzer};
-use crate::kinematics::{Hand, MAX_DOF};
+use crate::kinematics::{Hand, MAX_DOF, MAX_FINGERS};
 use crate::math::{Isometry3, Point3, Real};
 use crate::scene::Scene;
 
@@ -184,8 +184,7 @@ impl World {
     /// otherwise the held grasp itself is force closure. Uses the planning model.
     #[must_use]
     pub fn is_stable(&self, config: &Configuration, scratch: &mut Scratch) -> bool {
-        scratch.contacts.clear();
-        scratch.contacts.extend(config.contacts.iter().flatten().map(|c| Contact { point: c.point, normal: c.normal }));
+        load_contacts(config, &mut scratch.contacts);
         let centre = self.surface.centroid();
         if config.holding_count() == self.finger_count() {
             scratch.force_closure.all_sub_grasps_force_closure(&self.planning_model, &centre, &scratch.contacts)
@@ -197,8 +196,7 @@ impl World {
     /// Whether the held grasp itself is force closure (planning model).
     #[must_use]
     pub fn is_force_closure(&self, config: &Configuration, scratch: &mut Scratch) -> bool {
-        scratch.contacts.clear();
-        scratch.contacts.extend(config.contacts.iter().flatten().map(|c| Contact { point: c.point, normal: c.normal }));
+        load_contacts(config, &mut scratch.contacts);
         scratch.force_closure.is_force_closure(&self.planning_model, &self.surface.centroid(), &scratch.contacts)
     }
 
@@ -245,9 +243,15 @@ impl World {
     }
 }
 
+/// The held contacts of `config`, into a reused buffer.
+fn load_contacts(config: &Configuration, out: &mut Vec<Contact>) {
+    out.clear();
+    out.extend(config.contacts.iter().flatten().map(|c| Contact { point: c.point, normal: c.normal }));
+}
+
 /// Which fingers hold, as a fixed array (no allocation on the hot path).
-fn holding_mask(config: &Configuration) -> [bool; 16] {
-    let mut mask = [false; 16];
+fn holding_mask(config: &Configuration) -> [bool; MAX_FINGERS] {
+    let mut mask = [false; MAX_FINGERS];
     for (m, c) in mask.iter_mut().zip(&config.contacts) {
         *m = c.is_some();
     }

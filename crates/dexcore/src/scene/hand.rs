@@ -6,7 +6,8 @@ use super::build::{pose_from_spec, shape_from_spec, Checks};
 use super::spec::{FingerKindSpec, FingerSpec, HandSpec, RingSpec};
 use super::toml_error::parse_toml;
 use crate::error::{Error, Result};
-use crate::kinematics::{Finger, Hand, IkSolver, Joint, LinkGeometry, Palm, MAX_DOF};
+use crate::collision::MAX_LINKS;
+use crate::kinematics::{Finger, Hand, IkSolver, Joint, LinkGeometry, Palm, MAX_DOF, MAX_FINGERS};
 use crate::math::{Isometry3, Matrix3, Point3, Real, UnitQuaternion, UnitVector3, Vector3};
 
 /// Built-in hand files, by name.
@@ -55,8 +56,12 @@ pub fn load_hand_text(text: &str, file: &Path, dir: &Path) -> Result<Hand> {
     for (i, f) in spec.fingers.iter().enumerate() {
         fingers.push(explicit_finger(f, i, &checks)?);
     }
-    if fingers.len() < 2 {
-        return Err(checks.invalid("finger", format!("a hand needs at least 2 fingers, found {}", fingers.len())));
+    if !(2..=MAX_FINGERS).contains(&fingers.len()) {
+        return Err(checks.invalid("finger", format!("a hand needs 2 to {MAX_FINGERS} fingers, found {}", fingers.len())));
+    }
+    let links: usize = fingers.iter().map(|f| f.links.len()).sum();
+    if links > MAX_LINKS {
+        return Err(checks.invalid("finger", format!("a hand may have at most {MAX_LINKS} links in all, found {links}")));
     }
     Ok(Hand { name: spec.name, palm, fingers })
 }
