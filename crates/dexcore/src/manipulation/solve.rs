@@ -299,8 +299,13 @@ fn merge_transfers(segments: Vec<Segment>) -> Vec<Segment> {
 }
 
 
+/// Below this (m, rad), a transfer's object motion is rounding noise: the transfer is dropped
+/// (the trajectory format calls a transfer whose object does not move a violation).
+const STILL_OBJECT: Real = 1e-7;
+
 /// Whether the object moves during a segment (a transfer that does not is dropped).
 fn object_moves(s: &Segment) -> bool {
     let (Some(a), Some(b)) = (s.configurations.first(), s.configurations.last()) else { return false };
-    a.object_pose != b.object_pose
+    let (a, b) = (&a.object_pose, &b.object_pose);
+    (a.translation.vector - b.translation.vector).norm() > STILL_OBJECT || a.rotation.angle_to(&b.rotation) > STILL_OBJECT
 }
