@@ -1,10 +1,13 @@
-//! `dex bench`: planner statistics over seeds, shaped like thesis tables 4.1-4.5.
-//! (Issue 4 adds the classical baseline, alpha sweeps and grasp-generation figures.)
+//! `dex bench`: planner statistics over seeds, shaped like thesis tables 4.1-4.5, the
+//! classical baseline side by side (4.2.1), alpha sweeps (figures 4.14-4.16) and the cost
+//! of one random GS_n configuration (table 4.6). The figures come from [`dexcore::bench`].
 
+use std::fmt::Write as _;
+use std::io::IsTerminal;
 use std::path::PathBuf;
 
-use dexcore::manipulation::solve::solve_in;
-use dexcore::manipulation::{SolveOptions, SolveStatus};
+use dexcore::bench::{grasp_generation, run_scene, BenchSettings, RunRecord, Summary};
+use dexcore::manipulation::Method;
 use dexcore::path::World;
 use dexcore::Scene;
 
@@ -16,8 +19,8 @@ pub struct BenchArgs {
     /// Scene files or bundled scene names.
     #[arg(required = true)]
     pub scenes: Vec<String>,
-    /// Runs (seeds) per scene.
-    #[arg(long, default_value_t = 20)]
+    /// Runs (seeds) per scene, method and alpha; with `--grasp-gen`, valid configurations.
+    #[arg(long, default_value_t = 200)]
     pub runs: u64,
     /// First seed.
     #[arg(long, default_value_t = 0)]
@@ -25,108 +28,216 @@ pub struct BenchArgs {
     /// Time limit of one run (s); runs that reach it are failures, reported as censored.
     #[arg(long, default_value_t = 60.0)]
     pub time_limit: f64,
-    /// Constant alpha, overriding the scenes' schedules.
-    #[arg(long)]
-    pub alpha: Option<f64>,
-    /// Runs in parallel; results are those of a serial run (each run uses one thread).
+    /// Planners, comma-separated: `gsn` (the thesis's method), `classical` (its baseline).
+    #[arg(long, value_delimiter = ',', default_value = "gsn")]
+    pub method: Vec<Method>,
+    /// Constant alphas, comma-separated (an alpha sweep); default: each scene's schedule.
+    #[arg(long, value_delimiter = ',')]
+    pub alpha: Vec<f64>,
+    /// Runs in parallel; the results are those of a serial run (each run uses one thread).
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
     /// Write every run as CSV.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Write every run and every summary as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Instead of solving, time the generation of `--runs` random GS_n configurations.
+    #[arg(long)]
+    pub grasp_gen: bool,
 }
 
-/// One run's outcome.
-struct Run {
-    seed: u64,
-    solved: bool,
-    time: f64,
-    explore: f64,
-    merge: f64,
-    decompose: f64,
-    smooth: f64,
-    nodes: usize,
-}
-
-fn run_seeds(scene: &Scene, world: &World, args: &BenchArgs) -> Vec<Run> {
-    let seeds: Vec<u64> = (args.seed_base..args.seed_base + args.runs).collect();
-    let threads = args.threads.clamp(1, seeds.len().max(1));
-    let one = |seed: u64| {
-        let options = SolveOptions { seed: Some(seed), time_limit: Some(args.time_limit), alpha: args.alpha, ..SolveOptions::default() };
-        let s = solve_in(world, scene, &options);
-        let t = &s.stats.time_s;
-        Run {
-            seed,
-            solved: s.status == SolveStatus::Solved,
-            time: t.total,
-            explore: t.explore,
-            merge: t.merge,
-            decompose: t.decompose,
-            smooth: t.smooth,
-            nodes: s.stats.nodes_generated,
+impl BenchArgs {
+    fn validate(&self) -> Result<(), Failure> {
+        if !(self.time_limit.is_finite() && self.time_limit > 0.0) {
+            return Err(Failure::input(format!("--time-limit must be a positive number of seconds, got {}", self.time_limit)));
         }
-    };
-    let mut runs: Vec<Run> = std::thread::scope(|scope| {
-        let handles: Vec<_> = (0..threads)
-            .map(|k| {
-                let mine: Vec<u64> = seeds.iter().copied().skip(k).step_by(threads).collect();
-                scope.spawn(move || mine.into_iter().map(one).collect::<Vec<_>>())
-            })
-            .collect();
-        handles.into_iter().flat_map(|h| h.join().unwrap_or_default()).collect()
-    });
-    runs.sort_by_key(|r| r.seed);
-    runs
-}
-
-fn summary(values: &mut [f64]) -> (f64, f64, f64, f64) {
-    values.sort_by(f64::total_cmp);
-    let n = values.len();
-    let mean = values.iter().sum::<f64>() / n as f64;
-    let median = if n % 2 == 1 { values[n / 2] } else { 0.5 * (values[n / 2 - 1] + values[n / 2]) };
-    (values[0], mean, median, values[n - 1])
+        if self.runs == 0 {
+            return Err(Failure::input("--runs must be at least 1"));
+        }
+        if let Some(a) = self.alpha.iter().find(|a| !(**a > 0.0 && **a < 1.0)) {
+            return Err(Failure::input(format!("--alpha values must lie strictly between 0 and 1, got {a}")));
+        }
+        Ok(())
+    }
 }
 
 /// Runs the command.
 pub fn run(args: &BenchArgs) -> Result<(), Failure> {
-    if !(args.time_limit.is_finite() && args.time_limit > 0.0) {
-        return Err(Failure::input(format!("--time-limit must be a positive number of seconds, got {}", args.time_limit)));
+    args.validate()?;
+    let scenes = args.scenes.iter().map(|n| Ok(Scene::load(&resolve_scene(n)?)?)).collect::<Result<Vec<Scene>, Failure>>()?;
+    if args.grasp_gen {
+        return run_grasp_gen(args, &scenes);
     }
-    if args.runs == 0 {
-        return Err(Failure::input("--runs must be at least 1"));
-    }
-    let mut csv = String::from("scene,seed,solved,time_s,explore_s,merge_s,decompose_s,smooth_s,nodes\n");
-    for name in &args.scenes {
-        let path = resolve_scene(name)?;
-        let scene = Scene::load(&path)?;
-        let world = World::new(&scene);
-        let runs = run_seeds(&scene, &world, args);
-        for r in &runs {
-            csv.push_str(&format!(
-                "{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{}\n",
-                scene.name, r.seed, r.solved, r.time, r.explore, r.merge, r.decompose, r.smooth, r.nodes
-            ));
+    let alphas: Vec<Option<f64>> = if args.alpha.is_empty() { vec![None] } else { args.alpha.iter().copied().map(Some).collect() };
+    let total = scenes.len() * args.method.len() * alphas.len() * args.runs as usize;
+    let progress = Progress::new(total);
+    let mut records: Vec<RunRecord> = Vec::new();
+    let mut summaries: Vec<Summary> = Vec::new();
+    for scene in &scenes {
+        let world = World::new(scene);
+        let mut means: Vec<(Method, Summary)> = Vec::new();
+        for &method in &args.method {
+            for &alpha in &alphas {
+                let settings = BenchSettings { runs: args.runs, seed_base: args.seed_base, time_limit: args.time_limit, alpha, method, threads: args.threads };
+                let runs = run_scene(scene, &world, &settings, &|| progress.tick());
+                let summary = Summary::of(&runs);
+                progress.suspend(|| print_summary(&summary, args));
+                means.push((method, summary.clone()));
+                summaries.push(summary);
+                records.extend(runs);
+            }
         }
-        let solved: Vec<&Run> = runs.iter().filter(|r| r.solved).collect();
-        out!("{}: {} runs (seeds {}..{}), {} solved, {} censored at {} s", scene.name, runs.len(), args.seed_base, args.seed_base + args.runs - 1, solved.len(), runs.len() - solved.len(), args.time_limit);
-        if solved.is_empty() {
-            continue;
-        }
-        let (t0, tm, tmed, t1) = summary(&mut solved.iter().map(|r| r.time).collect::<Vec<_>>());
-        let (n0, nm, _, n1) = summary(&mut solved.iter().map(|r| r.nodes as f64).collect::<Vec<_>>());
-        let mean = |f: fn(&Run) -> f64| solved.iter().map(|r| f(r)).sum::<f64>() / solved.len() as f64;
-        out!("  time (s)  min {t0:.3}  mean {tm:.3}  median {tmed:.3}  max {t1:.3}   (solved runs)");
-        out!("  nodes     min {n0:.0}  mean {nm:.1}  max {n1:.0}");
-        out!(
-            "  split (mean s): explore {:.3}, merge {:.3}, decompose {:.3}, smooth {:.3}",
-            mean(|r| r.explore),
-            mean(|r| r.merge),
-            mean(|r| r.decompose),
-            mean(|r| r.smooth)
-        );
+        progress.suspend(|| print_ratio(&means));
     }
+    progress.finish();
     if let Some(p) = &args.csv {
-        std::fs::write(p, csv).map_err(|e| Failure::input(format!("{}: cannot write: {e}", p.display())))?;
+        write(p, &csv(&records))?;
+    }
+    if let Some(p) = &args.json {
+        let text = serde_json::to_string_pretty(&serde_json::json!({ "runs": records, "summaries": summaries })).map_err(|e| Failure::input(e.to_string()))?;
+        write(p, &text)?;
     }
     Ok(())
+}
+
+fn print_summary(s: &Summary, args: &BenchArgs) {
+    let alpha = s.alpha.map_or_else(|| "scene's alpha".to_string(), |a| format!("alpha {a}"));
+    out!(
+        "{} [{}, {alpha}]: {} runs (seeds {}..{}), {} solved, {} censored at {} s",
+        s.scene,
+        s.method.name(),
+        s.runs,
+        args.seed_base,
+        args.seed_base + args.runs - 1,
+        s.solved,
+        s.censored,
+        args.time_limit
+    );
+    if s.solved == 0 {
+        return;
+    }
+    let (t, n) = (&s.time_solved, &s.nodes);
+    out!("  time (s)  min {:.3}  mean {:.3}  median {:.3}  max {:.3}   (solved runs)", t.min, t.mean, t.median, t.max);
+    out!("  nodes     min {:.0}  mean {:.1}  max {:.0}", n.min, n.mean, n.max);
+    out!("  split (mean s): explore {:.3}, merge {:.3}, decompose {:.3}, smooth {:.3}", s.split[0], s.split[1], s.split[2], s.split[3]);
+}
+
+/// With both methods run, the ratio of their mean times over all runs (the thesis's
+/// comparison); a censored classical run counts at its time limit, so the ratio is a lower
+/// bound then.
+fn print_ratio(means: &[(Method, Summary)]) {
+    let find = |m: Method| means.iter().find(|(k, s)| *k == m && s.alpha.is_none()).or_else(|| means.iter().find(|(k, _)| *k == m));
+    let (Some((_, gsn)), Some((_, classical))) = (find(Method::Gsn), find(Method::Classical)) else { return };
+    let bound = if classical.censored > 0 { ">= " } else { "" };
+    out!(
+        "  classical / gsn mean time: {bound}{:.1}x ({:.3} s / {:.3} s over all runs{})",
+        classical.time_all.mean / gsn.time_all.mean,
+        classical.time_all.mean,
+        gsn.time_all.mean,
+        if classical.censored > 0 { ", censored classical runs counted at the limit" } else { "" }
+    );
+}
+
+fn run_grasp_gen(args: &BenchArgs, scenes: &[Scene]) -> Result<(), Failure> {
+    let mut reports = Vec::new();
+    for scene in scenes {
+        let world = World::new(scene);
+        let r = grasp_generation(scene, &world, args.runs as usize, args.seed_base);
+        let s = &r.stats;
+        out!(
+            "{}: {} valid GS_n configurations of {} asked in {:.3} s: {:.3} ms each; {} attempts ({:.3}% valid)",
+            r.scene,
+            r.valid,
+            r.runs,
+            r.time_s,
+            r.time_per_valid_s * 1e3,
+            s.attempts,
+            100.0 * s.successes as f64 / s.attempts.max(1) as f64
+        );
+        out!(
+            "  rejected: object collision {}, out of reach {}, no IK {}, collision {}, unstable {}",
+            s.object_collision,
+            s.out_of_reach,
+            s.no_ik,
+            s.collision,
+            s.unstable
+        );
+        reports.push(r);
+    }
+    if let Some(p) = &args.json {
+        write(p, &serde_json::to_string_pretty(&reports).map_err(|e| Failure::input(e.to_string()))?)?;
+    }
+    if args.csv.is_some() {
+        return Err(Failure::input("--csv is for solve runs; use --json with --grasp-gen"));
+    }
+    Ok(())
+}
+
+/// Every run as CSV: scene, method, alpha (empty: the scene's), seed, outcome, times, counts.
+fn csv(records: &[RunRecord]) -> String {
+    let mut text = String::from("scene,method,alpha,seed,solved,censored,time_s,explore_s,merge_s,decompose_s,smooth_s,nodes,components,transfers,regrasps\n");
+    for r in records {
+        let alpha = r.alpha.map(|a| a.to_string()).unwrap_or_default();
+        let _ = writeln!(
+            text,
+            "{},{},{alpha},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{}",
+            r.scene,
+            r.method.name(),
+            r.seed,
+            r.solved,
+            r.censored,
+            r.time_s,
+            r.explore_s,
+            r.merge_s,
+            r.decompose_s,
+            r.smooth_s,
+            r.nodes,
+            r.components,
+            r.transfers,
+            r.regrasps
+        );
+    }
+    text
+}
+
+fn write(path: &PathBuf, text: &str) -> Result<(), Failure> {
+    std::fs::write(path, text).map_err(|e| Failure::input(format!("{}: cannot write: {e}", path.display())))
+}
+
+/// A progress bar on standard error when it is a terminal; nothing otherwise.
+struct Progress(Option<indicatif::ProgressBar>);
+
+impl Progress {
+    fn new(total: usize) -> Self {
+        if !std::io::stderr().is_terminal() {
+            return Progress(None);
+        }
+        let bar = indicatif::ProgressBar::new(total as u64);
+        if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} elapsed, about {eta} left") {
+            bar.set_style(style);
+        }
+        Progress(Some(bar))
+    }
+
+    fn tick(&self) {
+        if let Some(b) = &self.0 {
+            b.inc(1);
+        }
+    }
+
+    /// Prints without tearing the bar.
+    fn suspend(&self, f: impl FnOnce()) {
+        match &self.0 {
+            Some(b) => b.suspend(f),
+            None => f(),
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.0 {
+            b.finish_and_clear();
+        }
+    }
 }

@@ -5,7 +5,7 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use dexcore::manipulation::solve::solve_in;
-use dexcore::manipulation::{SolveOptions, SolveStatus};
+use dexcore::manipulation::{Method, SolveOptions, SolveStatus};
 use dexcore::path::World;
 use dexcore::trajectory::{export, ExportOptions};
 use dexcore::Scene;
@@ -26,6 +26,9 @@ pub struct SolveArgs {
     /// Constant alpha, overriding the scene's schedule.
     #[arg(long)]
     pub alpha: Option<f64>,
+    /// The planner: `gsn` (the thesis's method) or `classical` (the baseline of 4.2.1).
+    #[arg(long, default_value = "gsn")]
+    pub method: Method,
     /// Where to write the trajectory (default: SCENE-NAME.json in the current directory).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -51,7 +54,7 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
     let world = World::new(&scene);
     let seed = args.seed.unwrap_or(scene.planner.seed);
     let interrupt = Arc::new(AtomicBool::new(false));
-    let options = SolveOptions { seed: Some(seed), time_limit: args.time_limit, alpha: args.alpha, node_limit: None, interrupt: Some(interrupt) };
+    let options = SolveOptions { seed: Some(seed), time_limit: args.time_limit, alpha: args.alpha, node_limit: None, interrupt: Some(interrupt), method: args.method };
     let solution = solve_in(&world, &scene, &options);
     let s = &solution.stats;
     let t = &s.time_s;

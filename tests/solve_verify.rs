@@ -149,14 +149,14 @@ fn bench_on_two_threads_gives_the_serial_results() {
         let csv = dir.join(name);
         let o = dex(&["bench", "sphere", "--runs", "3", "--seed-base", "6", "--time-limit", "10", "--threads", threads, "--csv", csv.to_str().unwrap()]);
         assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
-        assert!(stdout(&o).contains("sphere: 3 runs"), "{}", stdout(&o));
+        assert!(stdout(&o).contains("sphere [gsn, scene's alpha]: 3 runs"), "{}", stdout(&o));
         // Everything but the wall-clock columns.
         std::fs::read_to_string(csv)
             .unwrap()
             .lines()
             .map(|l| {
                 let f: Vec<&str> = l.split(',').collect();
-                format!("{},{},{},{}", f[0], f[1], f[2], f[8])
+                [&f[..6], &f[11..]].concat().join(",")
             })
             .collect::<Vec<_>>()
     };

@@ -3,7 +3,8 @@
 //! - [`grasp_generation`]: random GS_n configurations (3.2.2), with rejection counts.
 //! - [`regrasp`]: regrasp paths, one finger by bidirectional RRT (2.2.2, 3.2.3).
 //! - [`transfer_regrasp`]: the elementary transfer-regrasp / regrasp-transfer local methods.
-//! - [`roadmap`]: the manipulation graph, Algorithm 3, with merging (Algorithm 4).
+//! - [`roadmap`]: the manipulation graph, Algorithm 3, with merging (Algorithm 4); also the
+//!   classical baseline of 4.2.1.
 //! - [`decompose`]: GS_n paths into transfers and regrasps (Algorithm 5).
 //! - [`solve`]: one whole solve and its statistics; [`solution`]: what it returns.
 pub mod decompose;
@@ -16,4 +17,5 @@ pub mod transfer_regrasp;
 
 pub use grasp_generation::{GenerationStats, GraspGenerator};
 pub use solution::{Segment, SegmentKind, Solution, SolveStats, SolveStatus};
+pub use roadmap::Method;
 pub use solve::{solve, SolveOptions};

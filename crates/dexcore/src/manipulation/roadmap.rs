@@ -2,6 +2,10 @@
 //! GS_n paths or transfer-regrasp sequences. With probability alpha the planner explores
 //! GS_n (visibility-PRM style, 1.5.1), otherwise it tries to merge two components
 //! (Algorithm 4, with the midpoint-pose heuristic), until start and goal are connected.
+//!
+//! The same graph runs the thesis's baseline, the classical method of 4.2.1: a
+//! visibility-PRM over the same random GS_n configurations whose local method is a plain
+//! transfer-regrasp or regrasp-transfer sequence, with no GS_n paths and no merging phase.
 
 use std::time::Instant;
 
@@ -34,6 +38,42 @@ pub const GENERATION_ATTEMPTS: usize = 200;
 /// cheaper (GS_n path checks dominate the profile).
 pub const GRAPH_RESOLUTION_FACTOR: Real = 3.0;
 
+/// Graph weight added per segment of an already decomposed edge.
+const SEGMENT_PENALTY: Real = 0.1;
+
+/// Which planner builds the graph.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// The thesis's method (3.2): GS_n paths, merging by regrasps (Algorithms 3-5).
+    #[default]
+    Gsn,
+    /// The baseline of 4.2.1: visibility-PRM with transfer-regrasp local paths only.
+    Classical,
+}
+
+impl Method {
+    /// The name used on the command line and in statistics.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Gsn => "gsn",
+            Method::Classical => "classical",
+        }
+    }
+}
+
+impl std::str::FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "gsn" => Ok(Method::Gsn),
+            "classical" => Ok(Method::Classical),
+            other => Err(format!("unknown method `{other}` (expected `gsn` or `classical`)")),
+        }
+    }
+}
+
 /// How an edge is traversed.
 #[derive(Clone, Debug)]
 pub enum Edge {
@@ -54,6 +94,8 @@ pub struct Roadmap<'w> {
     nn: NearestNeighbors,
     /// Local planner settings.
     pub local: LocalPlanner<'w>,
+    /// The planner building the graph.
+    pub method: Method,
     /// Resolution of the graph's GS_n path checks.
     pub graph_resolution: Resolution,
     /// Valid configurations generated.
@@ -70,7 +112,7 @@ pub struct Roadmap<'w> {
 
 impl<'w> Roadmap<'w> {
     /// A graph holding the start and the goal.
-    pub fn new(world: &'w World, local: LocalPlanner<'w>, start: Configuration, goal: Configuration) -> Self {
+    pub fn new(world: &'w World, local: LocalPlanner<'w>, method: Method, start: Configuration, goal: Configuration) -> Self {
         let mut r = Roadmap {
             world,
             nodes: Vec::new(),
@@ -82,6 +124,7 @@ impl<'w> Roadmap<'w> {
                 joint: local.resolution.joint * GRAPH_RESOLUTION_FACTOR,
             },
             local,
+            method,
             nodes_generated: 0,
             merge_attempts: 0,
             ntry: 0,
@@ -111,16 +154,27 @@ impl<'w> Roadmap<'w> {
         self.graph.connected(0, 1)
     }
 
+    /// Whether `q` sees node `i` through the method's local path; the edge from `i` to `q`.
+    fn sees(&self, q: &Configuration, i: usize, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> Option<Edge> {
+        match self.method {
+            Method::Gsn => {
+                matches!(check_motion(self.world, scratch, q, &self.nodes[i], PathKind::Gsn, &self.graph_resolution), Motion::Valid).then_some(Edge::Gsn)
+            }
+            // q becomes the node of highest index: the edge's motion runs from i to q.
+            Method::Classical => self.local.connect(scratch, &self.nodes[i], q, rng).map(Edge::Manipulation),
+        }
+    }
+
     /// Inserts a new valid GS_n configuration visibility-PRM style: a guard when it sees no
     /// component, a connector when it sees two or more; otherwise it is dropped.
     /// Returns whether it was added.
-    pub fn insert(&mut self, q: Configuration, scratch: &mut Scratch) -> bool {
+    pub fn insert(&mut self, q: Configuration, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> bool {
         let near = self.nn.k_nearest(VISIBILITY_NEIGHBOURS, |i| self.pose_distance(&q, &self.nodes[i]));
-        let mut seen: Vec<(usize, usize)> = Vec::new(); // (component, node)
+        let mut seen: Vec<(usize, usize, Edge)> = Vec::new(); // (component, node, edge)
         let mut tries: Vec<(usize, usize)> = Vec::new(); // (component, tries)
         for (i, _) in near {
             let comp = self.graph.component(i);
-            if seen.iter().any(|(c, _)| *c == comp) {
+            if seen.iter().any(|(c, _, _)| *c == comp) {
                 continue;
             }
             let count = tries.iter_mut().find(|(c, _)| *c == comp);
@@ -129,8 +183,8 @@ impl<'w> Roadmap<'w> {
                 Some((_, n)) => *n += 1,
                 None => tries.push((comp, 1)),
             }
-            if matches!(check_motion(self.world, scratch, &q, &self.nodes[i], PathKind::Gsn, &self.graph_resolution), Motion::Valid) {
-                seen.push((comp, i));
+            if let Some(edge) = self.sees(&q, i, rng, scratch) {
+                seen.push((comp, i, edge));
             }
         }
         match seen.len() {
@@ -145,9 +199,9 @@ impl<'w> Roadmap<'w> {
             }
             _ => {
                 let new = self.add_node(q);
-                for (_, i) in seen {
-                    let w = self.pose_distance(&self.nodes[new], &self.nodes[i]);
-                    self.graph.add_edge(new, i, w, Edge::Gsn);
+                for (_, i, edge) in seen {
+                    let w = self.edge_weight(i, new, &edge);
+                    self.graph.add_edge(i, new, w, edge);
                 }
                 self.ntry += 1;
                 true
@@ -159,7 +213,7 @@ impl<'w> Roadmap<'w> {
     pub fn explore(&mut self, generator: &mut GraspGenerator, rng: &mut ChaCha8Rng, scratch: &mut Scratch) {
         if let Some(q) = generator.generate(rng, scratch, GENERATION_ATTEMPTS) {
             self.nodes_generated += 1;
-            self.insert(q, scratch);
+            self.insert(q, rng, scratch);
         }
     }
 
@@ -191,16 +245,27 @@ impl<'w> Roadmap<'w> {
         for _ in 0..MIDPOINT_CONFIGURATIONS {
             if let Some(q) = generator.attempt_at(&mid, rng, scratch) {
                 self.nodes_generated += 1;
-                self.insert(q, scratch);
+                self.insert(q, rng, scratch);
             }
         }
         if let Some(segments) = self.local.connect(scratch, &s1, &s2, rng) {
             let n1 = self.attach(q1, s1);
             let n2 = self.attach(q2, s2);
-            let w = self.pose_distance(&self.nodes[n1], &self.nodes[n2]) + 0.1 * segments.len() as Real;
             let (lo, hi, segs) = if n1 < n2 { (n1, n2, segments) } else { (n2, n1, reverse_segments(segments)) };
-            self.graph.add_edge(lo, hi, w, Edge::Manipulation(segs));
+            let edge = Edge::Manipulation(segs);
+            let w = self.edge_weight(lo, hi, &edge);
+            self.graph.add_edge(lo, hi, w, edge);
         }
+    }
+
+    /// Graph weight of an edge: the object's pose distance, plus a penalty per segment of a
+    /// decomposed motion so that the search prefers fewer regrasps.
+    fn edge_weight(&self, a: usize, b: usize, edge: &Edge) -> Real {
+        let segments = match edge {
+            Edge::Gsn => 0,
+            Edge::Manipulation(s) => s.len(),
+        };
+        self.pose_distance(&self.nodes[a], &self.nodes[b]) + SEGMENT_PENALTY * segments as Real
     }
 
     /// Drops edge `e` from the graph (its decomposition failed); the components are
@@ -244,7 +309,8 @@ impl<'w> Roadmap<'w> {
                 return false;
             }
             let t = Instant::now();
-            if rng.random::<Real>() < alpha.value(self.merge_attempts) {
+            // The classical method has no merging phase: every step explores.
+            if self.method == Method::Classical || rng.random::<Real>() < alpha.value(self.merge_attempts) {
                 self.explore(generator, rng, scratch);
                 self.explore_time += t.elapsed().as_secs_f64();
             } else {

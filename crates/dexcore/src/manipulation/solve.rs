@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::decompose::decompose;
 use super::grasp_generation::GraspGenerator;
-use super::roadmap::{reverse_segments, Edge, Roadmap};
+use super::roadmap::{reverse_segments, Edge, Method, Roadmap};
 use super::solution::{Segment, SegmentKind, Solution, SolveStats, SolveStatus};
 use super::transfer_regrasp::LocalPlanner;
 use crate::config::Configuration;
@@ -36,6 +36,8 @@ pub struct SolveOptions {
     pub node_limit: Option<usize>,
     /// Set to true from elsewhere to stop the solve.
     pub interrupt: Option<Arc<AtomicBool>>,
+    /// The planner: the thesis's method or the classical baseline.
+    pub method: Method,
 }
 
 /// Solves a scene.
@@ -76,7 +78,7 @@ pub fn solve_in(world: &World, scene: &Scene, options: &SolveOptions) -> Solutio
     let endpoint_time = t.elapsed().as_secs_f64();
 
     let local = LocalPlanner::new(world, Resolution::default(), Some(deadline));
-    let mut roadmap = Roadmap::new(world, local, start, goal);
+    let mut roadmap = Roadmap::new(world, local, options.method, start, goal);
     let interrupt = options.interrupt.clone();
     let mut smoothing = true;
     let segments = loop {

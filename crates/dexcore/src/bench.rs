@@ -1,0 +1,279 @@
+//! Planner statistics over seeds, the figures of thesis chapter 4: solve time and nodes
+//! generated per task and method (tables 4.1-4.5), solve time against alpha (figures
+//! 4.14-4.16) and the cost of one random GS_n configuration (table 4.6).
+//!
+//! Both the `dex bench` command and the Python `dexcore.bench` call these functions, so the
+//! two report the same figures. Runs are independent solves, one thread each; running them
+//! on several threads gives the same records as a serial run (only wall-clock times differ).
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::manipulation::grasp_generation::GraspGenerator;
+use crate::manipulation::solve::solve_in;
+use crate::manipulation::{GenerationStats, Method, SolveOptions, SolveStatus};
+use crate::math::Real;
+use crate::path::{Scratch, World};
+use crate::Scene;
+
+/// What to run on one scene.
+#[derive(Clone, Debug)]
+pub struct BenchSettings {
+    /// Seeds `seed_base .. seed_base + runs`.
+    pub runs: u64,
+    /// First seed.
+    pub seed_base: u64,
+    /// Time limit of one run (s); a run that reaches it is a failure, reported as censored.
+    pub time_limit: Real,
+    /// A constant alpha overriding the scene's schedule (`None`: the scene's).
+    pub alpha: Option<Real>,
+    /// The planner.
+    pub method: Method,
+    /// Runs in parallel (each run on one thread).
+    pub threads: usize,
+}
+
+/// One run's outcome: a row of the CSV and of the Python results.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct RunRecord {
+    /// Scene name.
+    pub scene: String,
+    /// Planner.
+    pub method: Method,
+    /// The constant alpha of the run, `None` for the scene's schedule.
+    pub alpha: Option<Real>,
+    /// Seed.
+    pub seed: u64,
+    /// Whether it solved.
+    pub solved: bool,
+    /// Whether it stopped at the time or node limit without a solution.
+    pub censored: bool,
+    /// Total time (s).
+    pub time_s: Real,
+    /// Exploring (s).
+    pub explore_s: Real,
+    /// Merging (s).
+    pub merge_s: Real,
+    /// Decomposing (s).
+    pub decompose_s: Real,
+    /// Smoothing (s).
+    pub smooth_s: Real,
+    /// Valid GS_n configurations generated (the thesis's "nodes generated").
+    pub nodes: usize,
+    /// Components of the graph at the end.
+    pub components: usize,
+    /// Transfers in the solution.
+    pub transfers: usize,
+    /// Regrasps in the solution.
+    pub regrasps: usize,
+}
+
+/// Runs one scene over its seeds. `on_done` is called after each run (a progress bar).
+#[must_use]
+pub fn run_scene(scene: &Scene, world: &World, settings: &BenchSettings, on_done: &(dyn Fn() + Sync)) -> Vec<RunRecord> {
+    let seeds: Vec<u64> = (settings.seed_base..settings.seed_base + settings.runs).collect();
+    let threads = settings.threads.clamp(1, seeds.len().max(1));
+    let next = AtomicUsize::new(0);
+    let one = |seed: u64| {
+        let options = SolveOptions { seed: Some(seed), time_limit: Some(settings.time_limit), alpha: settings.alpha, method: settings.method, ..SolveOptions::default() };
+        let s = solve_in(world, scene, &options);
+        on_done();
+        let t = &s.stats.time_s;
+        RunRecord {
+            scene: scene.name.clone(),
+            method: settings.method,
+            alpha: settings.alpha,
+            seed,
+            solved: s.status == SolveStatus::Solved,
+            censored: s.status == SolveStatus::NoSolutionWithinLimits,
+            time_s: t.total,
+            explore_s: t.explore,
+            merge_s: t.merge,
+            decompose_s: t.decompose,
+            smooth_s: t.smooth,
+            nodes: s.stats.nodes_generated,
+            components: s.stats.components,
+            transfers: s.stats.transfers,
+            regrasps: s.stats.regrasps,
+        }
+    };
+    // Threads take the next seed as they free up; records are sorted back by seed.
+    let mut runs: Vec<RunRecord> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut mine = Vec::new();
+                    while let Some(&seed) = seeds.get(next.fetch_add(1, Ordering::Relaxed)) {
+                        mine.push(one(seed));
+                    }
+                    mine
+                })
+            })
+            .collect();
+        handles.into_iter().flat_map(|h| h.join().unwrap_or_default()).collect()
+    });
+    runs.sort_by_key(|r| r.seed);
+    runs
+}
+
+/// Min, mean, median and max of a sample (zeros for an empty one).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct Spread {
+    /// Smallest value.
+    pub min: Real,
+    /// Mean.
+    pub mean: Real,
+    /// Median.
+    pub median: Real,
+    /// Largest value.
+    pub max: Real,
+}
+
+impl Spread {
+    /// The spread of `values`.
+    #[must_use]
+    pub fn of(mut values: Vec<Real>) -> Spread {
+        if values.is_empty() {
+            return Spread::default();
+        }
+        values.sort_by(Real::total_cmp);
+        let n = values.len();
+        let median = if n % 2 == 1 { values[n / 2] } else { 0.5 * (values[n / 2 - 1] + values[n / 2]) };
+        Spread { min: values[0], mean: values.iter().sum::<Real>() / n as Real, median, max: values[n - 1] }
+    }
+}
+
+/// The table row of one scene and method, shaped like thesis tables 4.1-4.5.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Summary {
+    /// Scene name.
+    pub scene: String,
+    /// Planner.
+    pub method: Method,
+    /// The constant alpha, `None` for the scene's schedule.
+    pub alpha: Option<Real>,
+    /// Runs.
+    pub runs: usize,
+    /// Runs solved.
+    pub solved: usize,
+    /// Runs stopped by the limits (failures, censored at the time limit).
+    pub censored: usize,
+    /// Solve time over solved runs (s).
+    pub time_solved: Spread,
+    /// Solve time over all runs, censored ones counted at the time they stopped: a lower
+    /// bound of the true mean when some are censored (s).
+    pub time_all: Spread,
+    /// Nodes generated over solved runs.
+    pub nodes: Spread,
+    /// Mean phase times over solved runs (s): explore, merge, decompose, smooth.
+    pub split: [Real; 4],
+}
+
+impl Summary {
+    /// The summary of the records of one scene, method and alpha.
+    #[must_use]
+    pub fn of(records: &[RunRecord]) -> Summary {
+        let solved: Vec<&RunRecord> = records.iter().filter(|r| r.solved).collect();
+        let mean = |f: fn(&RunRecord) -> Real| if solved.is_empty() { 0.0 } else { solved.iter().map(|r| f(r)).sum::<Real>() / solved.len() as Real };
+        let first = records.first();
+        Summary {
+            scene: first.map(|r| r.scene.clone()).unwrap_or_default(),
+            method: first.map_or(Method::Gsn, |r| r.method),
+            alpha: first.and_then(|r| r.alpha),
+            runs: records.len(),
+            solved: solved.len(),
+            censored: records.iter().filter(|r| r.censored).count(),
+            time_solved: Spread::of(solved.iter().map(|r| r.time_s).collect()),
+            time_all: Spread::of(records.iter().map(|r| r.time_s).collect()),
+            nodes: Spread::of(solved.iter().map(|r| r.nodes as Real).collect()),
+            split: [mean(|r| r.explore_s), mean(|r| r.merge_s), mean(|r| r.decompose_s), mean(|r| r.smooth_s)],
+        }
+    }
+}
+
+/// Thesis table 4.6: the cost of one random valid GS_n configuration.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct GenerationReport {
+    /// Scene name.
+    pub scene: String,
+    /// Valid configurations asked for.
+    pub runs: usize,
+    /// Valid configurations produced (fewer when the attempt budget ran out).
+    pub valid: usize,
+    /// Total time (s).
+    pub time_s: Real,
+    /// Mean time per valid configuration (s).
+    pub time_per_valid_s: Real,
+    /// Attempts and rejections by cause.
+    pub stats: GenerationStats,
+}
+
+/// Attempts allowed per valid configuration before the generation benchmark gives up.
+const ATTEMPTS_PER_VALID: usize = 1_000_000;
+
+/// Generates `runs` valid random GS_n configurations of a scene (the roadmap's exploration
+/// sampler, thesis 3.2.2) from `seed` and reports their mean cost and the rejections.
+#[must_use]
+pub fn grasp_generation(scene: &Scene, world: &World, runs: usize, seed: u64) -> GenerationReport {
+    let mut generator = GraspGenerator::new(world);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut scratch = Scratch::default();
+    let started = Instant::now();
+    let valid = (0..runs).filter(|_| generator.generate(&mut rng, &mut scratch, ATTEMPTS_PER_VALID).is_some()).count();
+    let time_s = started.elapsed().as_secs_f64();
+    GenerationReport {
+        scene: scene.name.clone(),
+        runs,
+        valid,
+        time_s,
+        time_per_valid_s: if valid == 0 { Real::INFINITY } else { time_s / valid as Real },
+        stats: generator.stats,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spread_of_odd_and_even_samples() {
+        let s = Spread::of(vec![3.0, 1.0, 2.0]);
+        assert_eq!((s.min, s.mean, s.median, s.max), (1.0, 2.0, 2.0, 3.0));
+        let s = Spread::of(vec![4.0, 1.0, 2.0, 3.0]);
+        assert_eq!((s.median, s.mean), (2.5, 2.5));
+        assert_eq!(Spread::of(Vec::new()), Spread::default());
+    }
+
+    fn record(seed: u64, solved: bool, time_s: Real, nodes: usize) -> RunRecord {
+        RunRecord {
+            scene: "s".into(),
+            method: Method::Gsn,
+            alpha: None,
+            seed,
+            solved,
+            censored: !solved,
+            time_s,
+            explore_s: time_s / 2.0,
+            merge_s: time_s / 2.0,
+            decompose_s: 0.0,
+            smooth_s: 0.0,
+            nodes,
+            components: 1,
+            transfers: 1,
+            regrasps: 1,
+        }
+    }
+
+    #[test]
+    fn summary_separates_solved_from_censored_runs() {
+        let s = Summary::of(&[record(0, true, 1.0, 10), record(1, false, 60.0, 99), record(2, true, 3.0, 30)]);
+        assert_eq!((s.runs, s.solved, s.censored), (3, 2, 1));
+        assert_eq!(s.time_solved.mean, 2.0);
+        assert_eq!(s.time_all.max, 60.0);
+        assert_eq!((s.nodes.min, s.nodes.max), (10.0, 30.0));
+        assert_eq!(s.split[0], 1.0);
+    }
+}
