@@ -10,21 +10,65 @@ use parry3d_f64::shape::TriMesh;
 use super::segment::segment_segment_distance_squared;
 use crate::math::{Point3, Real, Vector3};
 
-/// Whether the capsule (segment `a`-`b`, `radius`, in the mesh frame) comes within its radius
-/// of any triangle of `mesh` (surface contact; a capsule wholly inside is not detected here).
-#[must_use]
-pub fn capsule_touches_mesh(mesh: &TriMesh, a: &Point3, b: &Point3, radius: Real) -> bool {
-    let r = Vector3::repeat(radius);
-    let aabb = Aabb::new(a.inf(b) - r, a.sup(b) + r);
-    let r2 = radius * radius;
-    let vertices = mesh.vertices();
-    let indices = mesh.indices();
-    let touches = mesh.bvh().intersect_aabb(&aabb).any(|t| {
-        let [i, j, k] = indices[t as usize];
-        let tri = [vertices[i as usize], vertices[j as usize], vertices[k as usize]];
-        segment_triangle_distance_squared(a, b, &tri) <= r2
-    });
-    touches
+/// A triangle mesh prepared for capsule tests: the mesh with a bounding sphere per triangle.
+///
+/// The BVH gives the triangles whose boxes meet the capsule's box, which for a slanted link
+/// is much larger than the capsule; a segment-to-centre distance against each triangle's
+/// bounding sphere discards most of them for a few flops before the exact test.
+#[derive(Clone)]
+pub struct CapsuleMeshTester {
+    mesh: TriMesh,
+    /// Per triangle: the centroid and the largest vertex distance from it.
+    spheres: Vec<(Point3, Real)>,
+}
+
+impl CapsuleMeshTester {
+    /// Prepares `mesh`.
+    #[must_use]
+    pub fn new(mesh: TriMesh) -> Self {
+        let vertices = mesh.vertices();
+        let spheres = mesh
+            .indices()
+            .iter()
+            .map(|&[i, j, k]| {
+                let tri = [vertices[i as usize], vertices[j as usize], vertices[k as usize]];
+                let centre = Point3::from((tri[0].coords + tri[1].coords + tri[2].coords) / 3.0);
+                let radius = tri.iter().map(|v| (v - centre).norm()).fold(0.0, Real::max);
+                (centre, radius)
+            })
+            .collect();
+        CapsuleMeshTester { mesh, spheres }
+    }
+
+    /// Whether the capsule (segment `a`-`b`, `radius`, in the mesh frame) comes within its
+    /// radius of any triangle (surface contact; a capsule wholly inside is not detected).
+    #[must_use]
+    pub fn touches(&self, a: &Point3, b: &Point3, radius: Real) -> bool {
+        let r = Vector3::repeat(radius);
+        let aabb = Aabb::new(a.inf(b) - r, a.sup(b) + r);
+        let r2 = radius * radius;
+        let vertices = self.mesh.vertices();
+        let indices = self.mesh.indices();
+        let touches = self.mesh.bvh().intersect_aabb(&aabb).any(|t| {
+            let (centre, bound) = self.spheres[t as usize];
+            let reach = bound + radius;
+            if point_segment_distance_squared(&centre, a, b) > reach * reach {
+                return false;
+            }
+            let [i, j, k] = indices[t as usize];
+            let tri = [vertices[i as usize], vertices[j as usize], vertices[k as usize]];
+            segment_triangle_distance_squared(a, b, &tri) <= r2
+        });
+        touches
+    }
+}
+
+/// Squared distance from point `p` to segment `a`-`b`.
+fn point_segment_distance_squared(p: &Point3, a: &Point3, b: &Point3) -> Real {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    let t = if len2 > 0.0 { ((p - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    (a + ab * t - p).norm_squared()
 }
 
 /// Squared distance between segment `p`-`q` and a triangle.
@@ -149,6 +193,7 @@ mod tests {
     fn capsule_mesh_test_agrees_with_parry_intersection() {
         let mesh = crate::geometry::primitives::sphere(1.0, 1e-2).unwrap();
         let tri = crate::collision::body::parry_trimesh(&mesh).unwrap();
+        let tester = CapsuleMeshTester::new(tri.clone());
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let id = crate::math::Isometry3::identity();
         let (mut hits, mut misses) = (0, 0);
@@ -156,7 +201,7 @@ mod tests {
             let a = random_point(&mut rng) * 1.6;
             let b = a + (random_point(&mut rng) - Point3::origin()) * 0.5;
             let r = rng.random_range(0.01..0.2);
-            let ours = capsule_touches_mesh(&tri, &a, &b, r);
+            let ours = tester.touches(&a, &b, r);
             let theirs = query::intersection_test(&id, &Capsule::new(a, b, r), &id, &tri).unwrap();
             // A capsule wholly inside touches no triangle; parry's test is surface-based too.
             assert_eq!(ours, theirs, "a {a:?} b {b:?} r {r}");

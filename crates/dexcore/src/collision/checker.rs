@@ -119,10 +119,22 @@ pub struct CollisionChecker {
     index_in_finger: Vec<usize>,
     object: SharedShape,
     /// The object's triangle mesh, when it is one (the fast capsule test needs it).
-    object_mesh: Option<parry3d_f64::shape::TriMesh>,
+    object_mesh: Option<super::capsule_mesh::CapsuleMeshTester>,
     object_centre: Point3,
     object_radius: Real,
+    /// Radius of a ball about `object_centre` inside the object (0 if the centre is outside).
+    object_inner_radius: Real,
     obstacles: Vec<Placed>,
+}
+
+/// The distance from `centre` to the surface of `shape` when `centre` is inside it, else 0.
+fn inner_radius(shape: &dyn Shape, centre: &Point3) -> Real {
+    // `is_inside` of a non-solid projection is not set for meshes: ask separately.
+    if shape.contains_local_point(centre) {
+        (shape.project_local_point(centre, false).point - centre).norm()
+    } else {
+        0.0
+    }
 }
 
 fn spheres_apart(c1: &Point3, r1: Real, c2: &Point3, r2: Real) -> bool {
@@ -155,15 +167,17 @@ impl CollisionChecker {
             }
         }
         debug_assert!(links.len() <= MAX_LINKS, "hand loading enforces at most {MAX_LINKS} links");
+        let object_inner_radius = inner_radius(&*object, &object_centre);
         CollisionChecker {
             palm: Placed::new(&hand.palm.shape, hand.palm.pose),
             links,
             finger_of,
             index_in_finger,
-            object_mesh: object.as_trimesh().cloned(),
+            object_mesh: object.as_trimesh().cloned().map(super::capsule_mesh::CapsuleMeshTester::new),
             object,
             object_centre,
             object_radius,
+            object_inner_radius,
             obstacles: obstacles.iter().map(|(b, p)| Placed::new(b, *p)).collect(),
         }
     }
@@ -208,6 +222,18 @@ impl CollisionChecker {
         for (body, placed) in statics {
             if spheres_apart(&centre, self.object_radius + CLEARANCE_MARGIN, &placed.centre, placed.radius) {
                 continue;
+            }
+            // The object's bounding ball against the exact static shape: one GJK query that
+            // clears most poses near a flat palm, where the spheres above cannot.
+            let ball = Isometry3::translation(centre.x, centre.y, centre.z);
+            let bound = parry3d_f64::shape::Ball::new(self.object_radius);
+            if query::distance(&ball, &bound, &placed.pose, &*placed.shape).is_ok_and(|d| d > CLEARANCE_MARGIN) {
+                continue;
+            }
+            // A ball inside the object that meets the shape is a collision for sure.
+            let inner = parry3d_f64::shape::Ball::new(self.object_inner_radius);
+            if self.object_inner_radius > 0.0 && query::intersection_test(&ball, &inner, &placed.pose, &*placed.shape).unwrap_or(false) {
+                return Some(Collision { a: Body::Object, b: body });
             }
             if intersects_with_margin(object_pose, &*self.object, &placed.pose, &*placed.shape) {
                 return Some(Collision { a: Body::Object, b: body });
@@ -293,7 +319,7 @@ impl CollisionChecker {
             Some(mesh) => {
                 let to_object = object_pose.inverse() * pose;
                 let (a, b) = (to_object * capsule.segment.a, to_object * capsule.segment.b);
-                super::capsule_mesh::capsule_touches_mesh(mesh, &a, &b, capsule.radius)
+                mesh.touches(&a, &b, capsule.radius)
             }
             None => query::intersection_test(pose, capsule, object_pose, &*self.object).unwrap_or(true),
         }
@@ -409,6 +435,25 @@ mod tests {
             out.extend(p);
         }
         out
+    }
+
+    #[test]
+    fn object_check_filters_agree_with_the_exact_mesh_test() {
+        use rand::{Rng, SeedableRng};
+        let scene = sphere_scene();
+        let w = crate::path::World::new(&scene);
+        let c = &w.checker;
+        assert!((c.object_inner_radius - 0.035).abs() < 1e-4, "inner radius {}", c.object_inner_radius);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let (mut hits, mut misses) = (0, 0);
+        for _ in 0..400 {
+            let t = crate::math::Vector3::new(rng.random_range(-0.06..0.06), rng.random_range(-0.06..0.06), rng.random_range(-0.06..0.06));
+            let pose = Isometry3::from_parts(t.into(), crate::manipulation::grasp_generation::random_rotation(&mut rng));
+            let exact = intersects_with_margin(&pose, &*c.object, &c.palm.pose, &*c.palm.shape);
+            assert_eq!(c.check_object(&pose).is_some(), exact, "pose {pose:?}");
+            if exact { hits += 1 } else { misses += 1 }
+        }
+        assert!(hits > 50 && misses > 50, "{hits} hits, {misses} misses");
     }
 
     #[test]

@@ -25,4 +25,4 @@ pub mod star;
 pub mod surface;
 
 pub use mesh::{load_mesh, TriangleMesh};
-pub use surface::{Surface, SurfacePoint};
+pub use surface::{BallRegion, Surface, SurfacePoint};

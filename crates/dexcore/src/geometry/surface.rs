@@ -29,6 +29,16 @@ use crate::{Error, Result};
 pub const RAY_OFFSET: Real = 1e-9;
 /// Most draws [`Surface::sample_in_ball`] makes among the candidate triangles before giving up.
 pub const BALL_TRIES: usize = 32;
+
+/// The triangles of a ball of the surface, with their running area sums: what
+/// [`Surface::ball_region`] gathers and [`Surface::sample_region`] draws from.
+#[derive(Clone, Debug, Default)]
+pub struct BallRegion {
+    centre: Point3,
+    radius: Real,
+    triangles: Vec<u32>,
+    cumulative: Vec<Real>,
+}
 /// Balls at least this fraction of the characteristic length first try plain surface samples
 /// (cheaper than the BVH query when the ball holds much of the surface; same distribution).
 pub const LARGE_BALL_FRACTION: Real = 0.5;
@@ -215,13 +225,8 @@ impl Surface {
             Some(f) => self.faces(t, f),
             None => true,
         };
-        if radius >= LARGE_BALL_FRACTION * self.radius {
-            for _ in 0..LARGE_BALL_TRIES {
-                let s = self.sample(rng);
-                if faces(s.triangle) && inside(&s.point) {
-                    return Some(s);
-                }
-            }
+        if let Some(s) = self.sample_in_large_ball(centre, radius, facing, rng) {
+            return Some(s);
         }
         self.triangles_in_ball(centre, radius, faces, scratch);
         let total: Real = scratch.iter().map(|&t| self.areas[t as usize]).sum();
@@ -231,6 +236,62 @@ impl Surface {
         (0..BALL_TRIES).find_map(|_| {
             let t = self.pick_among(scratch, rng.random::<Real>() * total);
             Some(self.point_in_triangle(t, rng)).filter(|s| inside(&s.point))
+        })
+    }
+
+    /// The cheap first stage of [`Surface::sample_in_ball`]: for a ball of at least
+    /// [`LARGE_BALL_FRACTION`] of the object's radius, up to [`LARGE_BALL_TRIES`] plain
+    /// surface samples, kept if inside the ball and facing; `None` otherwise.
+    pub fn sample_in_large_ball<R: Rng + ?Sized>(&self, centre: &Point3, radius: Real, facing: Option<&Point3>, rng: &mut R) -> Option<SurfacePoint> {
+        if !self.is_large_ball(radius) {
+            return None;
+        }
+        (0..LARGE_BALL_TRIES).map(|_| self.sample(rng)).find(|s| {
+            facing.is_none_or(|f| self.faces(s.triangle, f)) && (s.point - centre).norm_squared() <= radius * radius
+        })
+    }
+
+    /// Whether a ball of `radius` counts as large: at least [`LARGE_BALL_FRACTION`] of the
+    /// object's radius, where plain samples find points in it cheaply.
+    #[must_use]
+    pub fn is_large_ball(&self, radius: Real) -> bool {
+        radius >= LARGE_BALL_FRACTION * self.radius
+    }
+
+    /// Gathers into `region` the triangles [`Surface::sample_in_ball`] draws from, so that
+    /// many points can be drawn from one ball with [`Surface::sample_region`] at the cost of
+    /// one BVH traversal. An invalid ball (non-finite centre, radius not positive) gives an
+    /// empty region.
+    pub fn ball_region(&self, centre: &Point3, radius: Real, facing: Option<&Point3>, region: &mut BallRegion) {
+        region.centre = *centre;
+        region.radius = radius;
+        region.triangles.clear();
+        region.cumulative.clear();
+        if radius.is_nan() || radius <= 0.0 || !crate::math::all_finite(centre.coords.as_slice()) {
+            return;
+        }
+        let keep = |t: u32| facing.is_none_or(|f| self.faces(t, f));
+        self.triangles_in_ball(centre, radius, keep, &mut region.triangles);
+        let mut total = 0.0;
+        for &t in &region.triangles {
+            total += self.areas[t as usize];
+            region.cumulative.push(total);
+        }
+    }
+
+    /// A point uniformly distributed over the surface in `region`'s ball (the distribution of
+    /// [`Surface::sample_in_ball`]); `None` after [`BALL_TRIES`] draws outside the ball or for
+    /// an empty region.
+    pub fn sample_region<R: Rng + ?Sized>(&self, region: &BallRegion, rng: &mut R) -> Option<SurfacePoint> {
+        let total = *region.cumulative.last()?;
+        if total <= 0.0 {
+            return None;
+        }
+        let r2 = region.radius * region.radius;
+        (0..BALL_TRIES).find_map(|_| {
+            let u = rng.random::<Real>() * total;
+            let k = region.cumulative.partition_point(|&c| c <= u).min(region.triangles.len() - 1);
+            Some(self.point_in_triangle(region.triangles[k], rng)).filter(|s| (s.point - region.centre).norm_squared() <= r2)
         })
     }
 

@@ -15,12 +15,17 @@ use rand::seq::SliceRandom;
 use rand::Rng;
 
 use crate::config::Configuration;
-use crate::geometry::SurfacePoint;
+use crate::geometry::{BallRegion, SurfacePoint};
 use crate::math::{Isometry3, Point3, Real, UnitQuaternion, Vector3};
 use crate::path::{Invalid, Scratch, World};
 
 /// Contacts tried per finger before the pose is given up.
 const CONTACT_TRIES: usize = 40;
+/// Single-contact moves tried to make a sampled grasp stable (see `stabilize`). Measured
+/// over seeds 0-9 (`dex bench sphere box --runs 10`): 0 moves, sphere 1.18 s and box 6.0 s
+/// mean; 12 moves, 1.06 s and 4.0 s; 100 moves, 2.1 s and 12.1 s: many moves find grasps at
+/// the edge of stability, whose GS_n neighbourhoods are small, so more nodes are needed.
+const STABILITY_REPAIRS: usize = 12;
 /// Probability that an attempt uses the antipodal pairing heuristic.
 const ANTIPODAL_PROBABILITY: Real = 0.5;
 
@@ -100,8 +105,9 @@ impl PoseZone {
                 upper = upper.sup(&(p + Vector3::repeat(radius(f))));
             }
         }
-        let dims: Vec<usize> = (0..3).map(|k| (((upper[k] - lower[k]) / voxel).ceil() as usize).max(1)).collect();
-        let index = |i: usize, j: usize, k: usize| (i * dims[1] + j) * dims[2] + k;
+        let dims: [usize; 3] = std::array::from_fn(|k| (((upper[k] - lower[k]) / voxel).ceil() as usize).max(1));
+        let grid = Grid { lower, voxel, dims };
+        let index = |i: usize, j: usize, k: usize| grid.index(i, j, k);
         let mut count = vec![0u8; dims[0] * dims[1] * dims[2]];
         let mut marked = vec![false; count.len()];
         let half_diagonal = 0.5 * voxel * (3.0 as Real).sqrt();
@@ -109,25 +115,7 @@ impl PoseZone {
             marked.iter_mut().for_each(|m| *m = false);
             let r = radius(f);
             let r_min = (inradius + world.hand.fingers[f].tip_radius - half_diagonal).max(0.0);
-            let span = (r / voxel).ceil() as isize + 1;
-            for p in t {
-                let c: Vec<isize> = (0..3).map(|k| ((p[k] - lower[k]) / voxel) as isize).collect();
-                for di in -span..=span {
-                    for dj in -span..=span {
-                        for dk in -span..=span {
-                            let (i, j, k) = (c[0] + di, c[1] + dj, c[2] + dk);
-                            if i < 0 || j < 0 || k < 0 || i >= dims[0] as isize || j >= dims[1] as isize || k >= dims[2] as isize {
-                                continue;
-                            }
-                            let centre = lower + Vector3::new(i as Real + 0.5, j as Real + 0.5, k as Real + 0.5) * voxel;
-                            let d = (centre - p).norm();
-                            if d <= r + half_diagonal && d >= r_min {
-                                marked[index(i as usize, j as usize, k as usize)] = true;
-                            }
-                        }
-                    }
-                }
-            }
+            mark_shell(t, r_min, r + half_diagonal, &grid, &mut marked);
             for (c, m) in count.iter_mut().zip(&marked) {
                 *c += u8::from(*m);
             }
@@ -163,6 +151,57 @@ impl PoseZone {
     }
 }
 
+/// The voxel grid of a pose zone.
+struct Grid {
+    lower: Point3,
+    voxel: Real,
+    dims: [usize; 3],
+}
+
+impl Grid {
+    fn index(&self, i: usize, j: usize, k: usize) -> usize {
+        (i * self.dims[1] + j) * self.dims[2] + k
+    }
+
+    /// Coordinate `axis` of the centre of voxel `i` along it.
+    fn centre(&self, i: isize, axis: usize) -> Real {
+        self.lower[axis] + (i as Real + 0.5) * self.voxel
+    }
+}
+
+/// Marks the voxels whose centre lies at a distance in `[r_min, r_max]` of some tip sample:
+/// per voxel column (i, j), the range of k follows in closed form, so the cost is per column,
+/// not per voxel (the construction is part of every solve).
+fn mark_shell(tips: &[Point3], r_min: Real, r_max: Real, grid: &Grid, marked: &mut [bool]) {
+    let span = (r_max / grid.voxel).ceil() as isize + 1;
+    let dims = grid.dims.map(|d| d as isize);
+    for p in tips {
+        let c: [isize; 3] = std::array::from_fn(|k| ((p[k] - grid.lower[k]) / grid.voxel).floor() as isize);
+        for i in (c[0] - span).max(0)..=(c[0] + span).min(dims[0] - 1) {
+            for j in (c[1] - span).max(0)..=(c[1] + span).min(dims[1] - 1) {
+                // |dz| within [sqrt(r_min^2 - h^2), sqrt(r_max^2 - h^2)] for this column.
+                let h2 = (grid.centre(i, 0) - p[0]).powi(2) + (grid.centre(j, 1) - p[1]).powi(2);
+                if h2 > r_max * r_max {
+                    continue;
+                }
+                let dz_max = (r_max * r_max - h2).sqrt();
+                let dz_min = (r_min * r_min - h2).max(0.0).sqrt();
+                let k_of = |z: Real| (z - grid.lower[2]) / grid.voxel - 0.5;
+                for (from, to) in [(p[2] - dz_max, p[2] - dz_min), (p[2] + dz_min, p[2] + dz_max)] {
+                    let k0 = k_of(from).ceil().max(0.0);
+                    let k1 = k_of(to).floor().min(dims[2] as Real - 1.0);
+                    if k1 < k0 {
+                        continue;
+                    }
+                    for k in k0 as usize..=k1 as usize {
+                        marked[grid.index(i as usize, j as usize, k)] = true;
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// A uniformly distributed rotation (Shoemake's method).
 pub fn random_rotation(rng: &mut impl Rng) -> UnitQuaternion {
     let (u1, u2, u3): (Real, Real, Real) = (rng.random(), rng.random(), rng.random());
@@ -179,8 +218,11 @@ pub fn random_rotation(rng: &mut impl Rng) -> UnitQuaternion {
 /// Generates random GS_n configurations.
 pub struct GraspGenerator<'w> {
     world: &'w World,
-    zone: PoseZone,
-    candidates: Vec<u32>,
+    zone: &'w PoseZone,
+    /// Per finger, the surface within reach at the current attempt's pose.
+    regions: Vec<BallRegion>,
+    /// The attempt (its number in `stats.attempts`) each region was gathered for.
+    regions_for: Vec<Option<u64>>,
     /// Counts of attempts and rejections.
     pub stats: GenerationStats,
 }
@@ -189,7 +231,8 @@ impl<'w> GraspGenerator<'w> {
     /// A generator over `world`.
     #[must_use]
     pub fn new(world: &'w World) -> Self {
-        GraspGenerator { world, zone: PoseZone::new(world), candidates: Vec::new(), stats: GenerationStats::default() }
+        let n = world.finger_count();
+        GraspGenerator { world, zone: world.pose_zone(), regions: vec![BallRegion::default(); n], regions_for: vec![None; n], stats: GenerationStats::default() }
     }
 
     /// One attempt at a random pose; `None` when rejected (the cause is counted).
@@ -240,6 +283,7 @@ impl<'w> GraspGenerator<'w> {
                 }
             }
         }
+        self.stabilize(&mut config, rng, scratch);
         match world.check(&config, scratch) {
             Ok(()) => {
                 self.stats.successes += 1;
@@ -252,6 +296,25 @@ impl<'w> GraspGenerator<'w> {
             Err(_) => {
                 self.stats.collision += 1;
                 None
+            }
+        }
+    }
+
+    /// Stability repair: while some sub-grasp is not force closure, moves one random finger
+    /// to another reachable contact (at most [`STABILITY_REPAIRS`] times). Contacts placed
+    /// independently rarely make every sub-grasp stable (about 1% on the sphere), but a few
+    /// single-contact moves usually do; each costs an IK and a 4 µs stability test, far
+    /// less than a new attempt. The configuration is still random, and checked in full after.
+    fn stabilize(&mut self, config: &mut Configuration, rng: &mut impl Rng, scratch: &mut Scratch) {
+        let n = config.contacts.len();
+        for _ in 0..STABILITY_REPAIRS {
+            if self.world.is_stable(config, scratch) {
+                return;
+            }
+            let f = rng.random_range(0..n);
+            let kept = (config.contacts[f], config.joints.clone());
+            if self.place_contacts(config, f, None, rng).is_err() {
+                (config.contacts[f], config.joints) = kept;
             }
         }
     }
@@ -285,12 +348,27 @@ impl<'w> GraspGenerator<'w> {
         Err(Rejection::NoIk)
     }
 
-    /// A surface point inside finger `f`'s reachability sphere, facing the finger.
+    /// A surface point inside finger `f`'s reachability sphere, facing the finger. The
+    /// finger's surface region is gathered once per attempt (`regions_for` names the pose
+    /// it was gathered for) and drawn from by every contact try.
     fn sample_reachable_contact(&mut self, pose: &Isometry3, f: usize, rng: &mut impl Rng) -> Option<SurfacePoint> {
         let finger = &self.world.hand.fingers[f];
-        let (centre, radius) = finger.reach_sphere();
-        let local_centre = pose.inverse_transform_point(&centre);
-        self.world.surface.sample_in_ball(&local_centre, radius + finger.tip_radius, Some(&local_centre), rng, &mut self.candidates)
+        let (centre, reach) = finger.reach_sphere();
+        let (centre, radius) = (pose.inverse_transform_point(&centre), reach + finger.tip_radius);
+        let surface = &self.world.surface;
+        if let Some(s) = surface.sample_in_large_ball(&centre, radius, Some(&centre), rng) {
+            return Some(s);
+        }
+        if surface.is_large_ball(radius) {
+            // Gathering the triangles of a ball this large costs more than the contact tries
+            // it could save: a miss here is one failed try.
+            return None;
+        }
+        if self.regions_for[f] != Some(self.stats.attempts) {
+            surface.ball_region(&centre, radius, Some(&centre), &mut self.regions[f]);
+            self.regions_for[f] = Some(self.stats.attempts);
+        }
+        surface.sample_region(&self.regions[f], rng)
     }
 }
 
@@ -298,4 +376,42 @@ impl<'w> GraspGenerator<'w> {
 enum Rejection {
     OutOfReach,
     NoIk,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The voxel-by-voxel definition `mark_shell` computes per column.
+    fn mark_shell_brute(tips: &[Point3], r_min: Real, r_max: Real, grid: &Grid, marked: &mut [bool]) {
+        for p in tips {
+            for i in 0..grid.dims[0] {
+                for j in 0..grid.dims[1] {
+                    for k in 0..grid.dims[2] {
+                        let c = Point3::new(grid.centre(i as isize, 0), grid.centre(j as isize, 1), grid.centre(k as isize, 2));
+                        let d = (c - p).norm();
+                        if d >= r_min && d <= r_max {
+                            marked[grid.index(i, j, k)] = true;
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn shell_marking_by_columns_matches_the_voxel_by_voxel_definition() {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let grid = Grid { lower: Point3::new(-0.1, -0.08, -0.05), voxel: 0.01, dims: [20, 16, 12] };
+        let tips: Vec<Point3> = (0..40).map(|_| Point3::new(rng.random_range(-0.1..0.1), rng.random_range(-0.08..0.08), rng.random_range(-0.05..0.07))).collect();
+        for (r_min, r_max) in [(0.0, 0.03), (0.02, 0.045), (0.041, 0.042)] {
+            let (mut fast, mut brute) = (vec![false; 20 * 16 * 12], vec![false; 20 * 16 * 12]);
+            mark_shell(&tips, r_min, r_max, &grid, &mut fast);
+            mark_shell_brute(&tips, r_min, r_max, &grid, &mut brute);
+            let differ = fast.iter().zip(&brute).filter(|(a, b)| a != b).count();
+            assert_eq!(differ, 0, "shell [{r_min}, {r_max}]: {differ} voxels differ");
+            assert!(fast.iter().any(|m| *m));
+        }
+    }
 }

@@ -5,6 +5,7 @@ use crate::config::{Configuration, PoseMetric};
 use crate::geometry::{Surface, SurfacePoint};
 use crate::grasp::{Contact, ContactModel, GraspAnalyzer};
 use crate::kinematics::{Hand, MAX_DOF, MAX_FINGERS};
+use crate::manipulation::grasp_generation::PoseZone;
 use crate::math::{Isometry3, Point3, Real};
 use crate::scene::Scene;
 
@@ -75,6 +76,9 @@ pub struct World {
     pub joint_offsets: Vec<usize>,
     /// First flat link index of each finger.
     pub link_offsets: Vec<usize>,
+    /// The zone of object positions for grasp generation, built on first use and shared by
+    /// every solve in this world (its construction costs about 0.2 s).
+    pose_zone: std::sync::OnceLock<PoseZone>,
 }
 
 impl World {
@@ -110,7 +114,13 @@ impl World {
             planning_model,
             joint_offsets,
             link_offsets,
+            pose_zone: std::sync::OnceLock::new(),
         }
+    }
+
+    /// The zone where grasp generation draws object positions (thesis 3.2.2).
+    pub fn pose_zone(&self) -> &PoseZone {
+        self.pose_zone.get_or_init(|| PoseZone::new(self))
     }
 
     /// Number of fingers.
