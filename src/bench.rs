@@ -37,6 +37,9 @@ pub struct BenchArgs {
     /// Runs in parallel; the results are those of a serial run (each run uses one thread).
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
+    /// Threads of each solve (the parallel single-query mode); combine with `--threads 1`.
+    #[arg(long, default_value_t = 1)]
+    pub solve_threads: usize,
     /// Write every run as CSV.
     #[arg(long)]
     pub csv: Option<PathBuf>,
@@ -80,7 +83,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
         let mut means: Vec<(Method, Summary)> = Vec::new();
         for &method in &args.method {
             for &alpha in &alphas {
-                let settings = BenchSettings { runs: args.runs, seed_base: args.seed_base, time_limit: args.time_limit, alpha, method, threads: args.threads };
+                let settings = BenchSettings { runs: args.runs, seed_base: args.seed_base, time_limit: args.time_limit, alpha, method, threads: args.threads, solve_threads: args.solve_threads };
                 let runs = run_scene(scene, &world, &settings, &|| progress.tick());
                 let summary = Summary::of(&runs);
                 progress.suspend(|| print_summary(&summary, args));

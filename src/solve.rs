@@ -29,6 +29,9 @@ pub struct SolveArgs {
     /// The planner: `gsn` (the thesis's method) or `classical` (the baseline of 4.2.1).
     #[arg(long, default_value = "gsn")]
     pub method: Method,
+    /// Threads of this one solve (deterministic for a given seed and thread count).
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
     /// Where to write the trajectory (default: SCENE-NAME.json in the current directory).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -54,7 +57,10 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
     let world = World::new(&scene);
     let seed = args.seed.unwrap_or(scene.planner.seed);
     let interrupt = Arc::new(AtomicBool::new(false));
-    let options = SolveOptions { seed: Some(seed), time_limit: args.time_limit, alpha: args.alpha, node_limit: None, interrupt: Some(interrupt), method: args.method };
+    let options = SolveOptions { seed: Some(seed), time_limit: args.time_limit, alpha: args.alpha, node_limit: None, interrupt: Some(interrupt.clone()), method: args.method, threads: args.threads };
+    // Ctrl-C stops the solve cleanly: the statistics so far are printed and the exit is 3.
+    let flag = interrupt;
+    let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::Relaxed));
     let solution = solve_in(&world, &scene, &options);
     let s = &solution.stats;
     let t = &s.time_s;
@@ -80,7 +86,7 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
         g.attempts, g.successes, g.object_collision, g.out_of_reach, g.no_ik, g.collision, g.unstable
     );
     if !solution.solved() {
-        return Err(Failure { message: format!("{}: no solution within limits", scene.name), code: 3 });
+        return Err(Failure { message: format!("{}: {verdict}", scene.name), code: 3 });
     }
     out!("  transfers {}, regrasps {}, object path length {:.4}", s.transfers, s.regrasps, s.object_path_length);
     let file = export(&scene, &world, &solution, seed, ExportOptions { reproducible: args.reproducible })?;

@@ -169,12 +169,58 @@ fn bench_on_two_threads_gives_the_serial_results() {
 fn box_is_solved_across_its_edges_and_verifies() {
     // Seeds that solve quickly (BENCHMARKS.md has all seeds); the box's faces split GS_4,
     // so these runs exercise merging (Algorithm 4) and regrasps across edges.
-    for seed in [7, 8] {
+    for seed in [3, 6] {
         let dir = temp_dir(&format!("box-{seed}"));
         let out = dir.join("box.json");
         let o = dex(&["solve", "box", "--seed", &seed.to_string(), "--time-limit", "30", "--out", out.to_str().unwrap()]);
         assert_eq!(o.status.code(), Some(0), "seed {seed}: {}", stdout(&o));
         let v = dex(&["verify", out.to_str().unwrap()]);
         assert_eq!(v.status.code(), Some(0), "seed {seed}: {}", stdout(&v));
+    }
+}
+
+/// Which side of the sphere_obstacle pillar finger 0's chain passes, while it holds: the
+/// coordinate along t = (-1, 1, 0)/sqrt(2) where the chain (base, distal joint, tip centre)
+/// crosses the pillar's distance from the palm axis along finger 0's radial line.
+fn pillar_side(w: &dexcore::trajectory::format::WaypointJson) -> Option<f64> {
+    use nalgebra::{Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
+    const PILLAR_RADIAL: f64 = 0.031;
+    let contact = w.contacts.iter().find(|c| c.finger == 0)?;
+    let p = &w.object_pose;
+    let q = UnitQuaternion::from_quaternion(Quaternion::new(p.quaternion[0], p.quaternion[1], p.quaternion[2], p.quaternion[3]));
+    let object = nalgebra::Isometry3::from_parts(Translation3::new(p.position[0], p.position[1], p.position[2]), q);
+    let tip = object * (Point3::from(contact.point) + Vector3::from(contact.normal) * 0.007);
+    let links = &w.link_poses[0];
+    let chain = [Point3::from(links[0].position), Point3::from(links[2].position), tip];
+    let (u, t) = (Vector3::new(1.0, 1.0, 0.0).normalize(), Vector3::new(-1.0, 1.0, 0.0).normalize());
+    chain.windows(2).find_map(|s| {
+        let (ua, ub) = (s[0].coords.dot(&u), s[1].coords.dot(&u));
+        ((ua - PILLAR_RADIAL) * (ub - PILLAR_RADIAL) <= 0.0 && ua != ub).then(|| (s[0] + (s[1] - s[0]) * ((PILLAR_RADIAL - ua) / (ub - ua))).coords.dot(&t))
+    })
+}
+
+#[test]
+fn sphere_obstacle_finger_0_passes_the_pillar_only_while_lifted() {
+    // The scene's grasps put finger 0's chain on the -t side of the pillar at the start and
+    // on the +t side at the goal; the trajectory must verify, and while finger 0 holds, its
+    // chain never changes side (it would sweep through the pillar): it crosses lifted.
+    // Seeds that solve quickly (BENCHMARKS.md has all seeds).
+    for seed in [5, 7] {
+        let dir = temp_dir(&format!("sphere-obstacle-{seed}"));
+        let out = dir.join("so.json");
+        let o = dex(&["solve", "sphere_obstacle", "--seed", &seed.to_string(), "--time-limit", "30", "--out", out.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(0), "seed {seed}: {}", stdout(&o));
+        let v = dex(&["verify", out.to_str().unwrap()]);
+        assert_eq!(v.status.code(), Some(0), "seed {seed}: {}", stdout(&v));
+        let f = load(&out);
+        let sides: Vec<Option<f64>> = f.waypoints.iter().map(pillar_side).collect();
+        let (first, last) = (sides[0].expect("holds at the start"), sides[sides.len() - 1].expect("holds at the goal"));
+        assert!(first < 0.0 && last > 0.0, "seed {seed}: sides {first} -> {last}");
+        for (i, w) in sides.windows(2).enumerate() {
+            if let [Some(a), Some(b)] = w {
+                assert!(a * b > 0.0, "seed {seed}: finger 0 changes side while holding at waypoint {i} ({a} -> {b})");
+            }
+        }
+        assert!(sides.iter().any(Option::is_none), "seed {seed}: finger 0 never lifts");
     }
 }

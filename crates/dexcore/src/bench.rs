@@ -32,8 +32,10 @@ pub struct BenchSettings {
     pub alpha: Option<Real>,
     /// The planner.
     pub method: Method,
-    /// Runs in parallel (each run on one thread).
+    /// Runs in parallel.
     pub threads: usize,
+    /// Threads of each run (the parallel single-query mode; 1: serial runs).
+    pub solve_threads: usize,
 }
 
 /// One run's outcome: a row of the CSV and of the Python results.
@@ -78,7 +80,7 @@ pub fn run_scene(scene: &Scene, world: &World, settings: &BenchSettings, on_done
     let threads = settings.threads.clamp(1, seeds.len().max(1));
     let next = AtomicUsize::new(0);
     let one = |seed: u64| {
-        let options = SolveOptions { seed: Some(seed), time_limit: Some(settings.time_limit), alpha: settings.alpha, method: settings.method, ..SolveOptions::default() };
+        let options = SolveOptions { seed: Some(seed), time_limit: Some(settings.time_limit), alpha: settings.alpha, method: settings.method, threads: settings.solve_threads, ..SolveOptions::default() };
         let s = solve_in(world, scene, &options);
         on_done();
         let t = &s.stats.time_s;

@@ -10,10 +10,10 @@
 use std::time::Instant;
 
 use rand::seq::IndexedRandom;
-use rand::Rng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::grasp_generation::GraspGenerator;
+use super::grasp_generation::{GenerationStats, GraspGenerator};
 use super::solution::Segment;
 use super::transfer_regrasp::LocalPlanner;
 use crate::config::{interpolate_pose, Configuration};
@@ -96,6 +96,8 @@ pub struct Roadmap<'w> {
     pub local: LocalPlanner<'w>,
     /// The planner building the graph.
     pub method: Method,
+    /// Threads of one solve (1: the serial algorithm).
+    pub threads: usize,
     /// Resolution of the graph's GS_n path checks.
     pub graph_resolution: Resolution,
     /// Valid configurations generated.
@@ -125,6 +127,7 @@ impl<'w> Roadmap<'w> {
             },
             local,
             method,
+            threads: 1,
             nodes_generated: 0,
             merge_attempts: 0,
             ntry: 0,
@@ -209,11 +212,39 @@ impl<'w> Roadmap<'w> {
         }
     }
 
-    /// One exploration step: a random GS_n configuration, inserted.
+    /// One exploration step: a random GS_n configuration, inserted. With several threads,
+    /// one configuration per thread, each from its own stream derived from one draw of
+    /// `rng`, inserted in thread order: the same result for a given seed and thread count.
     pub fn explore(&mut self, generator: &mut GraspGenerator, rng: &mut ChaCha8Rng, scratch: &mut Scratch) {
-        if let Some(q) = generator.generate(rng, scratch, GENERATION_ATTEMPTS) {
-            self.nodes_generated += 1;
-            self.insert(q, rng, scratch);
+        if self.threads <= 1 {
+            if let Some(q) = generator.generate(rng, scratch, GENERATION_ATTEMPTS) {
+                self.nodes_generated += 1;
+                self.insert(q, rng, scratch);
+            }
+            return;
+        }
+        let batch_seed: u64 = rng.random();
+        let world = self.world;
+        let found: Vec<(Option<Configuration>, GenerationStats)> = std::thread::scope(|s| {
+            let handles: Vec<_> = (0..self.threads as u64)
+                .map(|t| {
+                    s.spawn(move || {
+                        let mut g = GraspGenerator::new(world);
+                        let mut r = ChaCha8Rng::seed_from_u64(batch_seed);
+                        r.set_stream(t);
+                        let q = g.generate(&mut r, &mut Scratch::default(), GENERATION_ATTEMPTS);
+                        (q, g.stats)
+                    })
+                })
+                .collect();
+            handles.into_iter().map(|h| h.join().unwrap_or_default()).collect()
+        });
+        for (q, stats) in found {
+            generator.stats.add(&stats);
+            if let Some(q) = q {
+                self.nodes_generated += 1;
+                self.insert(q, rng, scratch);
+            }
         }
     }
 

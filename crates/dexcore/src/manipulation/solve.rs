@@ -1,7 +1,7 @@
 //! One whole solve: endpoints, the manipulation graph (Algorithm 3), the graph search, GS_n
 //! smoothing, decomposition (Algorithm 5), and the statistics.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -38,6 +38,9 @@ pub struct SolveOptions {
     pub interrupt: Option<Arc<AtomicBool>>,
     /// The planner: the thesis's method or the classical baseline.
     pub method: Method,
+    /// Threads of this one solve (0 or 1: serial). The result is deterministic for a given
+    /// seed and thread count.
+    pub threads: usize,
 }
 
 /// Solves a scene.
@@ -79,6 +82,7 @@ pub fn solve_in(world: &World, scene: &Scene, options: &SolveOptions) -> Solutio
 
     let local = LocalPlanner::new(world, Resolution::default(), Some(deadline));
     let mut roadmap = Roadmap::new(world, local, options.method, start, goal);
+    roadmap.threads = options.threads.max(1);
     let interrupt = options.interrupt.clone();
     let mut smoothing = true;
     let segments = loop {
@@ -99,7 +103,7 @@ pub fn solve_in(world: &World, scene: &Scene, options: &SolveOptions) -> Solutio
             stats.time_s.smooth += t.elapsed().as_secs_f64();
         }
         let t = Instant::now();
-        let outcome = decompose_steps(&roadmap, steps, &mut rng, &mut scratch);
+        let outcome = decompose_steps(&roadmap, steps, &mut rng, deadline);
         stats.time_s.decompose += t.elapsed().as_secs_f64();
         match outcome {
             Ok(segments) => break segments,
@@ -188,14 +192,65 @@ fn record_graph_stats(stats: &mut SolveStats, roadmap: &Roadmap, generator: &Gra
     stats.generation = generator.stats.clone();
 }
 
-/// Decomposes every GS_n step (Algorithm 5); on failure, the graph edge of the failed step
-/// (`None` for a smoothing shortcut).
-fn decompose_steps(roadmap: &Roadmap, steps: Vec<Step>, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> Result<Vec<Segment>, Option<usize>> {
+/// Decomposes every GS_n step (Algorithm 5); on failure, the graph edge of the first failed
+/// step (`None` for a smoothing shortcut).
+///
+/// Each step draws from its own stream, derived from one draw of `rng` and the step's
+/// index, so the steps are independent: with several threads they are decomposed in
+/// parallel and the result is the serial one, whatever the thread count.
+fn decompose_steps(roadmap: &Roadmap, steps: Vec<Step>, rng: &mut ChaCha8Rng, deadline: Instant) -> Result<Vec<Segment>, Option<usize>> {
+    let seed: u64 = rng.random();
+    let first_failure = AtomicUsize::new(usize::MAX);
+    let next = AtomicUsize::new(0);
+    let one = |i: usize, local: &LocalPlanner, scratch: &mut Scratch| -> Option<Vec<Segment>> {
+        match &steps[i] {
+            Step::Gsn(a, b, _) => {
+                let mut step_rng = ChaCha8Rng::seed_from_u64(seed);
+                step_rng.set_stream(i as u64);
+                decompose(local, scratch, a, b, &mut step_rng)
+            }
+            Step::Motion(s) => Some(s.clone()),
+        }
+    };
+    // Workers take steps in order; a step after a known failure is skipped, so the first
+    // failure is always found and reported.
+    let (world, resolution) = (roadmap.world, roadmap.local.resolution);
+    let work = || {
+        let local = LocalPlanner::new(world, resolution, Some(deadline));
+        let mut scratch = Scratch::default();
+        let mut done = Vec::new();
+        loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            if i >= steps.len() || i > first_failure.load(Ordering::Relaxed) {
+                return done;
+            }
+            let result = one(i, &local, &mut scratch);
+            if result.is_none() {
+                first_failure.fetch_min(i, Ordering::Relaxed);
+            }
+            done.push((i, result));
+        }
+    };
+    let threads = roadmap.threads.clamp(1, steps.len().max(1));
+    let mut results: Vec<(usize, Option<Vec<Segment>>)> = if threads == 1 {
+        work()
+    } else {
+        std::thread::scope(|s| {
+            let handles: Vec<_> = (0..threads).map(|_| s.spawn(work)).collect();
+            handles.into_iter().flat_map(|h| h.join().unwrap_or_default()).collect()
+        })
+    };
+    results.sort_by_key(|(i, _)| *i);
     let mut segments = Vec::new();
-    for step in steps {
-        match step {
-            Step::Gsn(a, b, edge) => segments.extend(decompose(&roadmap.local, scratch, &a, &b, rng).ok_or(edge)?),
-            Step::Motion(s) => segments.extend(s),
+    for (i, result) in results {
+        match result {
+            Some(s) => segments.extend(s),
+            None => {
+                return Err(match &steps[i] {
+                    Step::Gsn(_, _, edge) => *edge,
+                    Step::Motion(_) => None,
+                })
+            }
         }
     }
     Ok(segments)
