@@ -359,11 +359,9 @@ impl<'w> GraspGenerator<'w> {
         if let Some(s) = surface.sample_in_large_ball(&centre, radius, Some(&centre), rng) {
             return Some(s);
         }
-        if surface.is_large_ball(radius) {
-            // Gathering the triangles of a ball this large costs more than the contact tries
-            // it could save: a miss here is one failed try.
-            return None;
-        }
+        // Plain samples missed: gather the ball's triangles once for this attempt. Skipping
+        // this for large balls made the sphere 20% cheaper per node but the pencil, whose
+        // reachable part is a small share of its surface, 50% dearer (`--grasp-gen`).
         if self.regions_for[f] != Some(self.stats.attempts) {
             surface.ball_region(&centre, radius, Some(&centre), &mut self.regions[f]);
             self.regions_for[f] = Some(self.stats.attempts);
