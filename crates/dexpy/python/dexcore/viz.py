@@ -1,0 +1,536 @@
+"""Pictures of what the planner did (matplotlib, Agg backend; meshcat optional).
+
+- :func:`render_keyframes`: a strip of keyframes like thesis figures 4.5-4.13: palm,
+  fingers, object and obstacles, the contact points, the lifted finger highlighted.
+- :func:`animate`: the whole motion as a GIF (or MP4 when ffmpeg is present).
+- :func:`plot_alpha_sweep`: solve time, nodes and success against alpha (figures 4.14-4.16).
+- :func:`plot_bench`: time distributions per scene and method from :func:`dexcore.bench`.
+- :func:`show`: the motion in a live meshcat viewer, when meshcat is installed.
+
+Everything is drawn from the trajectory file's data (meshes, link poses, contacts), so a
+:class:`~dexcore.Solution`, a :class:`~dexcore.Trajectory` and the path of a trajectory
+file all work. Meshes are simplified for drawing (vertex clustering), and long motions are
+subsampled: a strip shows ``n`` keyframes, an animation at most ``frames`` frames.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from pathlib import Path
+from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib import animation  # noqa: E402
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
+
+from . import Solution, Trajectory  # noqa: E402
+
+__all__ = [
+    "animate",
+    "keyframe_indices",
+    "frame_indices",
+    "plot_alpha_sweep",
+    "plot_bench",
+    "render_keyframes",
+    "show",
+    "simplify_mesh",
+]
+
+PathLike = Union[str, "os.PathLike[str]"]
+Motion = Union[Solution, Trajectory, PathLike]
+
+# Colours (RGB): bodies, the lifted finger, contacts.
+OBJECT_COLOUR = np.array([0.55, 0.70, 0.90])
+OBJECT_DARK = np.array([0.25, 0.40, 0.70])
+PALM_COLOUR = np.array([0.45, 0.45, 0.48])
+OBSTACLE_COLOUR = np.array([0.80, 0.60, 0.35])
+FINGER_COLOUR = np.array([0.72, 0.72, 0.75])
+LIFTED_COLOUR = np.array([0.90, 0.25, 0.15])
+CONTACT_COLOUR = "#c0142b"
+# Light direction for the flat shading (world frame).
+LIGHT = np.array([0.4, -0.5, 0.77]) / np.linalg.norm([0.4, -0.5, 0.77])
+# Most triangles drawn per body kind after simplification.
+OBJECT_TRIANGLES = 700
+PALM_TRIANGLES = 250
+OBSTACLE_TRIANGLES = 300
+LINK_TRIANGLES = 90
+
+
+def _trajectory(motion: Motion) -> Trajectory:
+    """A Trajectory from a Solution, a Trajectory or a file path."""
+    if isinstance(motion, Trajectory):
+        return motion
+    if isinstance(motion, Solution):
+        if not motion.solved:
+            raise ValueError(f"the solution is not solved ({motion.status}): there is no motion to draw")
+        return motion.trajectory()
+    return Trajectory.load(motion)
+
+
+def _rotations(poses: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of poses (..., 7) ``[x, y, z, qw, qx, qy, qz]``."""
+    w, x, y, z = poses[..., 3], poses[..., 4], poses[..., 5], poses[..., 6]
+    r = np.empty(poses.shape[:-1] + (3, 3))
+    r[..., 0, 0] = 1 - 2 * (y * y + z * z)
+    r[..., 0, 1] = 2 * (x * y - w * z)
+    r[..., 0, 2] = 2 * (x * z + w * y)
+    r[..., 1, 0] = 2 * (x * y + w * z)
+    r[..., 1, 1] = 1 - 2 * (x * x + z * z)
+    r[..., 1, 2] = 2 * (y * z - w * x)
+    r[..., 2, 0] = 2 * (x * z - w * y)
+    r[..., 2, 1] = 2 * (y * z + w * x)
+    r[..., 2, 2] = 1 - 2 * (x * x + y * y)
+    return r
+
+
+def _transform(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """Body-frame points (n, 3) to world points under ``pose`` (7,)."""
+    return points @ _rotations(pose).T + pose[:3]
+
+
+def simplify_mesh(vertices: np.ndarray, triangles: np.ndarray, max_triangles: int) -> Tuple[np.ndarray, np.ndarray]:
+    """A coarser copy of a triangle mesh with at most ``max_triangles`` triangles (vertex
+    clustering on a grid, the grid made coarser until the count fits). For drawing only: the
+    result may have small holes or flipped faces."""
+    vertices = np.asarray(vertices, dtype=float)
+    triangles = np.asarray(triangles, dtype=np.int64)
+    if len(triangles) <= max_triangles:
+        return vertices, triangles
+    extent = float(np.max(vertices.max(axis=0) - vertices.min(axis=0)))
+    cell = extent / 24.0
+    for _ in range(20):
+        keys = np.floor((vertices - vertices.min(axis=0)) / cell).astype(np.int64)
+        _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+        inverse = inverse.reshape(-1)
+        merged = np.zeros((len(counts), 3))
+        np.add.at(merged, inverse, vertices)
+        merged /= counts[:, None]
+        t = inverse[triangles]
+        keep = (t[:, 0] != t[:, 1]) & (t[:, 1] != t[:, 2]) & (t[:, 0] != t[:, 2])
+        t = t[keep]
+        if len(t):
+            _, first = np.unique(np.sort(t, axis=1), axis=0, return_index=True)
+            t = t[np.sort(first)]
+        if 0 < len(t) <= max_triangles:
+            return merged, t
+        cell *= 1.3
+    return vertices, triangles[:max_triangles]
+
+
+class _Scene:
+    """The drawable data of a trajectory: simplified meshes, poses, contacts."""
+
+    def __init__(self, traj: Trajectory):
+        if len(traj) == 0:
+            raise ValueError(f"trajectory of scene {traj.scene!r} has no waypoints (not solved?): nothing to draw")
+        self.name = traj.scene
+        obj = traj.object
+        self.object = simplify_mesh(obj["vertices"], obj["triangles"], OBJECT_TRIANGLES)
+        palm = traj.palm
+        v, t = simplify_mesh(palm["vertices"], palm["triangles"], PALM_TRIANGLES)
+        self.palm = (_transform(v, palm["pose"]), t)
+        self.obstacles = []
+        for o in traj.obstacles:
+            v, t = simplify_mesh(o["vertices"], o["triangles"], OBSTACLE_TRIANGLES)
+            self.obstacles.append((_transform(v, o["pose"]), t))
+        # The object in two tones by octant of its own frame, so that rotations show.
+        v, t = self.object
+        centre = np.asarray(obj["centre"], dtype=float)
+        octant = (v[t].mean(axis=1) - centre > 0).sum(axis=1) % 2
+        self.object_colours = np.where(octant[:, None] == 1, OBJECT_COLOUR[None, :], OBJECT_DARK[None, :])
+        self.links = [[simplify_mesh(l["vertices"], l["triangles"], LINK_TRIANGLES) for l in f["links"]] for f in traj.fingers]
+        self.object_poses = traj.object_poses
+        self.link_poses = traj.link_poses
+        self.mask = traj.contact_mask
+        self.points = traj.contact_points
+        self.moving = traj.moving_finger
+        self.segment = traj.segment_index
+        self.kinds = traj.segment_kinds
+        self.n = len(traj)
+        self.bounds = self._bounds()
+
+    def _bounds(self) -> Tuple[np.ndarray, np.ndarray]:
+        """A box holding every body over the whole motion (sampled), with a margin."""
+        pts = [self.palm[0]] + [v for v, _ in self.obstacles]
+        steps = np.unique(np.linspace(0, self.n - 1, min(self.n, 40)).astype(int))
+        for i in steps:
+            pts.append(_transform(self.object[0], self.object_poses[i]))
+            for f, links in enumerate(self.links):
+                for l, (v, _) in enumerate(links):
+                    pts.append(_transform(v, self.link_poses[i, f, l]))
+        allp = np.concatenate(pts)
+        lo, hi = allp.min(axis=0), allp.max(axis=0)
+        centre, half = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo)) * 1.05
+        return centre - half, centre + half
+
+    def faces(self, i: int) -> Tuple[np.ndarray, np.ndarray]:
+        """Every triangle at waypoint ``i`` in the world, (m, 3, 3), and its shaded colour (m, 3)."""
+        tris: List[np.ndarray] = []
+        colours: List[np.ndarray] = []
+
+        def add(v: np.ndarray, t: np.ndarray, colour: np.ndarray) -> None:
+            tri = v[t]
+            n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+            n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-15)
+            shade = 0.45 + 0.55 * np.abs(n @ LIGHT)
+            base = colour if colour.ndim == 2 else colour[None, :]
+            tris.append(tri)
+            colours.append(np.clip(shade[:, None] * base, 0, 1))
+
+        add(self.palm[0], self.palm[1], PALM_COLOUR)
+        for v, t in self.obstacles:
+            add(v, t, OBSTACLE_COLOUR)
+        add(_transform(self.object[0], self.object_poses[i]), self.object[1], self.object_colours)
+        for f, links in enumerate(self.links):
+            colour = LIFTED_COLOUR if self.lifted(i) == f else FINGER_COLOUR
+            for l, (v, t) in enumerate(links):
+                add(_transform(v, self.link_poses[i, f, l]), t, colour)
+        return np.concatenate(tris), np.concatenate(colours)
+
+    def contacts(self, i: int) -> np.ndarray:
+        """World contact points at waypoint ``i``, (k, 3)."""
+        held = self.mask[i]
+        if not held.any():
+            return np.zeros((0, 3))
+        return _transform(self.points[i][held], self.object_poses[i])
+
+    def lifted(self, i: int) -> int:
+        """The finger off the object in a regrasp at waypoint ``i``, or -1."""
+        f = int(self.moving[i])
+        return f if f >= 0 and not self.mask[i, f] else -1
+
+    def caption(self, i: int) -> str:
+        if i == 0:
+            return "start"
+        if i == self.n - 1:
+            return f"goal (waypoint {i})"
+        kind = self.kinds[int(self.segment[i])]
+        what = f"regrasp, finger {int(self.moving[i])}" if kind == "regrasp" else "transfer"
+        return f"waypoint {i}: {what}"
+
+
+def keyframe_indices(motion: Union[Motion, "_Scene"], n: int = 8) -> List[int]:
+    """Waypoints for a strip of ``n`` keyframes: the first and the last, and between them
+    evenly spaced waypoints, each moved to the middle of a nearby regrasp (the finger lifted
+    highest) when one lies within half a spacing."""
+    if isinstance(motion, _Scene):
+        count, segment, kinds = motion.n, motion.segment, motion.kinds
+        firsts = {}
+        lasts = {}
+        for i, s in enumerate(segment):
+            firsts.setdefault(int(s), i)
+            lasts[int(s)] = i
+        mids = [(firsts[s] + lasts[s]) // 2 for s in firsts if kinds[s] == "regrasp"]
+    else:
+        traj = _trajectory(motion)
+        count = len(traj)
+        mids = [(s["first"] + s["last"]) // 2 for s in traj.segments if s["kind"] == "regrasp"]
+    if count == 0:
+        return []
+    n = max(1, min(n, count))
+    if n == 1:
+        return [0]
+    targets = np.linspace(0, count - 1, n)
+    half = 0.5 * (count - 1) / (n - 1)
+    chosen = [0]
+    mids_arr = np.array(sorted(mids), dtype=float)
+    for t in targets[1:-1]:
+        pick = int(round(t))
+        if len(mids_arr):
+            j = int(np.argmin(np.abs(mids_arr - t)))
+            if abs(mids_arr[j] - t) <= half and int(mids_arr[j]) not in chosen:
+                pick = int(mids_arr[j])
+        if pick not in chosen:
+            chosen.append(pick)
+    if count - 1 not in chosen:
+        chosen.append(count - 1)
+    return sorted(chosen)
+
+
+def frame_indices(count: int, frames: int) -> List[int]:
+    """At most ``frames`` waypoints evenly spaced over ``count``, first and last included."""
+    if count == 0:
+        return []
+    return sorted(set(np.linspace(0, count - 1, max(1, min(frames, count))).round().astype(int).tolist()))
+
+
+def _draw(ax: Any, scene: _Scene, i: int, elev: float, azim: float, caption: bool = True) -> None:
+    tris, colours = scene.faces(i)
+    ax.add_collection3d(Poly3DCollection(tris, facecolors=colours, edgecolors="none", linewidths=0.0))
+    c = scene.contacts(i)
+    if len(c):
+        ax.scatter(c[:, 0], c[:, 1], c[:, 2], s=14, c=CONTACT_COLOUR, depthshade=False, zorder=10)
+    lo, hi = scene.bounds
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_zlim(lo[2], hi[2])
+    ax.set_box_aspect((1, 1, 1), zoom=1.25)
+    ax.view_init(elev=elev, azim=azim)
+    ax.set_axis_off()
+    if caption:
+        ax.set_title(scene.caption(i), fontsize=8)
+
+
+def render_keyframes(
+    motion: Motion,
+    path: PathLike,
+    n: int = 8,
+    columns: int = 4,
+    panel_size: float = 2.6,
+    dpi: int = 100,
+    elev: float = 18.0,
+    azim: float = -60.0,
+    title: Optional[str] = None,
+) -> Path:
+    """Draws a strip of ``n`` keyframes of a motion (see :func:`keyframe_indices`) to an
+    image file (PNG, or any format matplotlib writes), ``columns`` panels per row, like
+    thesis figures 4.5-4.13: palm, fingers, object and obstacles, contact points in red, the
+    finger being regrasped highlighted.
+
+    ``motion`` is a solved :class:`~dexcore.Solution`, a :class:`~dexcore.Trajectory` or
+    the path of a trajectory file. Returns the path written.
+    """
+    scene = _Scene(_trajectory(motion))
+    frames = keyframe_indices(scene, n)
+    cols = max(1, min(columns, len(frames)))
+    rows = math.ceil(len(frames) / cols)
+    fig = plt.figure(figsize=(panel_size * cols, panel_size * rows + 0.4))
+    try:
+        for k, i in enumerate(frames):
+            ax = fig.add_subplot(rows, cols, k + 1, projection="3d", computed_zorder=False)
+            _draw(ax, scene, i, elev, azim)
+        fig.suptitle(title if title else f"{scene.name}: {scene.n} waypoints, {len(scene.kinds)} segments", fontsize=10)
+        fig.tight_layout()
+        out = Path(path)
+        fig.savefig(out, dpi=dpi)
+    finally:
+        plt.close(fig)
+    return out
+
+
+def animate(
+    motion: Motion,
+    path: PathLike,
+    frames: int = 80,
+    fps: int = 12,
+    size: float = 4.0,
+    dpi: int = 80,
+    elev: float = 18.0,
+    azim: float = -60.0,
+) -> Path:
+    """Writes the whole motion as an animation: GIF (Pillow) for a ``.gif`` path, MP4 for
+    ``.mp4`` (needs ffmpeg; ``RuntimeError`` without it). At most ``frames`` frames, evenly
+    spaced over the waypoints (first and last included), ``fps`` per second. Returns the
+    path written."""
+    scene = _Scene(_trajectory(motion))
+    out = Path(path)
+    suffix = out.suffix.lower()
+    if suffix == ".gif":
+        writer: Any = animation.PillowWriter(fps=fps)
+    elif suffix in (".mp4", ".m4v", ".mov"):
+        if not animation.writers.is_available("ffmpeg"):
+            raise RuntimeError(f"{out}: writing {suffix} needs ffmpeg, which is not installed; write a .gif instead")
+        writer = animation.FFMpegWriter(fps=fps)
+    else:
+        raise ValueError(f"{out}: unknown animation format {suffix!r}, expected .gif or .mp4")
+    steps = frame_indices(scene.n, frames)
+    fig = plt.figure(figsize=(size, size))
+    ax = fig.add_subplot(1, 1, 1, projection="3d", computed_zorder=False)
+    try:
+        with writer.saving(fig, str(out), dpi):
+            for i in steps:
+                ax.cla()
+                _draw(ax, scene, i, elev, azim)
+                writer.grab_frame()
+    finally:
+        plt.close(fig)
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# Statistics plots
+
+
+def _rows(data: Any) -> List[Dict[str, Any]]:
+    """Rows from a CSV path, a pandas DataFrame or an iterable of mappings."""
+    if isinstance(data, (str, os.PathLike)):
+        with open(data, newline="") as f:
+            return [dict(r) for r in csv.DictReader(f)]
+    if hasattr(data, "to_dict") and hasattr(data, "columns"):
+        return list(data.to_dict("records"))
+    return [dict(r) for r in data]
+
+
+def _truth(v: Any) -> bool:
+    if isinstance(v, str):
+        return v.strip().lower() in ("true", "1", "yes")
+    return bool(v)
+
+
+def plot_alpha_sweep(data: Any, path: PathLike, title: Optional[str] = None, dpi: int = 100) -> Path:
+    """Plots an alpha sweep like thesis figures 4.14-4.16: against alpha (the probability of
+    exploring GS_n rather than merging components), the solve time (mean, with the median
+    and the min-max range of solved runs), the nodes generated, and the share of runs solved;
+    one line per scene.
+
+    ``data``: the rows of :func:`dexcore.bench` runs made with constant alphas (each row has
+    ``scene``, ``alpha``, ``solved``, ``time_s``, ``nodes``), a pandas DataFrame of them, or
+    the path of a CSV file with these columns. Returns the path written.
+    """
+    rows = _rows(data)
+    if not rows:
+        raise ValueError("no runs to plot")
+    missing = {"scene", "alpha", "solved", "time_s", "nodes"} - set(rows[0])
+    if missing:
+        raise ValueError(f"alpha-sweep rows need the columns scene, alpha, solved, time_s, nodes; missing {sorted(missing)}")
+    by_scene: Dict[str, Dict[float, List[Dict[str, Any]]]] = {}
+    for r in rows:
+        if r["alpha"] in (None, ""):
+            raise ValueError(f"a row of scene {r['scene']!r} has no alpha: run the sweep with constant alphas")
+        by_scene.setdefault(str(r["scene"]), {}).setdefault(float(r["alpha"]), []).append(r)
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    try:
+        for scene, groups in sorted(by_scene.items()):
+            alphas = sorted(groups)
+            mean_t, med_t, lo_t, hi_t, mean_n, rate = [], [], [], [], [], []
+            for a in alphas:
+                runs = groups[a]
+                ok = [r for r in runs if _truth(r["solved"])]
+                t = np.array([float(r["time_s"]) for r in ok]) if ok else np.array([np.nan])
+                nodes = np.array([float(r["nodes"]) for r in ok]) if ok else np.array([np.nan])
+                mean_t.append(np.nanmean(t))
+                med_t.append(np.nanmedian(t))
+                lo_t.append(np.nanmin(t))
+                hi_t.append(np.nanmax(t))
+                mean_n.append(np.nanmean(nodes))
+                rate.append(len(ok) / len(runs))
+            line = axes[0].plot(alphas, mean_t, "o-", label=f"{scene} (mean)")[0]
+            axes[0].plot(alphas, med_t, "s--", color=line.get_color(), alpha=0.7, label=f"{scene} (median)")
+            axes[0].fill_between(alphas, lo_t, hi_t, color=line.get_color(), alpha=0.15)
+            axes[1].plot(alphas, mean_n, "o-", color=line.get_color(), label=scene)
+            axes[2].plot(alphas, 100.0 * np.array(rate), "o-", color=line.get_color(), label=scene)
+        axes[0].set_ylabel("solve time (s), solved runs")
+        axes[1].set_ylabel("nodes generated (mean)")
+        axes[2].set_ylabel("runs solved (%)")
+        axes[2].set_ylim(-5, 105)
+        for ax in axes:
+            ax.set_xlabel("alpha")
+            ax.grid(True, alpha=0.3)
+            ax.legend(fontsize=7)
+        fig.suptitle(title or "Influence of alpha (probability of exploring GS_n)", fontsize=11)
+        fig.tight_layout()
+        out = Path(path)
+        fig.savefig(out, dpi=dpi)
+    finally:
+        plt.close(fig)
+    return out
+
+
+def plot_bench(data: Any, path: PathLike, title: Optional[str] = None, dpi: int = 100) -> Path:
+    """Plots the distribution of solve times per scene and method (box plot of the solved
+    runs, every run as a dot, runs that reached the time limit as crosses at their time).
+
+    ``data``: the rows of :func:`dexcore.bench` (``scene``, ``solved``, ``time_s``, and
+    ``method`` when several methods were run), a DataFrame of them, or a CSV path of
+    ``dex bench --csv``. Returns the path written."""
+    rows = _rows(data)
+    if not rows:
+        raise ValueError("no runs to plot")
+    groups: Dict[Tuple[str, str], List[Dict[str, Any]]] = {}
+    for r in rows:
+        groups.setdefault((str(r["scene"]), str(r.get("method") or "gsn")), []).append(r)
+    keys = sorted(groups)
+    fig, ax = plt.subplots(figsize=(max(4.0, 1.4 * len(keys) + 1.5), 4.0))
+    try:
+        solved = [[float(r["time_s"]) for r in groups[k] if _truth(r["solved"])] for k in keys]
+        positions = np.arange(1, len(keys) + 1)
+        if any(solved):
+            ax.boxplot([s if s else [np.nan] for s in solved], positions=positions, widths=0.5, showfliers=False)
+        rng = np.random.default_rng(0)
+        for p, k in zip(positions, keys):
+            ok = [float(r["time_s"]) for r in groups[k] if _truth(r["solved"])]
+            bad = [float(r["time_s"]) for r in groups[k] if not _truth(r["solved"])]
+            ax.scatter(p + rng.uniform(-0.12, 0.12, len(ok)), ok, s=12, color="#1f77b4", alpha=0.7, zorder=3)
+            if bad:
+                ax.scatter(p + rng.uniform(-0.12, 0.12, len(bad)), bad, s=22, marker="x", color="#d62728", zorder=3)
+        labels = [f"{s}\n{m}\n{len(ok)}/{len(groups[(s, m)])} solved" for (s, m), ok in zip(keys, solved)]
+        ax.set_xticks(positions)
+        ax.set_xticklabels(labels, fontsize=8)
+        ax.set_ylabel("solve time (s)")
+        ax.grid(True, axis="y", alpha=0.3)
+        ax.set_title(title or "Solve time per scene and method (x: run stopped at its limit)", fontsize=10)
+        fig.tight_layout()
+        out = Path(path)
+        fig.savefig(out, dpi=dpi)
+    finally:
+        plt.close(fig)
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# Live viewer
+
+
+def show(motion: Motion, frames: int = 300, fps: int = 30, open_browser: bool = False, viewer: Any = None) -> Any:
+    """Shows the motion in a meshcat viewer (``pip install meshcat``): the same bodies as
+    the pictures, animated over at most ``frames`` frames. Returns the
+    ``meshcat.Visualizer`` (its ``url()`` is where to look). ``viewer`` reuses one.
+
+    Raises ``ImportError`` when meshcat is not installed."""
+    try:
+        import meshcat
+        import meshcat.animation
+        import meshcat.geometry as g
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise ImportError("dexcore.viz.show needs meshcat: pip install meshcat") from e
+    traj = _trajectory(motion)
+    if len(traj) == 0:
+        raise ValueError("the trajectory has no waypoints: nothing to show")
+    vis = viewer if viewer is not None else meshcat.Visualizer()
+    if open_browser:
+        vis.open()
+    root = vis["dexcore"]
+    root.delete()
+
+    def colour(c: np.ndarray) -> int:
+        r, gg, b = (int(255 * x) for x in c)
+        return (r << 16) | (gg << 8) | b
+
+    def mesh(v: np.ndarray, t: np.ndarray, c: np.ndarray, opacity: float = 1.0) -> Any:
+        return g.Mesh(g.TriangularMeshGeometry(np.asarray(v, float), np.asarray(t, np.int64)),
+                      g.MeshLambertMaterial(color=colour(c), opacity=opacity, transparent=opacity < 1))
+
+    def matrix(pose: np.ndarray) -> np.ndarray:
+        m = np.eye(4)
+        m[:3, :3] = _rotations(pose)
+        m[:3, 3] = pose[:3]
+        return m
+
+    palm = traj.palm
+    root["palm"].set_object(mesh(palm["vertices"], palm["triangles"], PALM_COLOUR))
+    root["palm"].set_transform(matrix(palm["pose"]))
+    for k, o in enumerate(traj.obstacles):
+        root[f"obstacle{k}"].set_object(mesh(o["vertices"], o["triangles"], OBSTACLE_COLOUR))
+        root[f"obstacle{k}"].set_transform(matrix(o["pose"]))
+    obj = traj.object
+    root["object"].set_object(mesh(obj["vertices"], obj["triangles"], OBJECT_COLOUR))
+    for f, finger in enumerate(traj.fingers):
+        for l, link in enumerate(finger["links"]):
+            root[f"finger{f}/link{l}"].set_object(mesh(link["vertices"], link["triangles"], FINGER_COLOUR))
+    poses, links = traj.object_poses, traj.link_poses
+    anim = meshcat.animation.Animation(default_framerate=fps)
+    for k, i in enumerate(frame_indices(len(traj), frames)):
+        with anim.at_frame(vis, k) as frame:
+            frame["dexcore/object"].set_transform(matrix(poses[i]))
+            for f, finger in enumerate(traj.fingers):
+                for l in range(len(finger["links"])):
+                    frame[f"dexcore/finger{f}/link{l}"].set_transform(matrix(links[i, f, l]))
+    vis.set_animation(anim)
+    return vis
