@@ -84,9 +84,9 @@ fn run_seeds(scene: &Scene, world: &World, seeds: &[u64], time_limit: Real, alph
 ///
 /// `scenes` holds `Scene` objects or scene file paths. Returns one dict per run, with the
 /// columns of `dex bench --csv` (`scene`, `seed`, `solved`, `time_s`, `explore_s`, `merge_s`,
-/// `decompose_s`, `smooth_s`, `nodes`) plus `method`, `status`, `graph_nodes`, `transfers`
-/// and `regrasps`: `pandas.DataFrame(rows)` takes it as is. Ctrl-C stops the runs
-/// (`KeyboardInterrupt`).
+/// `decompose_s`, `smooth_s`, `nodes`) plus `method`, `status`, `graph_nodes`, `transfers`,
+/// `regrasps`, `alpha` (None for the scene's schedule) and `time_limit_s`:
+/// `pandas.DataFrame(rows)` takes it as is. Ctrl-C stops the runs (`KeyboardInterrupt`).
 #[pyfunction]
 #[pyo3(signature = (scenes, runs = 20, seed_base = 0, time_limit = 60.0, alpha = None, threads = 1, method = "gsn"))]
 #[allow(clippy::too_many_arguments)]
@@ -141,6 +141,7 @@ pub fn bench<'py>(
             d.set_item("graph_nodes", r.graph_nodes)?;
             d.set_item("transfers", r.transfers)?;
             d.set_item("regrasps", r.regrasps)?;
+            d.set_item("alpha", alpha)?;
             d.set_item("time_limit_s", time_limit)?;
             rows.push(d);
         }

@@ -2,7 +2,7 @@
 //!
 //! | core error | Python exception | attributes |
 //! |---|---|---|
-//! | `Error::Io` | `FileNotFoundError` / `OSError` | `filename` |
+//! | `Error::Io` | `FileNotFoundError` / `OSError` | `file` (not `filename`, which would change the message) |
 //! | `Error::Parse` | `SceneError` (a `ValueError`) | `file`, `line`, `column`, `reason` |
 //! | `Error::Invalid` | `SceneError` | `file`, `field`, `reason` |
 //! | `Error::Mesh` | `SceneError` | `file`, `reason` |
@@ -86,7 +86,7 @@ pub fn py_err(e: dexcore::Error) -> PyErr {
                 PyOSError::new_err(message)
             };
             Python::attach(|py| {
-                let _ = err.value(py).setattr("filename", filename);
+                let _ = err.value(py).setattr("file", filename);
             });
             err
         }

@@ -10,7 +10,7 @@ use dexcore::kinematics::Finger;
 use dexcore::math::{Isometry3, Point3, Real};
 use dexcore::path::World;
 use dexcore::scene::{AlphaSchedule, Endpoint, EndpointContacts};
-use dexcore::trajectory::export::BODY_MESH_TOLERANCE;
+use dexcore::trajectory::export::{link_mesh, BODY_MESH_TOLERANCE};
 use dexcore::trajectory::format::MeshJson;
 use dexcore::Scene;
 use numpy::ndarray::{Array1, Array2};
@@ -428,6 +428,20 @@ impl PyFinger {
             _ => l[i].radius,
         })
         .into_pyarray(py)
+    }
+
+    /// The link meshes, in each link's frame, as the trajectory file writes them: a list of
+    /// `{"vertices": (V, 3), "triangles": (T, 3) uint32}`.
+    fn link_meshes<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.finger()
+            .links
+            .iter()
+            .map(|g| {
+                let m = link_mesh(g).map_err(py_err)?;
+                let json = MeshJson { vertices: m.vertices.iter().map(|v| [v.x, v.y, v.z]).collect(), triangles: m.triangles.clone() };
+                convert::mesh_dict(py, &json)
+            })
+            .collect()
     }
 
     /// Mid-range joint values, `(dof,)`: a neutral posture.

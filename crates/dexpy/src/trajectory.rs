@@ -209,7 +209,7 @@ fn io_error(path: &Path, what: &str, e: &std::io::Error) -> PyErr {
     let message = format!("{}: {what}: {e}", path.display());
     let err = if e.kind() == std::io::ErrorKind::NotFound { PyFileNotFoundError::new_err(message) } else { PyOSError::new_err(message) };
     Python::attach(|py| {
-        let _ = err.value(py).setattr("filename", path.display().to_string());
+        let _ = err.value(py).setattr("file", path.display().to_string());
     });
     err
 }

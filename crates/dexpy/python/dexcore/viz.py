@@ -2,6 +2,7 @@
 
 - :func:`render_keyframes`: a strip of keyframes like thesis figures 4.5-4.13: palm,
   fingers, object and obstacles, the contact points, the lifted finger highlighted.
+- :func:`render_grasps`: grasps of a scene (sampled, or the start and goal) drawn alike.
 - :func:`animate`: the whole motion as a GIF (or MP4 when ffmpeg is present).
 - :func:`plot_alpha_sweep`: solve time, nodes and success against alpha (figures 4.14-4.16).
 - :func:`plot_bench`: time distributions per scene and method from :func:`dexcore.bench`.
@@ -30,7 +31,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib import animation  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
-from . import Solution, Trajectory  # noqa: E402
+from . import Grasp, Scene, Solution, Trajectory  # noqa: E402
 
 __all__ = [
     "animate",
@@ -38,6 +39,7 @@ __all__ = [
     "frame_indices",
     "plot_alpha_sweep",
     "plot_bench",
+    "render_grasps",
     "render_keyframes",
     "show",
     "simplify_mesh",
@@ -125,36 +127,86 @@ def simplify_mesh(vertices: np.ndarray, triangles: np.ndarray, max_triangles: in
 
 
 class _Scene:
-    """The drawable data of a trajectory: simplified meshes, poses, contacts."""
+    """The drawable data of a sequence of frames: simplified meshes, and per frame the object
+    pose, the link poses, the contacts and the finger lifted. Built from a trajectory
+    (:meth:`from_trajectory`) or from a scene and grasps (:meth:`from_grasps`)."""
 
-    def __init__(self, traj: Trajectory):
-        if len(traj) == 0:
-            raise ValueError(f"trajectory of scene {traj.scene!r} has no waypoints (not solved?): nothing to draw")
-        self.name = traj.scene
-        obj = traj.object
-        self.object = simplify_mesh(obj["vertices"], obj["triangles"], OBJECT_TRIANGLES)
-        palm = traj.palm
+    def __init__(
+        self,
+        name: str,
+        object_mesh: Mapping[str, Any],
+        object_centre: np.ndarray,
+        palm: Mapping[str, Any],
+        obstacles: Sequence[Mapping[str, Any]],
+        links: Sequence[Sequence[Mapping[str, Any]]],
+        object_poses: np.ndarray,
+        link_poses: np.ndarray,
+        mask: np.ndarray,
+        points: np.ndarray,
+        moving: np.ndarray,
+        segment: np.ndarray,
+        kinds: Sequence[str],
+        captions: Optional[Sequence[str]] = None,
+    ):
+        self.name = name
+        self.object = simplify_mesh(object_mesh["vertices"], object_mesh["triangles"], OBJECT_TRIANGLES)
         v, t = simplify_mesh(palm["vertices"], palm["triangles"], PALM_TRIANGLES)
-        self.palm = (_transform(v, palm["pose"]), t)
+        self.palm = (_transform(v, np.asarray(palm["pose"], float)), t)
         self.obstacles = []
-        for o in traj.obstacles:
+        for o in obstacles:
             v, t = simplify_mesh(o["vertices"], o["triangles"], OBSTACLE_TRIANGLES)
-            self.obstacles.append((_transform(v, o["pose"]), t))
+            self.obstacles.append((_transform(v, np.asarray(o["pose"], float)), t))
         # The object in two tones by octant of its own frame, so that rotations show.
         v, t = self.object
-        centre = np.asarray(obj["centre"], dtype=float)
-        octant = (v[t].mean(axis=1) - centre > 0).sum(axis=1) % 2
+        octant = (v[t].mean(axis=1) - np.asarray(object_centre, float) > 0).sum(axis=1) % 2
         self.object_colours = np.where(octant[:, None] == 1, OBJECT_COLOUR[None, :], OBJECT_DARK[None, :])
-        self.links = [[simplify_mesh(l["vertices"], l["triangles"], LINK_TRIANGLES) for l in f["links"]] for f in traj.fingers]
-        self.object_poses = traj.object_poses
-        self.link_poses = traj.link_poses
-        self.mask = traj.contact_mask
-        self.points = traj.contact_points
-        self.moving = traj.moving_finger
-        self.segment = traj.segment_index
-        self.kinds = traj.segment_kinds
-        self.n = len(traj)
+        self.links = [[simplify_mesh(l["vertices"], l["triangles"], LINK_TRIANGLES) for l in f] for f in links]
+        self.object_poses = np.asarray(object_poses, float)
+        self.link_poses = np.asarray(link_poses, float)
+        self.mask = np.asarray(mask, bool)
+        self.points = np.asarray(points, float)
+        self.moving = np.asarray(moving, np.int64)
+        self.segment = np.asarray(segment, np.int64)
+        self.kinds = list(kinds)
+        self.captions = list(captions) if captions is not None else None
+        self.n = len(self.object_poses)
+        if self.n == 0:
+            raise ValueError(f"{name}: no waypoints (not solved?): nothing to draw")
         self.bounds = self._bounds()
+
+    @classmethod
+    def from_trajectory(cls, traj: Trajectory) -> "_Scene":
+        if len(traj) == 0:
+            raise ValueError(f"trajectory of scene {traj.scene!r} has no waypoints (not solved?): nothing to draw")
+        obj = traj.object
+        return cls(
+            traj.scene, obj, obj["centre"], traj.palm, traj.obstacles, [f["links"] for f in traj.fingers],
+            traj.object_poses, traj.link_poses, traj.contact_mask, traj.contact_points, traj.moving_finger,
+            traj.segment_index, traj.segment_kinds,
+        )
+
+    @classmethod
+    def from_grasps(cls, scene: Scene, grasps: Sequence[Grasp], captions: Optional[Sequence[str]] = None) -> "_Scene":
+        fingers = scene.hand.fingers
+        links = [f.link_meshes() for f in fingers]
+        n, nf = len(grasps), len(fingers)
+        nl = max(len(l) for l in links)
+        link_poses = np.full((n, nf, nl, 7), np.nan)
+        for k, g in enumerate(grasps):
+            for f, finger in enumerate(fingers):
+                q = g.joints[f, : finger.dof]
+                link_poses[k, f, : finger.dof] = finger.forward(q)
+        palm = scene.hand.palm
+        obstacles = [{"vertices": o.vertices, "triangles": o.triangles, "pose": o.pose} for o in scene.obstacles]
+        obj = scene.object
+        return cls(
+            scene.name, {"vertices": obj.vertices, "triangles": obj.triangles}, obj.centroid,
+            {"vertices": palm.vertices, "triangles": palm.triangles, "pose": palm.pose}, obstacles, links,
+            np.array([g.object_pose for g in grasps]).reshape(n, 7), link_poses,
+            np.array([g.holding for g in grasps]).reshape(n, nf), np.array([g.points for g in grasps]).reshape(n, nf, 3),
+            np.full(n, -1), np.arange(n), ["grasp"] * n,
+            captions if captions is not None else [f"grasp {k}: epsilon {g.epsilon:.3f}" for k, g in enumerate(grasps)],
+        )
 
     def _bounds(self) -> Tuple[np.ndarray, np.ndarray]:
         """A box holding every body over the whole motion (sampled), with a margin."""
@@ -207,6 +259,8 @@ class _Scene:
         return f if f >= 0 and not self.mask[i, f] else -1
 
     def caption(self, i: int) -> str:
+        if self.captions is not None:
+            return self.captions[i]
         if i == 0:
             return "start"
         if i == self.n - 1:
@@ -278,6 +332,25 @@ def _draw(ax: Any, scene: _Scene, i: int, elev: float, azim: float, caption: boo
         ax.set_title(scene.caption(i), fontsize=8)
 
 
+def _strip(scene: _Scene, frames: Sequence[int], path: PathLike, columns: int, panel_size: float, dpi: int,
+           elev: float, azim: float, title: str) -> Path:
+    """Draws the given frames as a grid of 3-D panels."""
+    cols = max(1, min(columns, len(frames)))
+    rows = math.ceil(len(frames) / cols)
+    fig = plt.figure(figsize=(panel_size * cols, panel_size * rows + 0.4))
+    try:
+        for k, i in enumerate(frames):
+            ax = fig.add_subplot(rows, cols, k + 1, projection="3d", computed_zorder=False)
+            _draw(ax, scene, i, elev, azim)
+        fig.suptitle(title, fontsize=10)
+        fig.tight_layout()
+        out = Path(path)
+        fig.savefig(out, dpi=dpi)
+    finally:
+        plt.close(fig)
+    return out
+
+
 def render_keyframes(
     motion: Motion,
     path: PathLike,
@@ -291,28 +364,36 @@ def render_keyframes(
 ) -> Path:
     """Draws a strip of ``n`` keyframes of a motion (see :func:`keyframe_indices`) to an
     image file (PNG, or any format matplotlib writes), ``columns`` panels per row, like
-    thesis figures 4.5-4.13: palm, fingers, object and obstacles, contact points in red, the
-    finger being regrasped highlighted.
+    thesis figures 4.5-4.13: palm, fingers, object (two-toned by octant so that its rotation
+    shows) and obstacles, contact points in red, the finger being regrasped highlighted.
 
     ``motion`` is a solved :class:`~dexcore.Solution`, a :class:`~dexcore.Trajectory` or
     the path of a trajectory file. Returns the path written.
     """
-    scene = _Scene(_trajectory(motion))
-    frames = keyframe_indices(scene, n)
-    cols = max(1, min(columns, len(frames)))
-    rows = math.ceil(len(frames) / cols)
-    fig = plt.figure(figsize=(panel_size * cols, panel_size * rows + 0.4))
-    try:
-        for k, i in enumerate(frames):
-            ax = fig.add_subplot(rows, cols, k + 1, projection="3d", computed_zorder=False)
-            _draw(ax, scene, i, elev, azim)
-        fig.suptitle(title if title else f"{scene.name}: {scene.n} waypoints, {len(scene.kinds)} segments", fontsize=10)
-        fig.tight_layout()
-        out = Path(path)
-        fig.savefig(out, dpi=dpi)
-    finally:
-        plt.close(fig)
-    return out
+    scene = _Scene.from_trajectory(_trajectory(motion))
+    title = title or f"{scene.name}: {scene.n} waypoints, {len(scene.kinds)} segments"
+    return _strip(scene, keyframe_indices(scene, n), path, columns, panel_size, dpi, elev, azim, title)
+
+
+def render_grasps(
+    scene: Scene,
+    grasps: Sequence[Grasp],
+    path: PathLike,
+    captions: Optional[Sequence[str]] = None,
+    columns: int = 4,
+    panel_size: float = 2.6,
+    dpi: int = 100,
+    elev: float = 18.0,
+    azim: float = -60.0,
+    title: Optional[str] = None,
+) -> Path:
+    """Draws grasps of a scene (from :func:`dexcore.sample_grasps` or
+    :func:`dexcore.endpoint_grasp`), one panel each, as :func:`render_keyframes` draws
+    waypoints. Returns the path written."""
+    if not grasps:
+        raise ValueError("no grasps to draw")
+    frames = _Scene.from_grasps(scene, grasps, captions)
+    return _strip(frames, list(range(len(grasps))), path, columns, panel_size, dpi, elev, azim, title or scene.name)
 
 
 def animate(
@@ -329,7 +410,7 @@ def animate(
     ``.mp4`` (needs ffmpeg; ``RuntimeError`` without it). At most ``frames`` frames, evenly
     spaced over the waypoints (first and last included), ``fps`` per second. Returns the
     path written."""
-    scene = _Scene(_trajectory(motion))
+    scene = _Scene.from_trajectory(_trajectory(motion))
     out = Path(path)
     suffix = out.suffix.lower()
     if suffix == ".gif":
