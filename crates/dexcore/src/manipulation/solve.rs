@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::decompose::decompose;
 use super::grasp_generation::GraspGenerator;
-use super::roadmap::{reverse_segments, Edge, Roadmap};
+use super::roadmap::{reverse_segments, Edge, Method, Roadmap};
 use super::solution::{Segment, SegmentKind, Solution, SolveStats, SolveStatus};
 use super::transfer_regrasp::LocalPlanner;
 use crate::config::Configuration;
@@ -36,6 +36,8 @@ pub struct SolveOptions {
     pub node_limit: Option<usize>,
     /// Set to true from elsewhere to stop the solve.
     pub interrupt: Option<Arc<AtomicBool>>,
+    /// The planner: the thesis's method or the classical baseline.
+    pub method: Method,
 }
 
 /// Solves a scene.
@@ -76,7 +78,7 @@ pub fn solve_in(world: &World, scene: &Scene, options: &SolveOptions) -> Solutio
     let endpoint_time = t.elapsed().as_secs_f64();
 
     let local = LocalPlanner::new(world, Resolution::default(), Some(deadline));
-    let mut roadmap = Roadmap::new(world, local, start, goal);
+    let mut roadmap = Roadmap::new(world, local, options.method, start, goal);
     let interrupt = options.interrupt.clone();
     let mut smoothing = true;
     let segments = loop {
@@ -299,8 +301,13 @@ fn merge_transfers(segments: Vec<Segment>) -> Vec<Segment> {
 }
 
 
+/// Below this (m, rad), a transfer's object motion is rounding noise: the transfer is dropped
+/// (the trajectory format calls a transfer whose object does not move a violation).
+const STILL_OBJECT: Real = 1e-7;
+
 /// Whether the object moves during a segment (a transfer that does not is dropped).
 fn object_moves(s: &Segment) -> bool {
     let (Some(a), Some(b)) = (s.configurations.first(), s.configurations.last()) else { return false };
-    a.object_pose != b.object_pose
+    let (a, b) = (&a.object_pose, &b.object_pose);
+    (a.translation.vector - b.translation.vector).norm() > STILL_OBJECT || a.rotation.angle_to(&b.rotation) > STILL_OBJECT
 }
