@@ -6,7 +6,8 @@
 //! two report the same figures. Runs are independent solves, one thread each; running them
 //! on several threads gives the same records as a serial run (only wall-clock times differ).
 
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 use rand::SeedableRng;
@@ -74,11 +75,32 @@ pub struct RunRecord {
 /// Runs one scene over its seeds. `on_done` is called after each run (a progress bar).
 #[must_use]
 pub fn run_scene(scene: &Scene, world: &World, settings: &BenchSettings, on_done: &(dyn Fn() + Sync)) -> Vec<RunRecord> {
+    run_scene_interruptible(scene, world, settings, on_done, None)
+}
+
+/// [`run_scene`] that stops when `interrupt` becomes true: the running solves end as
+/// interrupted (neither solved nor censored) and the remaining seeds are not run.
+#[must_use]
+pub fn run_scene_interruptible(
+    scene: &Scene,
+    world: &World,
+    settings: &BenchSettings,
+    on_done: &(dyn Fn() + Sync),
+    interrupt: Option<&Arc<AtomicBool>>,
+) -> Vec<RunRecord> {
     let seeds: Vec<u64> = (settings.seed_base..settings.seed_base + settings.runs).collect();
     let threads = settings.threads.clamp(1, seeds.len().max(1));
     let next = AtomicUsize::new(0);
+    let stopped = || interrupt.is_some_and(|i| i.load(Ordering::Relaxed));
     let one = |seed: u64| {
-        let options = SolveOptions { seed: Some(seed), time_limit: Some(settings.time_limit), alpha: settings.alpha, method: settings.method, ..SolveOptions::default() };
+        let options = SolveOptions {
+            seed: Some(seed),
+            time_limit: Some(settings.time_limit),
+            alpha: settings.alpha,
+            method: settings.method,
+            interrupt: interrupt.cloned(),
+            ..SolveOptions::default()
+        };
         let s = solve_in(world, scene, &options);
         on_done();
         let t = &s.stats.time_s;
@@ -107,6 +129,9 @@ pub fn run_scene(scene: &Scene, world: &World, settings: &BenchSettings, on_done
                 scope.spawn(|| {
                     let mut mine = Vec::new();
                     while let Some(&seed) = seeds.get(next.fetch_add(1, Ordering::Relaxed)) {
+                        if stopped() {
+                            break;
+                        }
                         mine.push(one(seed));
                     }
                     mine
