@@ -31,13 +31,12 @@ def main() -> None:
     out.mkdir(parents=True, exist_ok=True)
     path = Path(args.scene) if Path(args.scene).is_file() else REPO / "scenes" / f"{Path(args.scene).stem}.toml"
     scene = dexcore.Scene.load(path)
-    rows = []
-    for alpha in (float(a) for a in args.alphas.split(",")):
-        runs = dexcore.bench([scene], runs=args.runs, time_limit=args.time_limit, alpha=alpha, threads=args.threads)
-        (s,) = dexcore.summarize(runs)
-        median = "-" if s["time_median"] is None else f"{s['time_median']:.2f} s"
-        print(f"alpha {alpha:.2f}: {s['solved']}/{s['runs']} solved, median time {median}")
-        rows.extend(runs)
+    alphas = [float(a) for a in args.alphas.split(",")]
+    rows = dexcore.bench([scene], runs=args.runs, time_limit=args.time_limit, alpha=alphas, threads=args.threads)
+    for s in dexcore.summarize(rows):
+        median = f"{s['time_solved']['median']:.2f} s" if s["solved"] else "-"
+        print(f"alpha {s['alpha']:.2f}: {s['solved']}/{s['runs']} solved, median time {median}, "
+              f"mean nodes {s['nodes']['mean']:.1f}")
 
     with open(out / "alpha_sweep.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))

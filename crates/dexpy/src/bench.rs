@@ -1,14 +1,13 @@
-//! `bench`: planner statistics over seeds, the runs of `dex bench`.
-//!
-//! Runs each seed with [`solve_in`] in a shared world, serially or on `threads` threads (each
-//! run single-threaded; the rows are in seed order and equal to a serial run's, apart from
-//! wall-clock times).
+//! `bench`, `summarize`, `grasp_generation`: the statistics of `dex bench`, from the same
+//! core functions ([`dexcore::bench`]), so Python and the command line report the same
+//! figures.
 
+use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
-use dexcore::manipulation::solve::solve_in;
-use dexcore::manipulation::{SolveOptions, SolveStatus};
+use dexcore::bench::{grasp_generation as core_grasp_generation, run_scene_interruptible, BenchSettings, RunRecord, Summary};
+use dexcore::manipulation::Method;
 use dexcore::math::Real;
 use dexcore::path::World;
 use dexcore::Scene;
@@ -16,79 +15,68 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::convert::json_to_py;
+use crate::errors::py_err;
 use crate::scene::PyScene;
-use crate::solve::{check_alpha, check_method, check_time_limit, run_interruptible};
+use crate::solve::{check_alpha, check_time_limit, parse_method, run_interruptible};
 
-/// One run, the columns of `dex bench --csv`.
-struct Run {
-    seed: u64,
-    solved: bool,
-    status: &'static str,
-    time: Real,
-    explore: Real,
-    merge: Real,
-    decompose: Real,
-    smooth: Real,
-    nodes: usize,
-    graph_nodes: usize,
-    transfers: usize,
-    regrasps: usize,
+/// One value or a list of them.
+#[derive(FromPyObject)]
+pub enum OneOrMany<T> {
+    /// A single value.
+    One(T),
+    /// Several.
+    Many(Vec<T>),
 }
 
-fn run_seeds(scene: &Scene, world: &World, seeds: &[u64], time_limit: Real, alpha: Option<Real>, threads: usize, interrupt: &Arc<AtomicBool>) -> Vec<Run> {
-    let threads = threads.clamp(1, seeds.len().max(1));
-    let one = |seed: u64| {
-        let options = SolveOptions { seed: Some(seed), time_limit: Some(time_limit), alpha, interrupt: Some(interrupt.clone()), ..SolveOptions::default() };
-        let s = solve_in(world, scene, &options);
-        let t = &s.stats.time_s;
-        Run {
-            seed,
-            solved: s.status == SolveStatus::Solved,
-            status: match s.status {
-                SolveStatus::Solved => "solved",
-                SolveStatus::NoSolutionWithinLimits => "no_solution_within_limits",
-                SolveStatus::Interrupted => "interrupted",
-                SolveStatus::InvalidStart(_) => "invalid_start",
-                SolveStatus::InvalidGoal(_) => "invalid_goal",
-                #[allow(unreachable_patterns)]
-                _ => "other",
-            },
-            time: t.total,
-            explore: t.explore,
-            merge: t.merge,
-            decompose: t.decompose,
-            smooth: t.smooth,
-            nodes: s.stats.nodes_generated,
-            graph_nodes: s.stats.graph_nodes,
-            transfers: s.stats.transfers,
-            regrasps: s.stats.regrasps,
+impl<T> OneOrMany<T> {
+    fn into_vec(self) -> Vec<T> {
+        match self {
+            OneOrMany::One(v) => vec![v],
+            OneOrMany::Many(v) => v,
         }
-    };
-    let mut runs: Vec<Run> = std::thread::scope(|scope| {
-        let handles: Vec<_> = (0..threads)
-            .map(|k| {
-                let mine: Vec<u64> = seeds.iter().copied().skip(k).step_by(threads).collect();
-                scope.spawn(move || mine.into_iter().map(one).collect::<Vec<_>>())
-            })
-            .collect();
-        handles.into_iter().flat_map(|h| h.join().unwrap_or_default()).collect()
-    });
-    runs.sort_by_key(|r| r.seed);
-    runs
+    }
 }
 
-/// Planner statistics over seeds, as `dex bench`: for each scene, `runs` solves with seeds
-/// `seed_base ..`, each limited to `time_limit` seconds (runs that reach it are failures,
-/// "censored"), `alpha` a constant overriding the scenes' schedules, on `threads` threads
-/// (results as a serial run's).
+fn to_dict<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
+    let v = serde_json::to_value(value).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    json_to_py(py, &v)
+}
+
+fn load_scenes(py: Python<'_>, scenes: &[Bound<'_, PyAny>]) -> PyResult<Vec<(Arc<Scene>, Arc<World>)>> {
+    scenes
+        .iter()
+        .map(|s| {
+            if let Ok(s) = s.cast::<PyScene>() {
+                return Ok((s.get().scene.clone(), s.get().world(py)));
+            }
+            let path: PathBuf = s.extract().map_err(|_| PyValueError::new_err("scenes must hold Scene objects or scene file paths"))?;
+            let scene = Arc::new(py.detach(|| Scene::load(&path)).map_err(py_err)?);
+            let world = {
+                let scene = scene.clone();
+                Arc::new(py.detach(move || World::new(&scene)))
+            };
+            Ok((scene, world))
+        })
+        .collect()
+}
+
+/// Planner statistics over seeds, as `dex bench`: for each scene, method and alpha, `runs`
+/// solves with seeds `seed_base ..`, each limited to `time_limit` seconds (a run that
+/// reaches it is a failure, "censored"), on `threads` threads (the records are a serial
+/// run's, apart from wall-clock times).
 ///
-/// `scenes` holds `Scene` objects or scene file paths. Returns one dict per run, with the
-/// columns of `dex bench --csv` (`scene`, `seed`, `solved`, `time_s`, `explore_s`, `merge_s`,
-/// `decompose_s`, `smooth_s`, `nodes`) plus `method`, `status`, `graph_nodes`, `transfers`,
-/// `regrasps`, `alpha` (None for the scene's schedule) and `time_limit_s`:
-/// `pandas.DataFrame(rows)` takes it as is. Ctrl-C stops the runs (`KeyboardInterrupt`).
+/// `scenes`: `Scene` objects or scene file paths. `method`: `"gsn"` (the thesis's method),
+/// `"classical"` (its baseline, 4.2.1) or a list of both. `alpha`: `None` (each scene's
+/// schedule), a constant, or a list of constants (an alpha sweep, figures 4.14-4.16).
+///
+/// Returns one dict per run with the columns of `dex bench --csv`: `scene`, `method`,
+/// `alpha`, `seed`, `solved`, `censored`, `time_s`, `explore_s`, `merge_s`, `decompose_s`,
+/// `smooth_s`, `nodes`, `components`, `transfers`, `regrasps`; `pandas.DataFrame(rows)`
+/// takes it as is, and :func:`summarize` gives the tables. Ctrl-C stops the runs
+/// (`KeyboardInterrupt`).
 #[pyfunction]
-#[pyo3(signature = (scenes, runs = 20, seed_base = 0, time_limit = 60.0, alpha = None, threads = 1, method = "gsn"))]
+#[pyo3(signature = (scenes, runs = 20, seed_base = 0, time_limit = 60.0, alpha = None, method = OneOrMany::One("gsn".to_string()), threads = 1))]
 #[allow(clippy::too_many_arguments)]
 pub fn bench<'py>(
     py: Python<'py>,
@@ -96,55 +84,95 @@ pub fn bench<'py>(
     runs: u64,
     seed_base: u64,
     time_limit: Real,
-    alpha: Option<Real>,
+    alpha: Option<OneOrMany<Real>>,
+    method: OneOrMany<String>,
     threads: usize,
-    method: &str,
-) -> PyResult<Vec<Bound<'py, PyDict>>> {
+) -> PyResult<Vec<Bound<'py, PyAny>>> {
     check_time_limit(Some(time_limit))?;
-    check_alpha(alpha)?;
-    check_method(method)?;
     if runs == 0 {
         return Err(PyValueError::new_err("runs must be at least 1"));
     }
-    let mut loaded: Vec<(Arc<Scene>, Arc<World>)> = Vec::new();
-    for s in &scenes {
-        let scene = if let Ok(s) = s.cast::<PyScene>() {
-            s.get().scene.clone()
-        } else {
-            let path: std::path::PathBuf = s.extract().map_err(|_| PyValueError::new_err("scenes must hold Scene objects or scene file paths"))?;
-            Arc::new(py.detach(|| Scene::load(&path)).map_err(crate::errors::py_err)?)
-        };
-        let world = {
-            let scene = scene.clone();
-            Arc::new(py.detach(move || World::new(&scene)))
-        };
-        loaded.push((scene, world));
+    let alphas: Vec<Option<Real>> = match alpha {
+        None => vec![None],
+        Some(a) => a.into_vec().into_iter().map(Some).collect(),
+    };
+    for a in &alphas {
+        check_alpha(*a)?;
     }
-    let seeds: Vec<u64> = (seed_base..seed_base + runs).collect();
+    let methods = method.into_vec().iter().map(|m| parse_method(m)).collect::<PyResult<Vec<Method>>>()?;
+    let loaded = load_scenes(py, &scenes)?;
     let interrupt = Arc::new(AtomicBool::new(false));
-    let mut rows = Vec::new();
+    let mut records: Vec<RunRecord> = Vec::new();
     for (scene, world) in &loaded {
-        let results = run_interruptible(py, &interrupt, || run_seeds(scene, world, &seeds, time_limit, alpha, threads, &interrupt))?;
-        for r in results {
-            let d = PyDict::new(py);
-            d.set_item("scene", &scene.name)?;
-            d.set_item("method", method)?;
-            d.set_item("seed", r.seed)?;
-            d.set_item("solved", r.solved)?;
-            d.set_item("status", r.status)?;
-            d.set_item("time_s", r.time)?;
-            d.set_item("explore_s", r.explore)?;
-            d.set_item("merge_s", r.merge)?;
-            d.set_item("decompose_s", r.decompose)?;
-            d.set_item("smooth_s", r.smooth)?;
-            d.set_item("nodes", r.nodes)?;
-            d.set_item("graph_nodes", r.graph_nodes)?;
-            d.set_item("transfers", r.transfers)?;
-            d.set_item("regrasps", r.regrasps)?;
-            d.set_item("alpha", alpha)?;
-            d.set_item("time_limit_s", time_limit)?;
-            rows.push(d);
+        for &method in &methods {
+            for &alpha in &alphas {
+                let settings = BenchSettings { runs, seed_base, time_limit, alpha, method, threads };
+                let (scene, world, interrupt_ref) = (&**scene, &**world, &interrupt);
+                let runs = run_interruptible(py, &interrupt, move || run_scene_interruptible(scene, world, &settings, &|| {}, Some(interrupt_ref)))?;
+                records.extend(runs);
+            }
         }
     }
-    Ok(rows)
+    records.iter().map(|r| to_dict(py, r)).collect()
+}
+
+fn record_from(row: &Bound<'_, PyAny>) -> PyResult<RunRecord> {
+    let get = |key: &str| {
+        row.get_item(key).map_err(|_| PyValueError::new_err(format!("a run lacks `{key}` (rows of dexcore.bench are expected)")))
+    };
+    let method: String = get("method")?.extract()?;
+    Ok(RunRecord {
+        scene: get("scene")?.extract()?,
+        method: parse_method(&method)?,
+        alpha: get("alpha")?.extract()?,
+        seed: get("seed")?.extract()?,
+        solved: get("solved")?.extract()?,
+        censored: get("censored")?.extract()?,
+        time_s: get("time_s")?.extract()?,
+        explore_s: get("explore_s")?.extract()?,
+        merge_s: get("merge_s")?.extract()?,
+        decompose_s: get("decompose_s")?.extract()?,
+        smooth_s: get("smooth_s")?.extract()?,
+        nodes: get("nodes")?.extract()?,
+        components: get("components")?.extract()?,
+        transfers: get("transfers")?.extract()?,
+        regrasps: get("regrasps")?.extract()?,
+    })
+}
+
+/// The tables of `dex bench` from :func:`bench` rows: one dict per scene, method and alpha
+/// (in the order first met), with `runs`, `solved`, `censored`, `time_solved` and `time_all`
+/// (`{"min", "mean", "median", "max"}`, s; censored runs counted at the time they stopped in
+/// `time_all`), `nodes` (over solved runs) and `split` (mean explore, merge, decompose and
+/// smooth times of the solved runs, s).
+#[pyfunction]
+pub fn summarize<'py>(py: Python<'py>, rows: Vec<Bound<'py, PyAny>>) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    let records = rows.iter().map(record_from).collect::<PyResult<Vec<RunRecord>>>()?;
+    let mut groups: Vec<Vec<RunRecord>> = Vec::new();
+    for r in records {
+        let same = |g: &&mut Vec<RunRecord>| g[0].scene == r.scene && g[0].method == r.method && g[0].alpha == r.alpha;
+        match groups.iter_mut().find(|g| same(g)) {
+            Some(g) => g.push(r),
+            None => groups.push(vec![r]),
+        }
+    }
+    groups.iter().map(|g| to_dict(py, &Summary::of(g))).collect()
+}
+
+/// Thesis table 4.6: the cost of one random valid GS_n configuration of a scene (the
+/// planner's exploration sampler), over `runs` configurations from `seed`, as
+/// `dex bench --grasp-gen`. Returns `{"scene", "runs", "valid", "time_s",
+/// "time_per_valid_s", "stats"}` (`stats`: attempts and rejections by cause).
+#[pyfunction]
+#[pyo3(signature = (scene, runs = 100, seed = 0))]
+pub fn grasp_generation<'py>(py: Python<'py>, scene: &PyScene, runs: usize, seed: u64) -> PyResult<Bound<'py, PyAny>> {
+    let world = scene.world(py);
+    let s = scene.scene.clone();
+    // Not interruptible (the core's generation loop has no flag); Ctrl-C is seen on return.
+    let report = py.detach(move || core_grasp_generation(&s, &world, runs, seed));
+    let d = to_dict(py, &report)?;
+    if let Ok(d) = d.cast::<PyDict>() {
+        d.set_item("time_per_valid_s", report.time_per_valid_s)?;
+    }
+    Ok(d)
 }

@@ -11,7 +11,7 @@
 //! - [`grasp`]: `force_closure`, `sample_grasps`, `endpoint_grasp`, `Grasp`.
 //! - [`solve`]: `Planner`, `Solution`.
 //! - [`trajectory`]: `Trajectory` (load, write, verify), `Violation`.
-//! - [`bench`]: `bench`, the statistics of `dex bench`.
+//! - [`bench`]: `bench`, `summarize`, `grasp_generation`: the statistics of `dex bench`.
 use pyo3::prelude::*;
 
 pub mod bench;
@@ -44,5 +44,7 @@ fn _dexcore(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(grasp::sample_grasps, m)?)?;
     m.add_function(wrap_pyfunction!(grasp::endpoint_grasp, m)?)?;
     m.add_function(wrap_pyfunction!(bench::bench, m)?)?;
+    m.add_function(wrap_pyfunction!(bench::summarize, m)?)?;
+    m.add_function(wrap_pyfunction!(bench::grasp_generation, m)?)?;
     Ok(())
 }

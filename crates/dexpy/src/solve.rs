@@ -7,7 +7,7 @@ use std::sync::{Arc, OnceLock};
 use std::time::Duration;
 
 use dexcore::manipulation::solve::solve_in;
-use dexcore::manipulation::{Solution, SolveOptions, SolveStatus};
+use dexcore::manipulation::{Method, Solution, SolveOptions, SolveStatus};
 use dexcore::math::Real;
 use dexcore::path::World;
 use dexcore::trajectory::format::TrajectoryFile;
@@ -94,22 +94,18 @@ pub(crate) fn check_alpha(a: Option<Real>) -> PyResult<()> {
     }
 }
 
-/// Checks the planning method.
-pub(crate) fn check_method(method: &str) -> PyResult<()> {
-    match method {
-        "gsn" => Ok(()),
-        "classical" => Err(PyValueError::new_err(
-            "method \"classical\" (the thesis's baseline) is not available in this build of dexcore: only \"gsn\" is",
-        )),
-        other => Err(PyValueError::new_err(format!("unknown method {other:?}, expected \"gsn\" or \"classical\""))),
-    }
+/// Parses a planning method name (`gsn` or `classical`), with the CLI's message.
+pub(crate) fn parse_method(method: &str) -> PyResult<Method> {
+    method.parse::<Method>().map_err(PyValueError::new_err)
 }
 
 /// Plans a scene with the GS_n manipulation graph (thesis chapter 3).
 ///
 /// `seed` (default the scene's), `alpha` (a constant overriding the scene's schedule),
 /// `time_limit` and `node_limit` (default the scene's) are the options of `dex solve`;
-/// `method` is `"gsn"`. Deterministic: the same seed gives the same solution.
+/// `method` is `"gsn"` (the thesis's method) or `"classical"` (the baseline of 4.2.1:
+/// visibility-PRM with transfer-regrasp local paths only). Deterministic: the same seed
+/// gives the same solution.
 #[pyclass(name = "Planner", module = "dexcore", frozen)]
 pub struct PyPlanner {
     scene: Arc<Scene>,
@@ -118,7 +114,7 @@ pub struct PyPlanner {
     alpha: Option<Real>,
     time_limit: Option<Real>,
     node_limit: Option<usize>,
-    method: String,
+    method: Method,
 }
 
 #[pymethods]
@@ -136,7 +132,7 @@ impl PyPlanner {
     ) -> PyResult<Self> {
         check_alpha(alpha)?;
         check_time_limit(time_limit)?;
-        check_method(method)?;
+        let method = parse_method(method)?;
         Ok(PyPlanner {
             scene: scene.scene.clone(),
             world: scene.world(py),
@@ -144,7 +140,7 @@ impl PyPlanner {
             alpha,
             time_limit,
             node_limit,
-            method: method.to_string(),
+            method,
         })
     }
 
@@ -156,8 +152,8 @@ impl PyPlanner {
 
     /// The planning method.
     #[getter]
-    fn method(&self) -> String {
-        self.method.clone()
+    fn method(&self) -> &'static str {
+        self.method.name()
     }
 
     /// Plans, with the GIL released; returns a `Solution` (check `solved`: a run that reaches
@@ -175,6 +171,7 @@ impl PyPlanner {
             alpha: self.alpha,
             node_limit: node_limit.or(self.node_limit),
             interrupt: Some(interrupt.clone()),
+            method: self.method,
         };
         let (world, scene) = (&*self.world, &*self.scene);
         let solution = run_interruptible(py, &interrupt, || solve_in(world, scene, &options))?;
@@ -193,7 +190,7 @@ impl PyPlanner {
     }
 
     fn __repr__(&self) -> String {
-        format!("Planner(scene={:?}, seed={}, method={:?})", self.scene.name, self.seed, self.method)
+        format!("Planner(scene={:?}, seed={}, method={:?})", self.scene.name, self.seed, self.method.name())
     }
 }
 

@@ -1,54 +1,100 @@
-"""dexcore.bench: the statistics of `dex bench`, rows that pandas takes."""
+"""dexcore.bench: the statistics of `dex bench` (the same core code), rows that pandas takes."""
 
 from __future__ import annotations
+
+import csv
+import subprocess
 
 import pytest
 
 import dexcore
-from conftest import SCENES
+from conftest import SCENES, dex_binary
 
-COLUMNS = {"scene", "seed", "solved", "time_s", "explore_s", "merge_s", "decompose_s", "smooth_s", "nodes"}
+COLUMNS = ["scene", "method", "alpha", "seed", "solved", "censored", "time_s", "explore_s", "merge_s",
+           "decompose_s", "smooth_s", "nodes", "components", "transfers", "regrasps"]
 
 
 def test_bench_rows(sphere_scene: dexcore.Scene, sphere_solution: dexcore.Solution) -> None:
     rows = dexcore.bench([sphere_scene, SCENES / "sphere.toml"], runs=2, time_limit=60)
     assert len(rows) == 4
-    assert COLUMNS <= set(rows[0])
+    assert set(rows[0]) == set(COLUMNS)
     assert [(r["scene"], r["seed"]) for r in rows] == [("sphere", 0), ("sphere", 1)] * 2
-    assert all(r["solved"] and r["status"] == "solved" and r["method"] == "gsn" for r in rows)
+    assert all(r["solved"] and not r["censored"] and r["method"] == "gsn" and r["alpha"] is None for r in rows)
     # Seed 0 is the same run as the session's solve (deterministic planner).
-    assert rows[0]["nodes"] == sphere_solution.stats["nodes_generated"]
-    assert rows[0]["transfers"] == sphere_solution.stats["transfers"]
+    st = sphere_solution.stats
+    assert (rows[0]["nodes"], rows[0]["transfers"], rows[0]["regrasps"]) == (st["nodes_generated"], st["transfers"], st["regrasps"])
     assert rows[0]["nodes"] == rows[2]["nodes"] and rows[1]["nodes"] == rows[3]["nodes"]
     for r in rows:
         parts = r["explore_s"] + r["merge_s"] + r["decompose_s"] + r["smooth_s"]
         assert 0 < parts <= r["time_s"] + 1e-9
 
 
+def test_same_records_as_dex_bench(sphere_scene: dexcore.Scene, tmp_path) -> None:
+    dex = dex_binary()
+    if dex is None:
+        pytest.skip("no dex binary")
+    out = tmp_path / "runs.csv"
+    subprocess.run([str(dex), "bench", str(SCENES / "sphere.toml"), "--runs", "2", "--seed-base", "2", "--csv", str(out)],
+                   check=True, capture_output=True)
+    with open(out) as f:
+        cli = list(csv.DictReader(f))
+    ours = dexcore.bench([sphere_scene], runs=2, seed_base=2)
+    assert list(cli[0]) == COLUMNS
+    text = lambda v: str(v).lower() if isinstance(v, bool) else str(v)  # noqa: E731  (as the CSV writes it)
+    for a, b in zip(cli, ours):
+        for key in ("scene", "method", "seed", "solved", "censored", "nodes", "components", "transfers", "regrasps"):
+            assert a[key] == text(b[key]), key
+
+
 def test_threads_give_the_serial_results(sphere_scene: dexcore.Scene) -> None:
-    serial = dexcore.bench([sphere_scene], runs=2, seed_base=2)
-    threaded = dexcore.bench([sphere_scene], runs=2, seed_base=2, threads=2)
-    key = lambda r: (r["seed"], r["solved"], r["nodes"], r["graph_nodes"], r["transfers"], r["regrasps"])  # noqa: E731
+    serial = dexcore.bench([sphere_scene], runs=2, seed_base=3)
+    threaded = dexcore.bench([sphere_scene], runs=2, seed_base=3, threads=2)
+    key = lambda r: (r["seed"], r["solved"], r["nodes"], r["components"], r["transfers"], r["regrasps"])  # noqa: E731
     assert [key(r) for r in serial] == [key(r) for r in threaded]
+
+
+def test_alpha_lists_methods_and_summaries(sphere_scene: dexcore.Scene) -> None:
+    rows = dexcore.bench([sphere_scene], runs=1, alpha=[0.5, 0.9], method=["gsn", "classical"], time_limit=1.0)
+    assert [(r["method"], r["alpha"]) for r in rows] == [("gsn", 0.5), ("gsn", 0.9), ("classical", 0.5), ("classical", 0.9)]
+    for r in rows[2:]:
+        # The classical baseline never merges components and does not solve the sphere in 1 s.
+        assert r["merge_s"] == 0.0 and not r["solved"] and r["censored"] and r["nodes"] > 0
+    summaries = dexcore.summarize(rows)
+    assert [(s["method"], s["alpha"]) for s in summaries] == [(r["method"], r["alpha"]) for r in rows]
+    assert all(s["runs"] == 1 for s in summaries)
+    assert summaries[2]["censored"] == 1 and summaries[2]["solved"] == 0
+    assert summaries[2]["time_all"]["max"] == pytest.approx(rows[2]["time_s"])
 
 
 def test_summary_and_dataframe(sphere_scene: dexcore.Scene) -> None:
     rows = dexcore.bench([sphere_scene], runs=2, alpha=0.5)
     assert all(r["alpha"] == 0.5 for r in rows)
-    (summary,) = dexcore.summarize(rows + [dict(rows[0], seed=9, solved=False, time_s=60.0)])
-    assert summary["runs"] == 3 and summary["solved"] == 2 and summary["censored"] == 1
+    (s,) = dexcore.summarize(rows + [dict(rows[0], seed=9, solved=False, censored=True, time_s=60.0)])
+    assert (s["runs"], s["solved"], s["censored"]) == (3, 2, 1)
     times = sorted(r["time_s"] for r in rows)
-    assert summary["time_min"] == times[0] and summary["time_max"] == times[1]
-    assert summary["time_median"] == pytest.approx(sum(times) / 2)
+    assert s["time_solved"] == pytest.approx({"min": times[0], "max": times[1], "mean": sum(times) / 2, "median": sum(times) / 2})
+    assert s["time_all"]["max"] == 60.0
+    assert s["split"][0] == pytest.approx(sum(r["explore_s"] for r in rows) / 2)
     pandas = pytest.importorskip("pandas")
     df = pandas.DataFrame(rows)
-    assert len(df) == 2 and COLUMNS <= set(df.columns)
+    assert len(df) == 2 and set(df.columns) == set(COLUMNS)
+
+
+def test_grasp_generation(sphere_scene: dexcore.Scene) -> None:
+    r = dexcore.grasp_generation(sphere_scene, runs=4, seed=0)
+    assert r["scene"] == "sphere" and r["runs"] == 4 and r["valid"] == 4
+    assert r["stats"]["successes"] == 4 and r["stats"]["attempts"] > 4
+    assert r["time_per_valid_s"] == pytest.approx(r["time_s"] / 4)
 
 
 def test_bench_arguments() -> None:
     with pytest.raises(ValueError, match="runs must be at least 1"):
         dexcore.bench([SCENES / "sphere.toml"], runs=0)
-    with pytest.raises(ValueError, match='method "classical"'):
-        dexcore.bench([SCENES / "sphere.toml"], runs=1, method="classical")
+    with pytest.raises(ValueError, match="unknown method `rrt` \\(expected `gsn` or `classical`\\)"):
+        dexcore.bench([SCENES / "sphere.toml"], runs=1, method="rrt")
+    with pytest.raises(ValueError, match="alpha must lie strictly between 0 and 1, got 1.2"):
+        dexcore.bench([SCENES / "sphere.toml"], runs=1, alpha=[0.5, 1.2])
     with pytest.raises(FileNotFoundError):
         dexcore.bench([SCENES / "nosuch.toml"], runs=1)
+    with pytest.raises(ValueError, match="a run lacks `censored`"):
+        dexcore.summarize([{"scene": "x", "method": "gsn", "alpha": None, "seed": 0, "solved": True}])

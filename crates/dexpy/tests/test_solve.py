@@ -142,8 +142,17 @@ def test_planner_arguments_are_checked(sphere_scene: dexcore.Scene) -> None:
         dexcore.Planner(sphere_scene, alpha=1.5)
     with pytest.raises(ValueError, match="time_limit must be a positive number of seconds, got -1"):
         dexcore.Planner(sphere_scene).solve(time_limit=-1)
-    with pytest.raises(ValueError, match='unknown method "rrt"'):
+    with pytest.raises(ValueError, match="unknown method `rrt` \\(expected `gsn` or `classical`\\)"):
         dexcore.Planner(sphere_scene, method="rrt")
+
+
+def test_the_classical_baseline_runs(sphere_scene: dexcore.Scene) -> None:
+    planner = dexcore.Planner(sphere_scene, seed=0, method="classical")
+    assert planner.method == "classical" and dexcore.Planner(sphere_scene).method == "gsn"
+    s = planner.solve(time_limit=1.0)
+    # It does not solve the sphere in a second (thesis 4.2.1: it is far slower), and it
+    # never merges components the way Algorithm 4 does.
+    assert not s.solved and s.stats["time_s"]["merge"] == 0.0 and s.stats["nodes_generated"] > 0
 
 
 def test_a_run_out_of_time_is_not_an_error(pencil_scene: dexcore.Scene) -> None:

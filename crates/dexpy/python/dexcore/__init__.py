@@ -27,7 +27,8 @@ Contents:
   (forward and inverse kinematics), :class:`SceneObject`, :class:`Body`, :class:`Endpoint`.
 - :func:`force_closure`, :func:`sample_grasps`, :func:`endpoint_grasp`, :class:`Grasp`.
 - :class:`Planner`, :class:`Solution`, :class:`Trajectory`, :class:`Violation`.
-- :func:`bench` and :func:`summarize`: statistics over seeds, as ``dex bench``.
+- :func:`bench`, :func:`summarize` and :func:`grasp_generation`: statistics over seeds,
+  as ``dex bench`` (the same core code).
 - :func:`find_scene`: a bundled scene by name.
 - :mod:`dexcore.viz` (needs matplotlib): keyframe strips, animations, plots, a meshcat viewer.
 - Exceptions: :class:`SceneError` and :class:`TrajectoryError` (both ``ValueError``).
@@ -37,7 +38,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any, Dict, Iterable, List, Mapping, Optional, Union
+from typing import Union
 
 from ._dexcore import (
     Body,
@@ -57,7 +58,9 @@ from ._dexcore import (
     bench,
     endpoint_grasp,
     force_closure,
+    grasp_generation,
     sample_grasps,
+    summarize,
 )
 
 __all__ = [
@@ -79,6 +82,7 @@ __all__ = [
     "endpoint_grasp",
     "find_scene",
     "force_closure",
+    "grasp_generation",
     "sample_grasps",
     "summarize",
 ]
@@ -104,47 +108,3 @@ def find_scene(name: Union[str, "os.PathLike[str]"]) -> Path:
                 return candidate
     looked = ", ".join(str(r) + "/" for r in roots)
     raise FileNotFoundError(f"{name}: no such scene file (looked in ., {looked})")
-
-
-def summarize(rows: Iterable[Mapping[str, Any]]) -> List[Dict[str, Any]]:
-    """Summarizes :func:`bench` rows per scene and method, as ``dex bench`` prints them.
-
-    Returns one dict per (scene, method): ``runs``, ``solved``, ``censored``, and over the
-    solved runs ``time_min``, ``time_mean``, ``time_median``, ``time_max`` (s),
-    ``nodes_min``, ``nodes_mean``, ``nodes_max`` and the mean phase split ``explore_s``,
-    ``merge_s``, ``decompose_s``, ``smooth_s`` (``None`` when no run solved).
-    """
-    groups: Dict[tuple, List[Mapping[str, Any]]] = {}
-    for r in rows:
-        groups.setdefault((r["scene"], r.get("method", "gsn")), []).append(r)
-    out = []
-    for (scene, method), runs in groups.items():
-        solved = [r for r in runs if r["solved"]]
-        entry: Dict[str, Any] = {
-            "scene": scene,
-            "method": method,
-            "runs": len(runs),
-            "solved": len(solved),
-            "censored": len(runs) - len(solved),
-        }
-        keys = ["time_min", "time_mean", "time_median", "time_max", "nodes_min", "nodes_mean", "nodes_max",
-                "explore_s", "merge_s", "decompose_s", "smooth_s"]
-        if not solved:
-            entry.update({k: None for k in keys})
-        else:
-            times = sorted(float(r["time_s"]) for r in solved)
-            nodes = [float(r["nodes"]) for r in solved]
-            n = len(times)
-            median = times[n // 2] if n % 2 == 1 else 0.5 * (times[n // 2 - 1] + times[n // 2])
-
-            def mean(key: str) -> float:
-                return sum(float(r[key]) for r in solved) / n
-
-            entry.update(
-                time_min=times[0], time_mean=sum(times) / n, time_median=median, time_max=times[-1],
-                nodes_min=min(nodes), nodes_mean=sum(nodes) / n, nodes_max=max(nodes),
-                explore_s=mean("explore_s"), merge_s=mean("merge_s"),
-                decompose_s=mean("decompose_s"), smooth_s=mean("smooth_s"),
-            )
-        out.append(entry)
-    return out

@@ -339,7 +339,8 @@ class Planner:
         method: str = "gsn",
         time_limit: Optional[float] = None,
         node_limit: Optional[int] = None,
-    ) -> None: ...
+    ) -> None:
+        """``method``: ``"gsn"`` (the thesis's) or ``"classical"`` (the baseline of 4.2.1)."""
     @property
     def seed(self) -> int: ...
     @property
@@ -353,8 +354,17 @@ def bench(
     runs: int = 20,
     seed_base: int = 0,
     time_limit: float = 60.0,
-    alpha: Optional[float] = None,
+    alpha: Union[None, float, Sequence[float]] = None,
+    method: Union[str, Sequence[str]] = "gsn",
     threads: int = 1,
-    method: str = "gsn",
 ) -> List[Dict[str, Any]]:
-    """One dict per run with the columns of ``dex bench --csv`` (and method, status, alpha, ...)."""
+    """One dict per run, the columns of ``dex bench --csv``: scene, method, alpha, seed,
+    solved, censored, time_s, explore_s, merge_s, decompose_s, smooth_s, nodes, components,
+    transfers, regrasps."""
+
+def summarize(rows: Sequence[Dict[str, Any]]) -> List[Dict[str, Any]]:
+    """The tables of ``dex bench`` per scene, method and alpha: runs, solved, censored,
+    time_solved, time_all, nodes (each ``{"min", "mean", "median", "max"}``), split."""
+
+def grasp_generation(scene: Scene, runs: int = 100, seed: int = 0) -> Dict[str, Any]:
+    """Thesis table 4.6: the cost of one random valid GS_n configuration."""
