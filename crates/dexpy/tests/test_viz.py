@@ -134,6 +134,9 @@ def test_bench_plot(tmp_path: Path) -> None:
 
 
 def test_meshcat_viewer(sphere_solution: dexcore.Solution) -> None:
-    pytest.importorskip("meshcat")
-    vis = viz.show(sphere_solution, frames=5)
-    assert vis.url().startswith("http")
+    meshcat = pytest.importorskip("meshcat")
+    vis = meshcat.Visualizer()
+    empty = len(vis.static_html())
+    assert viz.show(sphere_solution, frames=5, viewer=vis) is vis
+    # The server now holds the meshes (object, palm, twice every link) and the animation.
+    assert len(vis.static_html()) > empty + 500_000

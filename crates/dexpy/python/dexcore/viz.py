@@ -561,7 +561,8 @@ def plot_bench(data: Any, path: PathLike, title: Optional[str] = None, dpi: int 
 
 def show(motion: Motion, frames: int = 300, fps: int = 30, open_browser: bool = False, viewer: Any = None) -> Any:
     """Shows the motion in a meshcat viewer (``pip install meshcat``): the same bodies as
-    the pictures, animated over at most ``frames`` frames. Returns the
+    the pictures (contacts as red balls, the lifted finger in red), animated over at most
+    ``frames`` frames. Returns the
     ``meshcat.Visualizer`` (its ``url()`` is where to look). ``viewer`` reuses one.
 
     Raises ``ImportError`` when meshcat is not installed."""
@@ -605,13 +606,24 @@ def show(motion: Motion, frames: int = 300, fps: int = 30, open_browser: bool = 
     for f, finger in enumerate(traj.fingers):
         for l, link in enumerate(finger["links"]):
             root[f"finger{f}/link{l}"].set_object(mesh(link["vertices"], link["triangles"], FINGER_COLOUR))
+            root[f"lifted{f}/link{l}"].set_object(mesh(link["vertices"], link["triangles"], LIFTED_COLOUR))
+        root[f"contact{f}"].set_object(g.Mesh(g.Sphere(0.002), g.MeshLambertMaterial(color=0xC0142B)))
     poses, links = traj.object_poses, traj.link_poses
+    mask, points, moving = traj.contact_mask, traj.contact_points, traj.moving_finger
     anim = meshcat.animation.Animation(default_framerate=fps)
     for k, i in enumerate(frame_indices(len(traj), frames)):
         with anim.at_frame(vis, k) as frame:
             frame["dexcore/object"].set_transform(matrix(poses[i]))
             for f, finger in enumerate(traj.fingers):
+                lifted = bool(moving[i] == f and not mask[i, f])
                 for l in range(len(finger["links"])):
-                    frame[f"dexcore/finger{f}/link{l}"].set_transform(matrix(links[i, f, l]))
+                    for group, visible in ((f"finger{f}", not lifted), (f"lifted{f}", lifted)):
+                        frame[f"dexcore/{group}/link{l}"].set_transform(matrix(links[i, f, l]))
+                        frame[f"dexcore/{group}/link{l}"].set_property("visible", "boolean", visible)
+                c = np.eye(4)
+                if mask[i, f]:
+                    c[:3, 3] = _transform(points[i, f][None, :], poses[i])[0]
+                frame[f"dexcore/contact{f}"].set_transform(c)
+                frame[f"dexcore/contact{f}"].set_property("visible", "boolean", bool(mask[i, f]))
     vis.set_animation(anim)
     return vis
