@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 
@@ -17,7 +18,7 @@ from dexcore import viz
 REPO = Path(__file__).resolve().parent.parent
 
 
-def equator(degrees: list[float]) -> np.ndarray:
+def equator(degrees: Sequence[float]) -> np.ndarray:
     a = np.radians(degrees)
     return np.stack([np.cos(a), np.sin(a), np.zeros_like(a)], axis=1)
 
@@ -35,8 +36,8 @@ def main() -> None:
     for name, angles in (("three at 120 degrees", [0, 120, 240]), ("three on one side", [0, 30, 60]),
                          ("four at 90 degrees", [0, 90, 180, 270])):
         p = equator(angles)
-        closure, eps = dexcore.force_closure(p, p, mu=0.8)
-        print(f"{name:22s} force closure {closure!s:5s} epsilon {eps:.4f}")
+        closure, epsilon = dexcore.force_closure(p, p, mu=0.8)
+        print(f"{name:22s} force closure {closure!s:5s} epsilon {epsilon:.4f}")
 
     scene = dexcore.Scene.load(REPO / "scenes" / "sphere.toml")
     grasps = dexcore.sample_grasps(scene, scene.start.object_pose, n=args.grasps, seed=args.seed)

@@ -53,7 +53,10 @@ def main() -> None:
         out = subprocess.run([str(dex), "solve", args.scene, "--seed", str(args.seed), "--out", str(tmp / "cli.json")],
                              capture_output=True, text=True, check=True).stdout
         cli_wall.append(time.perf_counter() - t)
-        cli_planner.append(float(re.search(r"time ([0-9.]+) s", out).group(1)))
+        found = re.search(r"time ([0-9.]+) s", out)
+        if found is None:
+            raise SystemExit(f"unexpected output of dex solve:\n{out}")
+        cli_planner.append(float(found.group(1)))
 
         t = time.perf_counter()
         scene = dexcore.Scene.load(args.scene)

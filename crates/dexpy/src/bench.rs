@@ -76,7 +76,10 @@ fn load_scenes(py: Python<'_>, scenes: &[Bound<'_, PyAny>]) -> PyResult<Vec<(Arc
 /// takes it as is, and :func:`summarize` gives the tables. Ctrl-C stops the runs
 /// (`KeyboardInterrupt`).
 #[pyfunction]
-#[pyo3(signature = (scenes, runs = 20, seed_base = 0, time_limit = 60.0, alpha = None, method = OneOrMany::One("gsn".to_string()), threads = 1))]
+#[pyo3(
+    signature = (scenes, runs = 20, seed_base = 0, time_limit = 60.0, alpha = None, method = OneOrMany::One("gsn".to_string()), threads = 1),
+    text_signature = "(scenes, runs=20, seed_base=0, time_limit=60.0, alpha=None, method='gsn', threads=1)"
+)]
 #[allow(clippy::too_many_arguments)]
 pub fn bench<'py>(
     py: Python<'py>,

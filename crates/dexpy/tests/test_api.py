@@ -55,3 +55,20 @@ def test_stubs_declare_every_native_name_and_member() -> None:
             assert not missing, f"{name}: {sorted(missing)} missing from _dexcore.pyi"
     extra = set(declared) - set(public(_dexcore))
     assert not extra, f"_dexcore.pyi declares {sorted(extra)}, which the module lacks"
+
+
+def test_stubs_match_the_module_and_the_package_type_checks(tmp_path: Path) -> None:
+    """mypy's stubtest against the built module, and mypy over the package and the examples."""
+    pytest.importorskip("mypy")
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[3]
+    stubtest = subprocess.run([sys.executable, "-m", "mypy.stubtest", "dexcore._dexcore", "--ignore-disjoint-bases"],
+                              capture_output=True, text=True, cwd=tmp_path)
+    assert stubtest.returncode == 0, stubtest.stdout + stubtest.stderr
+    package = root / "crates" / "dexpy" / "python" / "dexcore"
+    checked = subprocess.run([sys.executable, "-m", "mypy", "--cache-dir", str(tmp_path / "cache"), str(package),
+                              str(root / "examples"), str(root / "crates" / "dexpy" / "benches")],
+                             capture_output=True, text=True, cwd=tmp_path)
+    assert checked.returncode == 0, checked.stdout + checked.stderr

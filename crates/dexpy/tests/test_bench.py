@@ -15,42 +15,38 @@ COLUMNS = ["scene", "method", "alpha", "seed", "solved", "censored", "time_s", "
 
 
 def test_bench_rows(sphere_scene: dexcore.Scene, sphere_solution: dexcore.Solution) -> None:
-    rows = dexcore.bench([sphere_scene, SCENES / "sphere.toml"], runs=2, time_limit=60)
-    assert len(rows) == 4
+    rows = dexcore.bench([sphere_scene, SCENES / "sphere.toml"], runs=1, time_limit=60)
+    assert len(rows) == 2
     assert set(rows[0]) == set(COLUMNS)
-    assert [(r["scene"], r["seed"]) for r in rows] == [("sphere", 0), ("sphere", 1)] * 2
+    assert [(r["scene"], r["seed"]) for r in rows] == [("sphere", 0), ("sphere", 0)]
     assert all(r["solved"] and not r["censored"] and r["method"] == "gsn" and r["alpha"] is None for r in rows)
     # Seed 0 is the same run as the session's solve (deterministic planner).
     st = sphere_solution.stats
-    assert (rows[0]["nodes"], rows[0]["transfers"], rows[0]["regrasps"]) == (st["nodes_generated"], st["transfers"], st["regrasps"])
-    assert rows[0]["nodes"] == rows[2]["nodes"] and rows[1]["nodes"] == rows[3]["nodes"]
     for r in rows:
+        assert (r["nodes"], r["transfers"], r["regrasps"]) == (st["nodes_generated"], st["transfers"], st["regrasps"])
         parts = r["explore_s"] + r["merge_s"] + r["decompose_s"] + r["smooth_s"]
         assert 0 < parts <= r["time_s"] + 1e-9
 
 
-def test_same_records_as_dex_bench(sphere_scene: dexcore.Scene, tmp_path) -> None:
+def test_threaded_records_are_the_serial_ones_of_dex_bench(sphere_scene: dexcore.Scene, tmp_path) -> None:
+    """Python on two threads against `dex bench` (serial) on the same seeds: the same records."""
+    threaded = dexcore.bench([sphere_scene], runs=2, seed_base=2, threads=2)
     dex = dex_binary()
-    if dex is None:
-        pytest.skip("no dex binary")
-    out = tmp_path / "runs.csv"
-    subprocess.run([str(dex), "bench", str(SCENES / "sphere.toml"), "--runs", "2", "--seed-base", "2", "--csv", str(out)],
-                   check=True, capture_output=True)
-    with open(out) as f:
-        cli = list(csv.DictReader(f))
-    ours = dexcore.bench([sphere_scene], runs=2, seed_base=2)
-    assert list(cli[0]) == COLUMNS
+    if dex is None:  # compare with a serial Python run instead
+        serial = [{k: (str(v).lower() if isinstance(v, bool) else str(v)) for k, v in r.items()}
+                  for r in dexcore.bench([sphere_scene], runs=2, seed_base=2)]
+    else:
+        out = tmp_path / "runs.csv"
+        subprocess.run([str(dex), "bench", str(SCENES / "sphere.toml"), "--runs", "2", "--seed-base", "2", "--csv", str(out)],
+                       check=True, capture_output=True)
+        with open(out) as f:
+            serial = list(csv.DictReader(f))
+        assert list(serial[0]) == COLUMNS
     text = lambda v: str(v).lower() if isinstance(v, bool) else str(v)  # noqa: E731  (as the CSV writes it)
-    for a, b in zip(cli, ours):
+    assert len(serial) == len(threaded) == 2
+    for a, b in zip(serial, threaded):
         for key in ("scene", "method", "seed", "solved", "censored", "nodes", "components", "transfers", "regrasps"):
             assert a[key] == text(b[key]), key
-
-
-def test_threads_give_the_serial_results(sphere_scene: dexcore.Scene) -> None:
-    serial = dexcore.bench([sphere_scene], runs=2, seed_base=3)
-    threaded = dexcore.bench([sphere_scene], runs=2, seed_base=3, threads=2)
-    key = lambda r: (r["seed"], r["solved"], r["nodes"], r["components"], r["transfers"], r["regrasps"])  # noqa: E731
-    assert [key(r) for r in serial] == [key(r) for r in threaded]
 
 
 def test_alpha_lists_methods_and_summaries(sphere_scene: dexcore.Scene) -> None:
@@ -67,17 +63,19 @@ def test_alpha_lists_methods_and_summaries(sphere_scene: dexcore.Scene) -> None:
 
 
 def test_summary_and_dataframe(sphere_scene: dexcore.Scene) -> None:
-    rows = dexcore.bench([sphere_scene], runs=2, alpha=0.5)
-    assert all(r["alpha"] == 0.5 for r in rows)
-    (s,) = dexcore.summarize(rows + [dict(rows[0], seed=9, solved=False, censored=True, time_s=60.0)])
+    rows = dexcore.bench([sphere_scene], runs=1, alpha=0.5)
+    assert rows[0]["alpha"] == 0.5 and rows[0]["solved"]
+    rows += [dict(rows[0], seed=8, time_s=rows[0]["time_s"] + 1.0, explore_s=rows[0]["explore_s"] + 1.0),
+             dict(rows[0], seed=9, solved=False, censored=True, time_s=60.0)]
+    (s,) = dexcore.summarize(rows)
     assert (s["runs"], s["solved"], s["censored"]) == (3, 2, 1)
-    times = sorted(r["time_s"] for r in rows)
-    assert s["time_solved"] == pytest.approx({"min": times[0], "max": times[1], "mean": sum(times) / 2, "median": sum(times) / 2})
-    assert s["time_all"]["max"] == 60.0
-    assert s["split"][0] == pytest.approx(sum(r["explore_s"] for r in rows) / 2)
+    t = rows[0]["time_s"]
+    assert s["time_solved"] == pytest.approx({"min": t, "max": t + 1, "mean": t + 0.5, "median": t + 0.5})
+    assert s["time_all"]["max"] == 60.0 and s["time_all"]["median"] == pytest.approx(t + 1)
+    assert s["split"][0] == pytest.approx(rows[0]["explore_s"] + 0.5)
     pandas = pytest.importorskip("pandas")
     df = pandas.DataFrame(rows)
-    assert len(df) == 2 and set(df.columns) == set(COLUMNS)
+    assert len(df) == 3 and set(df.columns) == set(COLUMNS) and df["solved"].sum() == 2
 
 
 def test_grasp_generation(sphere_scene: dexcore.Scene) -> None:

@@ -7,12 +7,34 @@ to float64.
 
 import os
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
+__all__ = [
+    "Body",
+    "Endpoint",
+    "Finger",
+    "Grasp",
+    "Hand",
+    "Planner",
+    "Scene",
+    "SceneError",
+    "SceneObject",
+    "Solution",
+    "Trajectory",
+    "TrajectoryError",
+    "Violation",
+    "__version__",
+    "bench",
+    "endpoint_grasp",
+    "force_closure",
+    "grasp_generation",
+    "sample_grasps",
+    "summarize",
+]
 
 _Path = Union[str, "os.PathLike[str]"]
 _F64 = npt.NDArray[np.float64]
@@ -40,6 +62,7 @@ class TrajectoryError(ValueError):
     field: Optional[str]
     reason: Optional[str]
 
+@final
 class Body:
     """A rigid body (palm or obstacle): mesh in its own frame, pose in the world."""
 
@@ -52,6 +75,7 @@ class Body:
     @property
     def description(self) -> str: ...
 
+@final
 class SceneObject:
     """The object: surface mesh (object frame), centroid, size."""
 
@@ -72,6 +96,7 @@ class SceneObject:
     def signed_distance(self, points: _ArrayLike) -> _F64:
         """Signed distance of object-frame points ``(n, 3)`` to the surface (negative inside)."""
 
+@final
 class Finger:
     """One finger: revolute joints, capsule links, hemispherical tip; world-frame FK and IK."""
 
@@ -107,6 +132,7 @@ class Finger:
     def inverse_contact(self, point: _ArrayLike, normal: _ArrayLike, q0: Optional[_ArrayLike] = None) -> Optional[_F64]:
         """Joints putting the tip on a world contact (tip centre at ``point + tip_radius * normal``)."""
 
+@final
 class Hand:
     """The palm (its frame is the world frame) and the fingers."""
 
@@ -120,6 +146,7 @@ class Hand:
     def dof(self) -> int: ...
     def __len__(self) -> int: ...
 
+@final
 class Endpoint:
     """Start or goal: object pose and grasp (``auto`` or explicit contacts)."""
 
@@ -134,6 +161,7 @@ class Endpoint:
     @property
     def contact_normals(self) -> _F64: ...
 
+@final
 class Scene:
     """A validated task from a scene file (TOML). Read-only."""
 
@@ -165,6 +193,7 @@ class Scene:
     @property
     def planner(self) -> Dict[str, Any]: ...
 
+@final
 class Grasp:
     """A whole-hand grasp: object pose, contacts per finger, joints."""
 
@@ -212,6 +241,7 @@ def sample_grasps(
 def endpoint_grasp(scene: Scene, which: str = "start", seed: Optional[int] = None) -> Grasp:
     """The grasp a solve with ``seed`` starts (``"start"``) or ends (``"goal"``) with."""
 
+@final
 class Violation:
     """One broken rule of the trajectory format."""
 
@@ -226,6 +256,7 @@ class Violation:
     @property
     def amount(self) -> Optional[float]: ...
 
+@final
 class Trajectory:
     """A ``dexcore-trajectory/1`` file in memory."""
 
@@ -291,6 +322,7 @@ class Trajectory:
     def segments(self) -> List[Dict[str, Any]]: ...
     def __len__(self) -> int: ...
 
+@final
 class Solution:
     """The result of a solve; arrays have one row per waypoint (as the trajectory file)."""
 
@@ -328,18 +360,19 @@ class Solution:
     def verify(self) -> List[Violation]: ...
     def __len__(self) -> int: ...
 
+@final
 class Planner:
     """Plans a scene with the GS_n manipulation graph (thesis chapter 3)."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         scene: Scene,
         seed: Optional[int] = None,
         alpha: Optional[float] = None,
         method: str = "gsn",
         time_limit: Optional[float] = None,
         node_limit: Optional[int] = None,
-    ) -> None:
+    ) -> Planner:
         """``method``: ``"gsn"`` (the thesis's) or ``"classical"`` (the baseline of 4.2.1)."""
     @property
     def seed(self) -> int: ...

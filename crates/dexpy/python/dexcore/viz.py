@@ -29,7 +29,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib import animation  # noqa: E402
-from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # type: ignore[import-untyped]  # noqa: E402
 
 from . import Grasp, Scene, Solution, Trajectory  # noqa: E402
 
@@ -276,8 +276,8 @@ def keyframe_indices(motion: Union[Motion, "_Scene"], n: int = 8) -> List[int]:
     highest) when one lies within half a spacing."""
     if isinstance(motion, _Scene):
         count, segment, kinds = motion.n, motion.segment, motion.kinds
-        firsts = {}
-        lasts = {}
+        firsts: Dict[int, int] = {}
+        lasts: Dict[int, int] = {}
         for i, s in enumerate(segment):
             firsts.setdefault(int(s), i)
             lasts[int(s)] = i
@@ -567,9 +567,9 @@ def show(motion: Motion, frames: int = 300, fps: int = 30, open_browser: bool = 
 
     Raises ``ImportError`` when meshcat is not installed."""
     try:
-        import meshcat
-        import meshcat.animation
-        import meshcat.geometry as g
+        import meshcat  # type: ignore[import-untyped]
+        import meshcat.animation  # type: ignore[import-untyped]
+        import meshcat.geometry as g  # type: ignore[import-untyped]
     except ImportError as e:  # pragma: no cover - depends on the environment
         raise ImportError("dexcore.viz.show needs meshcat: pip install meshcat") from e
     traj = _trajectory(motion)
