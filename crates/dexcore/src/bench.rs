@@ -33,8 +33,10 @@ pub struct BenchSettings {
     pub alpha: Option<Real>,
     /// The planner.
     pub method: Method,
-    /// Runs in parallel (each run on one thread).
+    /// Runs in parallel.
     pub threads: usize,
+    /// Threads of each run (the parallel single-query mode; 1: serial runs).
+    pub solve_threads: usize,
 }
 
 /// One run's outcome: a row of the CSV and of the Python results.
@@ -98,6 +100,7 @@ pub fn run_scene_interruptible(
             time_limit: Some(settings.time_limit),
             alpha: settings.alpha,
             method: settings.method,
+            threads: settings.solve_threads,
             interrupt: interrupt.cloned(),
             ..SolveOptions::default()
         };
