@@ -63,8 +63,9 @@ fn load_scenes(py: Python<'_>, scenes: &[Bound<'_, PyAny>]) -> PyResult<Vec<(Arc
 
 /// Planner statistics over seeds, as `dex bench`: for each scene, method and alpha, `runs`
 /// solves with seeds `seed_base ..`, each limited to `time_limit` seconds (a run that
-/// reaches it is a failure, "censored"), on `threads` threads (the records are a serial
-/// run's, apart from wall-clock times).
+/// reaches it is a failure, "censored"), `threads` runs at a time (the records are a serial
+/// run's, apart from wall-clock times), each run on `solve_threads` threads (the parallel
+/// single-query mode, deterministic for a seed and thread count).
 ///
 /// `scenes`: `Scene` objects or scene file paths. `method`: `"gsn"` (the thesis's method),
 /// `"classical"` (its baseline, 4.2.1) or a list of both. `alpha`: `None` (each scene's
@@ -77,8 +78,8 @@ fn load_scenes(py: Python<'_>, scenes: &[Bound<'_, PyAny>]) -> PyResult<Vec<(Arc
 /// (`KeyboardInterrupt`).
 #[pyfunction]
 #[pyo3(
-    signature = (scenes, runs = 20, seed_base = 0, time_limit = 60.0, alpha = None, method = OneOrMany::One("gsn".to_string()), threads = 1),
-    text_signature = "(scenes, runs=20, seed_base=0, time_limit=60.0, alpha=None, method='gsn', threads=1)"
+    signature = (scenes, runs = 20, seed_base = 0, time_limit = 60.0, alpha = None, method = OneOrMany::One("gsn".to_string()), threads = 1, solve_threads = 1),
+    text_signature = "(scenes, runs=20, seed_base=0, time_limit=60.0, alpha=None, method='gsn', threads=1, solve_threads=1)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub fn bench<'py>(
@@ -90,6 +91,7 @@ pub fn bench<'py>(
     alpha: Option<OneOrMany<Real>>,
     method: OneOrMany<String>,
     threads: usize,
+    solve_threads: usize,
 ) -> PyResult<Vec<Bound<'py, PyAny>>> {
     check_time_limit(Some(time_limit))?;
     if runs == 0 {
@@ -109,7 +111,7 @@ pub fn bench<'py>(
     for (scene, world) in &loaded {
         for &method in &methods {
             for &alpha in &alphas {
-                let settings = BenchSettings { runs, seed_base, time_limit, alpha, method, threads };
+                let settings = BenchSettings { runs, seed_base, time_limit, alpha, method, threads, solve_threads };
                 let (scene, world, interrupt_ref) = (&**scene, &**world, &interrupt);
                 let runs = run_interruptible(py, &interrupt, move || run_scene_interruptible(scene, world, &settings, &|| {}, Some(interrupt_ref)))?;
                 records.extend(runs);

@@ -105,7 +105,8 @@ pub(crate) fn parse_method(method: &str) -> PyResult<Method> {
 /// `time_limit` and `node_limit` (default the scene's) are the options of `dex solve`;
 /// `method` is `"gsn"` (the thesis's method) or `"classical"` (the baseline of 4.2.1:
 /// visibility-PRM with transfer-regrasp local paths only). Deterministic: the same seed
-/// gives the same solution.
+/// gives the same solution. `threads` > 1 runs one solve on several threads (the parallel
+/// single-query mode of `dex solve --threads`; deterministic for a seed and thread count).
 #[pyclass(name = "Planner", module = "dexcore", frozen)]
 pub struct PyPlanner {
     scene: Arc<Scene>,
@@ -115,12 +116,14 @@ pub struct PyPlanner {
     time_limit: Option<Real>,
     node_limit: Option<usize>,
     method: Method,
+    threads: usize,
 }
 
 #[pymethods]
 impl PyPlanner {
     #[new]
-    #[pyo3(signature = (scene, seed = None, alpha = None, method = "gsn", time_limit = None, node_limit = None))]
+    #[pyo3(signature = (scene, seed = None, alpha = None, method = "gsn", time_limit = None, node_limit = None, threads = 1))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         scene: &PyScene,
@@ -129,6 +132,7 @@ impl PyPlanner {
         method: &str,
         time_limit: Option<Real>,
         node_limit: Option<usize>,
+        threads: usize,
     ) -> PyResult<Self> {
         check_alpha(alpha)?;
         check_time_limit(time_limit)?;
@@ -141,6 +145,7 @@ impl PyPlanner {
             time_limit,
             node_limit,
             method,
+            threads,
         })
     }
 
@@ -148,6 +153,12 @@ impl PyPlanner {
     #[getter]
     fn seed(&self) -> u64 {
         self.seed
+    }
+
+    /// Threads of each solve.
+    #[getter]
+    fn threads(&self) -> usize {
+        self.threads
     }
 
     /// The planning method.
@@ -172,6 +183,7 @@ impl PyPlanner {
             node_limit: node_limit.or(self.node_limit),
             interrupt: Some(interrupt.clone()),
             method: self.method,
+            threads: self.threads,
         };
         let (world, scene) = (&*self.world, &*self.scene);
         let solution = run_interruptible(py, &interrupt, || solve_in(world, scene, &options))?;

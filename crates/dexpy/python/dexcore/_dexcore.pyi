@@ -372,12 +372,15 @@ class Planner:
         method: str = "gsn",
         time_limit: Optional[float] = None,
         node_limit: Optional[int] = None,
+        threads: int = 1,
     ) -> Planner:
         """``method``: ``"gsn"`` (the thesis's) or ``"classical"`` (the baseline of 4.2.1)."""
     @property
     def seed(self) -> int: ...
     @property
     def method(self) -> str: ...
+    @property
+    def threads(self) -> int: ...
     def solve(self, time_limit: Optional[float] = None, node_limit: Optional[int] = None) -> Solution:
         """Plans with the GIL released; ``KeyboardInterrupt`` on Ctrl-C, ``SceneError`` for an
         infeasible start or goal."""
@@ -390,6 +393,7 @@ def bench(
     alpha: Union[None, float, Sequence[float]] = None,
     method: Union[str, Sequence[str]] = "gsn",
     threads: int = 1,
+    solve_threads: int = 1,
 ) -> List[Dict[str, Any]]:
     """One dict per run, the columns of ``dex bench --csv``: scene, method, alpha, seed,
     solved, censored, time_s, explore_s, merge_s, decompose_s, smooth_s, nodes, components,
