@@ -140,3 +140,19 @@ def test_meshcat_viewer(sphere_solution: dexcore.Solution) -> None:
     assert viz.show(sphere_solution, frames=5, viewer=vis) is vis
     # The server now holds the meshes (object, palm, twice every link) and the animation.
     assert len(vis.static_html()) > empty + 500_000
+
+
+def test_thin_bodies_keep_their_shape_when_simplified(tmp_path: Path) -> None:
+    from conftest import SCENES
+
+    scene = dexcore.Scene.load(SCENES / "sphere_obstacle.toml")
+    pillar = scene.obstacles[0]
+    v, t = viz.simplify_mesh(pillar.vertices, pillar.triangles, 300)
+    assert 0 < len(t) <= 300 < len(pillar.triangles)
+    assert np.allclose(np.ptp(v, axis=0), np.ptp(pillar.vertices, axis=0), rtol=0.1)
+    # Drawn with the hand, the pillar (brown) shows beside the sphere.
+    grasps = [dexcore.endpoint_grasp(scene, "start"), dexcore.endpoint_grasp(scene, "goal")]
+    img = assert_picture(viz.render_grasps(scene, grasps, tmp_path / "pillar.png"), min_ink=0.02)
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    brown = (r > g + 25) & (g > b + 25) & (r > 90)
+    assert brown.sum() > 150, brown.sum()

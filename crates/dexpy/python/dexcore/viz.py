@@ -99,14 +99,15 @@ def _transform(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
 
 def simplify_mesh(vertices: np.ndarray, triangles: np.ndarray, max_triangles: int) -> Tuple[np.ndarray, np.ndarray]:
     """A coarser copy of a triangle mesh with at most ``max_triangles`` triangles (vertex
-    clustering on a grid, the grid made coarser until the count fits). For drawing only: the
+    clustering on a grid whose cells follow the mesh's extent along each axis, so that thin
+    bodies keep their shape, made coarser until the count fits). For drawing only: the
     result may have small holes or flipped faces."""
     vertices = np.asarray(vertices, dtype=float)
     triangles = np.asarray(triangles, dtype=np.int64)
     if len(triangles) <= max_triangles:
         return vertices, triangles
-    extent = float(np.max(vertices.max(axis=0) - vertices.min(axis=0)))
-    cell = extent / 24.0
+    extent = vertices.max(axis=0) - vertices.min(axis=0)
+    cell = np.maximum(extent, 1e-3 * float(extent.max())) / 24.0
     for _ in range(20):
         keys = np.floor((vertices - vertices.min(axis=0)) / cell).astype(np.int64)
         _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
