@@ -29,7 +29,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib import animation  # noqa: E402
-from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # type: ignore[import-untyped]  # noqa: E402
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # type: ignore[import-untyped,import-not-found,unused-ignore]  # noqa: E402
 
 from . import Grasp, Scene, Solution, Trajectory  # noqa: E402
 
@@ -568,9 +568,9 @@ def show(motion: Motion, frames: int = 300, fps: int = 30, open_browser: bool = 
 
     Raises ``ImportError`` when meshcat is not installed."""
     try:
-        import meshcat  # type: ignore[import-untyped]
-        import meshcat.animation  # type: ignore[import-untyped]
-        import meshcat.geometry as g  # type: ignore[import-untyped]
+        import meshcat  # type: ignore[import-untyped,import-not-found,unused-ignore]
+        import meshcat.animation  # type: ignore[import-untyped,import-not-found,unused-ignore]
+        import meshcat.geometry as g  # type: ignore[import-untyped,import-not-found,unused-ignore]
     except ImportError as e:  # pragma: no cover - depends on the environment
         raise ImportError("dexcore.viz.show needs meshcat: pip install meshcat") from e
     traj = _trajectory(motion)
