@@ -1,0 +1,183 @@
+//! `bench`, `summarize`, `grasp_generation`: the statistics of `dex bench`, from the same
+//! core functions ([`dexcore::bench`]), so Python and the command line report the same
+//! figures.
+
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+use dexcore::bench::{grasp_generation as core_grasp_generation, run_scene_interruptible, BenchSettings, RunRecord, Summary};
+use dexcore::manipulation::Method;
+use dexcore::math::Real;
+use dexcore::path::World;
+use dexcore::Scene;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::json_to_py;
+use crate::errors::py_err;
+use crate::scene::PyScene;
+use crate::solve::{check_alpha, check_time_limit, parse_method, run_interruptible};
+
+/// One value or a list of them.
+#[derive(FromPyObject)]
+pub enum OneOrMany<T> {
+    /// A single value.
+    One(T),
+    /// Several.
+    Many(Vec<T>),
+}
+
+impl<T> OneOrMany<T> {
+    fn into_vec(self) -> Vec<T> {
+        match self {
+            OneOrMany::One(v) => vec![v],
+            OneOrMany::Many(v) => v,
+        }
+    }
+}
+
+fn to_dict<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
+    let v = serde_json::to_value(value).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    json_to_py(py, &v)
+}
+
+fn load_scenes(py: Python<'_>, scenes: &[Bound<'_, PyAny>]) -> PyResult<Vec<(Arc<Scene>, Arc<World>)>> {
+    scenes
+        .iter()
+        .map(|s| {
+            if let Ok(s) = s.cast::<PyScene>() {
+                return Ok((s.get().scene.clone(), s.get().world(py)));
+            }
+            let path: PathBuf = s.extract().map_err(|_| PyValueError::new_err("scenes must hold Scene objects or scene file paths"))?;
+            let scene = Arc::new(py.detach(|| Scene::load(&path)).map_err(py_err)?);
+            let world = {
+                let scene = scene.clone();
+                Arc::new(py.detach(move || World::new(&scene)))
+            };
+            Ok((scene, world))
+        })
+        .collect()
+}
+
+/// Planner statistics over seeds, as `dex bench`: for each scene, method and alpha, `runs`
+/// solves with seeds `seed_base ..`, each limited to `time_limit` seconds (a run that
+/// reaches it is a failure, "censored"), `threads` runs at a time (the records are a serial
+/// run's, apart from wall-clock times), each run on `solve_threads` threads (the parallel
+/// single-query mode, deterministic for a seed and thread count).
+///
+/// `scenes`: `Scene` objects or scene file paths. `method`: `"gsn"` (the thesis's method),
+/// `"classical"` (its baseline, 4.2.1) or a list of both. `alpha`: `None` (each scene's
+/// schedule), a constant, or a list of constants (an alpha sweep, figures 4.14-4.16).
+///
+/// Returns one dict per run with the columns of `dex bench --csv`: `scene`, `method`,
+/// `alpha`, `seed`, `solved`, `censored`, `time_s`, `explore_s`, `merge_s`, `decompose_s`,
+/// `smooth_s`, `nodes`, `components`, `transfers`, `regrasps`; `pandas.DataFrame(rows)`
+/// takes it as is, and :func:`summarize` gives the tables. Ctrl-C stops the runs
+/// (`KeyboardInterrupt`).
+#[pyfunction]
+#[pyo3(
+    signature = (scenes, runs = 20, seed_base = 0, time_limit = 60.0, alpha = None, method = OneOrMany::One("gsn".to_string()), threads = 1, solve_threads = 1),
+    text_signature = "(scenes, runs=20, seed_base=0, time_limit=60.0, alpha=None, method='gsn', threads=1, solve_threads=1)"
+)]
+#[allow(clippy::too_many_arguments)]
+pub fn bench<'py>(
+    py: Python<'py>,
+    scenes: Vec<Bound<'py, PyAny>>,
+    runs: u64,
+    seed_base: u64,
+    time_limit: Real,
+    alpha: Option<OneOrMany<Real>>,
+    method: OneOrMany<String>,
+    threads: usize,
+    solve_threads: usize,
+) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    check_time_limit(Some(time_limit))?;
+    if runs == 0 {
+        return Err(PyValueError::new_err("runs must be at least 1"));
+    }
+    let alphas: Vec<Option<Real>> = match alpha {
+        None => vec![None],
+        Some(a) => a.into_vec().into_iter().map(Some).collect(),
+    };
+    for a in &alphas {
+        check_alpha(*a)?;
+    }
+    let methods = method.into_vec().iter().map(|m| parse_method(m)).collect::<PyResult<Vec<Method>>>()?;
+    let loaded = load_scenes(py, &scenes)?;
+    let interrupt = Arc::new(AtomicBool::new(false));
+    let mut records: Vec<RunRecord> = Vec::new();
+    for (scene, world) in &loaded {
+        for &method in &methods {
+            for &alpha in &alphas {
+                let settings = BenchSettings { runs, seed_base, time_limit, alpha, method, threads, solve_threads };
+                let (scene, world, interrupt_ref) = (&**scene, &**world, &interrupt);
+                let runs = run_interruptible(py, &interrupt, move || run_scene_interruptible(scene, world, &settings, &|| {}, Some(interrupt_ref)))?;
+                records.extend(runs);
+            }
+        }
+    }
+    records.iter().map(|r| to_dict(py, r)).collect()
+}
+
+fn record_from(row: &Bound<'_, PyAny>) -> PyResult<RunRecord> {
+    let get = |key: &str| {
+        row.get_item(key).map_err(|_| PyValueError::new_err(format!("a run lacks `{key}` (rows of dexcore.bench are expected)")))
+    };
+    let method: String = get("method")?.extract()?;
+    Ok(RunRecord {
+        scene: get("scene")?.extract()?,
+        method: parse_method(&method)?,
+        alpha: get("alpha")?.extract()?,
+        seed: get("seed")?.extract()?,
+        solved: get("solved")?.extract()?,
+        censored: get("censored")?.extract()?,
+        time_s: get("time_s")?.extract()?,
+        explore_s: get("explore_s")?.extract()?,
+        merge_s: get("merge_s")?.extract()?,
+        decompose_s: get("decompose_s")?.extract()?,
+        smooth_s: get("smooth_s")?.extract()?,
+        nodes: get("nodes")?.extract()?,
+        components: get("components")?.extract()?,
+        transfers: get("transfers")?.extract()?,
+        regrasps: get("regrasps")?.extract()?,
+    })
+}
+
+/// The tables of `dex bench` from :func:`bench` rows: one dict per scene, method and alpha
+/// (in the order first met), with `runs`, `solved`, `censored`, `time_solved` and `time_all`
+/// (`{"min", "mean", "median", "max"}`, s; censored runs counted at the time they stopped in
+/// `time_all`), `nodes` (over solved runs) and `split` (mean explore, merge, decompose and
+/// smooth times of the solved runs, s).
+#[pyfunction]
+pub fn summarize<'py>(py: Python<'py>, rows: Vec<Bound<'py, PyAny>>) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    let records = rows.iter().map(record_from).collect::<PyResult<Vec<RunRecord>>>()?;
+    let mut groups: Vec<Vec<RunRecord>> = Vec::new();
+    for r in records {
+        let same = |g: &&mut Vec<RunRecord>| g[0].scene == r.scene && g[0].method == r.method && g[0].alpha == r.alpha;
+        match groups.iter_mut().find(|g| same(g)) {
+            Some(g) => g.push(r),
+            None => groups.push(vec![r]),
+        }
+    }
+    groups.iter().map(|g| to_dict(py, &Summary::of(g))).collect()
+}
+
+/// Thesis table 4.6: the cost of one random valid GS_n configuration of a scene (the
+/// planner's exploration sampler), over `runs` configurations from `seed`, as
+/// `dex bench --grasp-gen`. Returns `{"scene", "runs", "valid", "time_s",
+/// "time_per_valid_s", "stats"}` (`stats`: attempts and rejections by cause).
+#[pyfunction]
+#[pyo3(signature = (scene, runs = 100, seed = 0))]
+pub fn grasp_generation<'py>(py: Python<'py>, scene: &PyScene, runs: usize, seed: u64) -> PyResult<Bound<'py, PyAny>> {
+    let world = scene.world(py);
+    let s = scene.scene.clone();
+    // Not interruptible (the core's generation loop has no flag); Ctrl-C is seen on return.
+    let report = py.detach(move || core_grasp_generation(&s, &world, runs, seed));
+    let d = to_dict(py, &report)?;
+    if let Ok(d) = d.cast::<PyDict>() {
+        d.set_item("time_per_valid_s", report.time_per_valid_s)?;
+    }
+    Ok(d)
+}
