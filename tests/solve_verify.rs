@@ -224,3 +224,18 @@ fn sphere_obstacle_finger_0_passes_the_pillar_only_while_lifted() {
         assert!(sides.iter().any(Option::is_none), "seed {seed}: finger 0 never lifts");
     }
 }
+
+#[test]
+fn a_solve_on_two_threads_is_deterministic_and_verifies() {
+    let dir = temp_dir("threads");
+    let run = |name: &str| {
+        let out = dir.join(name);
+        let o = dex(&["solve", "sphere", "--seed", "1", "--threads", "2", "--time-limit", "30", "--reproducible", "--out", out.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+        out
+    };
+    let (a, b) = (run("a.json"), run("b.json"));
+    assert!(std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap(), "two 2-thread runs differ");
+    let v = dex(&["verify", a.to_str().unwrap()]);
+    assert_eq!(v.status.code(), Some(0), "{}", stdout(&v));
+}

@@ -212,21 +212,22 @@ impl<'w> Roadmap<'w> {
         }
     }
 
-    /// One exploration step: a random GS_n configuration, inserted. With several threads,
-    /// one configuration per thread, each from its own stream derived from one draw of
-    /// `rng`, inserted in thread order: the same result for a given seed and thread count.
+    /// One exploration step: a random GS_n configuration, inserted.
     pub fn explore(&mut self, generator: &mut GraspGenerator, rng: &mut ChaCha8Rng, scratch: &mut Scratch) {
-        if self.threads <= 1 {
-            if let Some(q) = generator.generate(rng, scratch, GENERATION_ATTEMPTS) {
-                self.nodes_generated += 1;
-                self.insert(q, rng, scratch);
-            }
-            return;
+        if let Some(q) = generator.generate(rng, scratch, GENERATION_ATTEMPTS) {
+            self.nodes_generated += 1;
+            self.insert(q, rng, scratch);
         }
+    }
+
+    /// `n` random GS_n configurations generated on `n` threads, each from its own stream
+    /// derived from one draw of `rng`: the same result for a given seed and thread count.
+    /// Generation does not depend on the graph, so it can run ahead of the insertions.
+    fn generate_batch(&self, n: usize, generator: &mut GraspGenerator, rng: &mut ChaCha8Rng) -> Vec<Option<Configuration>> {
         let batch_seed: u64 = rng.random();
         let world = self.world;
         let found: Vec<(Option<Configuration>, GenerationStats)> = std::thread::scope(|s| {
-            let handles: Vec<_> = (0..self.threads as u64)
+            let handles: Vec<_> = (0..n as u64)
                 .map(|t| {
                     s.spawn(move || {
                         let mut g = GraspGenerator::new(world);
@@ -239,13 +240,13 @@ impl<'w> Roadmap<'w> {
                 .collect();
             handles.into_iter().map(|h| h.join().unwrap_or_default()).collect()
         });
-        for (q, stats) in found {
-            generator.stats.add(&stats);
-            if let Some(q) = q {
-                self.nodes_generated += 1;
-                self.insert(q, rng, scratch);
-            }
-        }
+        found
+            .into_iter()
+            .map(|(q, stats)| {
+                generator.stats.add(&stats);
+                q
+            })
+            .collect()
     }
 
     /// One merge attempt (Algorithm 4) between two random components.
@@ -339,14 +340,40 @@ impl<'w> Roadmap<'w> {
             if Instant::now() >= deadline || self.nodes_generated >= node_limit {
                 return false;
             }
+            // A round of `threads` steps: explore (probability alpha) or merge, decided first;
+            // the configurations of the exploring steps are generated in parallel, then the
+            // steps run in order. With one thread this is Algorithm 3's loop as written.
+            let explore = |r: &mut ChaCha8Rng, merges: usize| self.method == Method::Classical || r.random::<Real>() < alpha.value(merges);
+            if self.threads <= 1 {
+                let t = Instant::now();
+                if explore(rng, self.merge_attempts) {
+                    self.explore(generator, rng, scratch);
+                    self.explore_time += t.elapsed().as_secs_f64();
+                } else {
+                    self.merge(generator, rng, scratch);
+                    self.merge_time += t.elapsed().as_secs_f64();
+                }
+                continue;
+            }
+            let decisions: Vec<bool> = (0..self.threads).map(|_| explore(rng, self.merge_attempts)).collect();
             let t = Instant::now();
-            // The classical method has no merging phase: every step explores.
-            if self.method == Method::Classical || rng.random::<Real>() < alpha.value(self.merge_attempts) {
-                self.explore(generator, rng, scratch);
-                self.explore_time += t.elapsed().as_secs_f64();
-            } else {
-                self.merge(generator, rng, scratch);
-                self.merge_time += t.elapsed().as_secs_f64();
+            let mut batch = self.generate_batch(decisions.iter().filter(|d| **d).count(), generator, rng).into_iter();
+            self.explore_time += t.elapsed().as_secs_f64();
+            for d in decisions {
+                if self.solved() {
+                    break;
+                }
+                let t = Instant::now();
+                if d {
+                    if let Some(q) = batch.next().flatten() {
+                        self.nodes_generated += 1;
+                        self.insert(q, rng, scratch);
+                    }
+                    self.explore_time += t.elapsed().as_secs_f64();
+                } else {
+                    self.merge(generator, rng, scratch);
+                    self.merge_time += t.elapsed().as_secs_f64();
+                }
             }
         }
         true
