@@ -136,20 +136,7 @@ pub struct PyViolation {
 }
 
 pub(crate) fn rule_name(r: Rule) -> &'static str {
-    match r {
-        Rule::Structure => "structure",
-        Rule::StartGoal => "start and goal",
-        Rule::JointLimits => "joint limits",
-        Rule::Collision => "collision",
-        Rule::Contact => "contact",
-        Rule::Stability => "stability",
-        Rule::Transfer => "transfer",
-        Rule::Regrasp => "regrasp",
-        Rule::Continuity => "continuity",
-        Rule::Kinematics => "kinematics",
-        #[allow(unreachable_patterns)]
-        _ => "other",
-    }
+    r.name()
 }
 
 #[pymethods]

@@ -63,7 +63,9 @@ impl Rule {
         self as u8
     }
 
-    fn name(self) -> &'static str {
+    /// The rule's name, as `dex verify` prints it.
+    #[must_use]
+    pub fn name(self) -> &'static str {
         match self {
             Rule::Structure => "structure",
             Rule::StartGoal => "start and goal",
