@@ -1,6 +1,7 @@
 //! Capsule against triangle mesh, exactly and without GJK: the mesh's BVH gives the
 //! triangles whose boxes meet the capsule's box, and each is tested by the closed-form
-//! segment-triangle distance (Ericson, *Real-Time Collision Detection*, 5.1.5, 5.1.9, 5.3.6).
+//! segment-triangle distance (Ericson, *Real-Time Collision Detection*, 5.1.5, 5.1.9, 5.3.6),
+//! after two cheap exact rejections (the triangle's bounding ball, its plane).
 //! Profiling the planner showed parry's generic GJK capsule-triangle test dominating; this
 //! is several times faster and exact.
 
@@ -22,9 +23,33 @@ pub fn capsule_touches_mesh(mesh: &TriMesh, a: &Point3, b: &Point3, radius: Real
     let touches = mesh.bvh().intersect_aabb(&aabb).any(|t| {
         let [i, j, k] = indices[t as usize];
         let tri = [vertices[i as usize], vertices[j as usize], vertices[k as usize]];
-        segment_triangle_distance_squared(a, b, &tri) <= r2
+        !segment_beyond_ball(a, b, &tri, radius)
+            && !segment_beyond_plane(a, b, &tri, radius)
+            && segment_triangle_distance_squared(a, b, &tri) <= r2
     });
     touches
+}
+
+/// Whether segment `p`-`q` passes farther than `radius` from a ball holding the triangle
+/// (centred at its centroid): an exact rejection for the many triangles a long link's box
+/// meets far from the link itself.
+fn segment_beyond_ball(p: &Point3, q: &Point3, tri: &[Point3; 3], radius: Real) -> bool {
+    let c = Point3::from((tri[0].coords + tri[1].coords + tri[2].coords) / 3.0);
+    let r = tri.iter().map(|v| (v - c).norm_squared()).fold(0.0, Real::max).sqrt() + radius;
+    let d = q - p;
+    let len2 = d.norm_squared();
+    let s = if len2 > 0.0 { ((c - p).dot(&d) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    (p + d * s - c).norm_squared() > r * r
+}
+
+/// Whether both ends of segment `p`-`q` lie farther than `radius` from the triangle's plane,
+/// on one side: an exact rejection much cheaper than the distance (a link beside a convex
+/// patch of the surface lies beyond the planes of nearly all the triangles its box meets).
+fn segment_beyond_plane(p: &Point3, q: &Point3, tri: &[Point3; 3], radius: Real) -> bool {
+    let n = (tri[1] - tri[0]).cross(&(tri[2] - tri[0]));
+    let (dp, dq) = (n.dot(&(p - tri[0])), n.dot(&(q - tri[0])));
+    let limit = radius * n.norm();
+    (dp > limit && dq > limit) || (dp < -limit && dq < -limit)
 }
 
 /// Squared distance between segment `p`-`q` and a triangle.

@@ -187,6 +187,13 @@ impl CollisionChecker {
         self.check_object(object_pose).or_else(|| self.check_links(object_pose, link_poses, holding, None))
     }
 
+    /// First collision involving a link (the object against the palm and obstacles is not
+    /// tested: for an object pose already known free, as during a regrasp).
+    #[must_use]
+    pub fn check_hand(&self, object_pose: &Isometry3, link_poses: &[Isometry3], holding: &[bool]) -> Option<Collision> {
+        self.check_links(object_pose, link_poses, holding, None)
+    }
+
     /// First collision involving finger `finger`'s links only (the moving finger of a regrasp).
     #[must_use]
     pub fn check_finger(
@@ -202,14 +209,22 @@ impl CollisionChecker {
     /// First collision of the object with the palm or an obstacle.
     #[must_use]
     pub fn check_object(&self, object_pose: &Isometry3) -> Option<Collision> {
+        self.check_object_with(object_pose, CLEARANCE_MARGIN)
+    }
+
+    /// First body among the palm and the obstacles that the object at `object_pose` comes
+    /// within `margin` of (at least [`CLEARANCE_MARGIN`]).
+    #[must_use]
+    pub fn check_object_with(&self, object_pose: &Isometry3, margin: Real) -> Option<Collision> {
+        let margin = margin.max(CLEARANCE_MARGIN);
         let centre = object_pose * self.object_centre;
         let statics = std::iter::once((Body::Palm, &self.palm))
             .chain(self.obstacles.iter().enumerate().map(|(i, o)| (Body::Obstacle(i), o)));
         for (body, placed) in statics {
-            if spheres_apart(&centre, self.object_radius + CLEARANCE_MARGIN, &placed.centre, placed.radius) {
+            if spheres_apart(&centre, self.object_radius + margin, &placed.centre, placed.radius) {
                 continue;
             }
-            if intersects_with_margin(object_pose, &*self.object, &placed.pose, &*placed.shape) {
+            if intersects_with_margin(object_pose, &*self.object, &placed.pose, &*placed.shape, margin) {
                 return Some(Collision { a: Body::Object, b: body });
             }
         }
@@ -381,10 +396,12 @@ impl CollisionChecker {
     }
 }
 
-/// Whether two shapes come closer than [`CLEARANCE_MARGIN`] (the first is already inflated
-/// for links; for the object it is tested with a distance bound).
-fn intersects_with_margin(p1: &Isometry3, s1: &dyn Shape, p2: &Isometry3, s2: &dyn Shape) -> bool {
-    match query::closest_points(p1, s1, p2, s2, CLEARANCE_MARGIN) {
+/// Whether two shapes come closer than `margin`.
+fn intersects_with_margin(p1: &Isometry3, s1: &dyn Shape, p2: &Isometry3, s2: &dyn Shape, margin: Real) -> bool {
+    if let (Some(m1), Some(m2)) = (s1.as_trimesh(), s2.as_trimesh()) {
+        return super::mesh_mesh::meshes_within(p1, m1, p2, m2, margin);
+    }
+    match query::closest_points(p1, s1, p2, s2, margin) {
         Ok(query::ClosestPoints::Disjoint) => false,
         Ok(_) => true,
         Err(_) => query::intersection_test(p1, s1, p2, s2).unwrap_or(true),

@@ -5,10 +5,12 @@
 //! - [`CollisionChecker`]: which pairs are tested, the contact band of fingertips, clearance.
 //! - [`segment`]: closest points between segments, for capsule-capsule pairs.
 //! - [`capsule_mesh`]: capsule against triangle mesh by closed-form segment-triangle distance.
+//! - [`mesh_mesh`]: triangle mesh against triangle mesh within a margin, the same way.
 
 pub mod body;
 pub mod capsule_mesh;
 mod checker;
+pub mod mesh_mesh;
 pub mod segment;
 
 pub use body::{BodyShape, ShapeKind};
