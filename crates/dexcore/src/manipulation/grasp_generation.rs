@@ -240,7 +240,8 @@ impl<'w> GraspGenerator<'w> {
                 }
             }
         }
-        match world.check(&config, scratch) {
+        // The object's own test against the palm and obstacles was the first above.
+        match world.check_hand(&config, scratch, true) {
             Ok(()) => {
                 self.stats.successes += 1;
                 Some(config)

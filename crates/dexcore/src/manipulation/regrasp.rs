@@ -183,7 +183,7 @@ fn lift_in_joint_space(world: &World, scratch: &mut Scratch, config: &Configurat
                 q[k] = (q[k] + u[k] * step).clamp(j.limits[0], j.limits[1]);
             }
             current.joints[o..o + dof].copy_from_slice(&q);
-            if world.check(&current, scratch).is_err() {
+            if world.check_hand(&current, scratch, true).is_err() {
                 break;
             }
             out.push(current.clone());
@@ -227,7 +227,7 @@ fn back_off_along(world: &World, scratch: &mut Scratch, config: &Configuration, 
         if !world.place_finger(&current.object_pose, finger, &lifted, &mut current.joints) {
             return None;
         }
-        if world.check(&current, scratch).is_err() {
+        if world.check_hand(&current, scratch, true).is_err() {
             return None;
         }
         let previous = out.last().unwrap_or(config);
@@ -261,8 +261,9 @@ pub fn plan_regrasp(
     let mut landing = from.clone();
     landing.contacts[finger] = Some(*to_contact);
     // The landed grasp must be force closure; which of its sub-grasps must be too is the
-    // caller's choice (the next finger to lift).
-    if world.place_holding_fingers(&mut landing).is_err() || world.check_with(&landing, scratch, false).is_err() {
+    // caller's choice (the next finger to lift). Here and below the object stands at
+    // `from`'s pose, known free of the palm and obstacles: only the hand is checked.
+    if world.place_holding_fingers(&mut landing).is_err() || world.check_hand(&landing, scratch, false).is_err() {
         return Err(RegraspFailure::InvalidLanding);
     }
     let mut last_failure = RegraspFailure::NoClearance;

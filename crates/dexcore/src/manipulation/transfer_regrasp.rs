@@ -98,7 +98,8 @@ impl<'a> LocalPlanner<'a> {
             }
             current.contacts[f] = to.contacts[f];
             self.world.place_holding_fingers(&mut current).ok()?;
-            self.world.check_with(&current, scratch, k + 1 == order.len()).ok()?;
+            // The pose is `from`'s, free of the palm and obstacles.
+            self.world.check_hand(&current, scratch, k + 1 == order.len()).ok()?;
             stations.push(current.clone());
         }
         Some(stations)
@@ -130,7 +131,8 @@ impl<'a> LocalPlanner<'a> {
     pub fn regrasp_then_transfer(&self, scratch: &mut Scratch, a: &Configuration, b: &Configuration, rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
         let mut regrasped = a.clone();
         regrasped.contacts.clone_from(&b.contacts);
-        self.world.place_and_check(&mut regrasped, scratch).ok()?;
+        self.world.place_holding_fingers(&mut regrasped).ok()?;
+        self.world.check_hand(&regrasped, scratch, true).ok()?;
         let mut segments = self.regrasps(scratch, a, &regrasped, rng)?;
         let start = segments.last().map_or_else(|| a.clone(), |s| s.configurations.last().cloned().unwrap_or_else(|| a.clone()));
         segments.push(self.transfer(scratch, &start, b)?);

@@ -216,6 +216,20 @@ impl World {
     /// # Errors
     /// The first reason found, cheapest checks first.
     pub fn check_with(&self, config: &Configuration, scratch: &mut Scratch, sub_grasps: bool) -> Result<(), Invalid> {
+        self.check_parts(config, scratch, sub_grasps, true)
+    }
+
+    /// As [`World::check_with`] for an object pose already known to be free of the palm and
+    /// the obstacles (a regrasp's, or a grasp tried at a checked pose): that test, against
+    /// meshes the costliest, is skipped.
+    ///
+    /// # Errors
+    /// As [`World::check_with`].
+    pub fn check_hand(&self, config: &Configuration, scratch: &mut Scratch, sub_grasps: bool) -> Result<(), Invalid> {
+        self.check_parts(config, scratch, sub_grasps, false)
+    }
+
+    fn check_parts(&self, config: &Configuration, scratch: &mut Scratch, sub_grasps: bool, object: bool) -> Result<(), Invalid> {
         for (f, finger) in self.hand.fingers.iter().enumerate() {
             if !finger.within_limits(self.finger_joints(&config.joints, f), 1e-9) {
                 return Err(Invalid::JointLimit { finger: f });
@@ -227,10 +241,13 @@ impl World {
         }
         self.link_poses(&config.joints, &mut scratch.link_poses);
         let holding = holding_mask(config);
-        if let Some(c) = self.checker.check(&config.object_pose, &scratch.link_poses, &holding[..config.contacts.len()]) {
-            return Err(Invalid::Collision(c));
-        }
-        Ok(())
+        let holding = &holding[..config.contacts.len()];
+        let collision = if object {
+            self.checker.check(&config.object_pose, &scratch.link_poses, holding)
+        } else {
+            self.checker.check_hand(&config.object_pose, &scratch.link_poses, holding)
+        };
+        collision.map_or(Ok(()), |c| Err(Invalid::Collision(c)))
     }
 
     /// Places the holding fingers, then [`World::check`].
