@@ -2,12 +2,22 @@
 //! GS_n paths or transfer-regrasp sequences. With probability alpha the planner explores
 //! GS_n (visibility-PRM style, 1.5.1), otherwise it tries to merge two components
 //! (Algorithm 4, with the midpoint-pose heuristic), until start and goal are connected.
+//!
+//! Three departures from the thesis, each for a failure seen on the bulb task (4.2.5):
+//! Algorithm 4's two components are those of two random nodes (weighted by size, not
+//! uniform: among a hundred small components the start's and the goal's were almost never
+//! picked together); a pair of nodes is tried by one merge only (the closest pair is
+//! deterministic, and the same costly failure was repeated); a GS_n edge that could not be
+//! decomposed is never added again (a merge found the same pair and the same valid coarse
+//! path, and the solver failed on it forever).
 
 use std::time::Instant;
 
 use rand::seq::IndexedRandom;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
+
+use std::collections::BTreeSet;
 
 use super::grasp_generation::GraspGenerator;
 use super::solution::Segment;
@@ -62,6 +72,10 @@ pub struct Roadmap<'w> {
     pub merge_attempts: usize,
     /// Consecutive samples that did not become guards (visibility-PRM's ntry).
     pub ntry: usize,
+    /// Node pairs a merge tried, lower index first.
+    tried_merges: BTreeSet<(usize, usize)>,
+    /// Node pairs whose GS_n edge could not be decomposed, lower index first.
+    undecomposable: BTreeSet<(usize, usize)>,
     /// Time in exploration and merging (s).
     pub explore_time: Real,
     /// Time merging (s).
@@ -85,6 +99,8 @@ impl<'w> Roadmap<'w> {
             nodes_generated: 0,
             merge_attempts: 0,
             ntry: 0,
+            tried_merges: BTreeSet::new(),
+            undecomposable: BTreeSet::new(),
             explore_time: 0.0,
             merge_time: 0.0,
         };
@@ -93,7 +109,7 @@ impl<'w> Roadmap<'w> {
         r
     }
 
-    fn add_node(&mut self, c: Configuration) -> usize {
+    pub(super) fn add_node(&mut self, c: Configuration) -> usize {
         self.nodes.push(c);
         let i = self.graph.add_node();
         let (nodes, metric) = (&self.nodes, &self.world.metric);
@@ -101,7 +117,7 @@ impl<'w> Roadmap<'w> {
         i
     }
 
-    fn pose_distance(&self, a: &Configuration, b: &Configuration) -> Real {
+    pub(super) fn pose_distance(&self, a: &Configuration, b: &Configuration) -> Real {
         self.world.metric.distance(&a.object_pose, &b.object_pose)
     }
 
@@ -113,14 +129,42 @@ impl<'w> Roadmap<'w> {
 
     /// Inserts a new valid GS_n configuration visibility-PRM style: a guard when it sees no
     /// component, a connector when it sees two or more; otherwise it is dropped.
-    /// Returns whether it was added.
-    pub fn insert(&mut self, q: Configuration, scratch: &mut Scratch) -> bool {
-        let near = self.nn.k_nearest(VISIBILITY_NEIGHBOURS, |i| self.pose_distance(&q, &self.nodes[i]));
+    /// Returns its node when it was added.
+    pub fn insert(&mut self, q: Configuration, scratch: &mut Scratch) -> Option<usize> {
+        self.insert_or_keep(q, false, scratch)
+    }
+
+    /// As [`Roadmap::insert`]; with `keep`, a configuration that sees one component is added
+    /// too, joined to it.
+    pub(super) fn insert_or_keep(&mut self, q: Configuration, keep: bool, scratch: &mut Scratch) -> Option<usize> {
+        let seen = self.visible_components(&q, None, scratch);
+        match seen.len() {
+            0 => {
+                self.ntry = 0;
+                Some(self.add_node(q))
+            }
+            1 if !keep => {
+                self.ntry += 1;
+                None
+            }
+            _ => {
+                let new = self.add_node(q);
+                self.connect_gsn(new, &seen);
+                self.ntry += 1;
+                Some(new)
+            }
+        }
+    }
+
+    /// For each component but `except`, among the nearest nodes, one that `q` sees by a
+    /// valid GS_n path, as (component, node).
+    pub(super) fn visible_components(&self, q: &Configuration, except: Option<usize>, scratch: &mut Scratch) -> Vec<(usize, usize)> {
+        let near = self.nn.k_nearest(VISIBILITY_NEIGHBOURS, |i| self.pose_distance(q, &self.nodes[i]));
         let mut seen: Vec<(usize, usize)> = Vec::new(); // (component, node)
         let mut tries: Vec<(usize, usize)> = Vec::new(); // (component, tries)
         for (i, _) in near {
             let comp = self.graph.component(i);
-            if seen.iter().any(|(c, _)| *c == comp) {
+            if Some(comp) == except || seen.iter().any(|(c, _)| *c == comp) {
                 continue;
             }
             let count = tries.iter_mut().find(|(c, _)| *c == comp);
@@ -129,29 +173,18 @@ impl<'w> Roadmap<'w> {
                 Some((_, n)) => *n += 1,
                 None => tries.push((comp, 1)),
             }
-            if matches!(check_motion(self.world, scratch, &q, &self.nodes[i], PathKind::Gsn, &self.graph_resolution), Motion::Valid) {
+            if matches!(check_motion(self.world, scratch, q, &self.nodes[i], PathKind::Gsn, &self.graph_resolution), Motion::Valid) {
                 seen.push((comp, i));
             }
         }
-        match seen.len() {
-            0 => {
-                self.add_node(q);
-                self.ntry = 0;
-                true
-            }
-            1 => {
-                self.ntry += 1;
-                false
-            }
-            _ => {
-                let new = self.add_node(q);
-                for (_, i) in seen {
-                    let w = self.pose_distance(&self.nodes[new], &self.nodes[i]);
-                    self.graph.add_edge(new, i, w, Edge::Gsn);
-                }
-                self.ntry += 1;
-                true
-            }
+        seen
+    }
+
+    /// A GS_n edge from node `n` to each seen (component, node).
+    pub(super) fn connect_gsn(&mut self, n: usize, seen: &[(usize, usize)]) {
+        for &(_, i) in seen {
+            let w = self.pose_distance(&self.nodes[n], &self.nodes[i]);
+            self.graph.add_edge(n, i, w, Edge::Gsn);
         }
     }
 
@@ -166,12 +199,9 @@ impl<'w> Roadmap<'w> {
     /// One merge attempt (Algorithm 4) between two random components.
     pub fn merge(&mut self, generator: &mut GraspGenerator, rng: &mut ChaCha8Rng, scratch: &mut Scratch) {
         self.merge_attempts += 1;
-        let roots = self.graph.component_roots();
-        if roots.len() < 2 {
-            return;
-        }
-        let picked: Vec<usize> = roots.choose_multiple(rng, 2).copied().collect();
-        let (q1, q2) = self.closest_pair(picked[0], picked[1]);
+        let Some((c1, c2)) = self.pick_components(rng) else { return };
+        let Some((q1, q2)) = self.closest_pair(c1, c2) else { return };
+        self.tried_merges.insert((q1.min(q2), q1.max(q2)));
         let (a, b) = (self.nodes[q1].clone(), self.nodes[q2].clone());
         let res = self.graph_resolution;
         let s1 = match check_motion(self.world, scratch, &a, &b, PathKind::Gsn, &res) {
@@ -203,9 +233,24 @@ impl<'w> Roadmap<'w> {
         }
     }
 
+    /// The components of two random nodes of different components (`None` with one
+    /// component): each component weighted by its size.
+    fn pick_components(&self, rng: &mut ChaCha8Rng) -> Option<(usize, usize)> {
+        let n = self.nodes.len();
+        let c1 = self.graph.component(rng.random_range(0..n));
+        let others: Vec<usize> = (0..n).filter(|&i| self.graph.component(i) != c1).collect();
+        let j = *others.choose(rng)?;
+        Some((c1, self.graph.component(j)))
+    }
+
     /// Drops edge `e` from the graph (its decomposition failed); the components are
-    /// recomputed, so the planner goes on growing the graph.
+    /// recomputed, so the planner goes on growing the graph, and a GS_n edge never joins the
+    /// pair again.
     pub fn drop_edge(&mut self, e: usize) {
+        let (a, b, _, edge) = self.graph.edge(e);
+        if matches!(edge, Edge::Gsn) {
+            self.undecomposable.insert((a.min(b), a.max(b)));
+        }
         let graph = std::mem::replace(&mut self.graph, Graph::new());
         self.graph = graph.filtered(|i| i != e);
     }
@@ -221,19 +266,22 @@ impl<'w> Roadmap<'w> {
         n
     }
 
-    /// The pair of nodes, one in each component, with the closest object poses.
-    fn closest_pair(&self, c1: usize, c2: usize) -> (usize, usize) {
-        let members = |c: usize| (0..self.nodes.len()).filter(move |&i| self.graph.component(i) == c);
-        let mut best = (Real::INFINITY, 0, 0);
-        for i in members(c1) {
-            for j in members(c2) {
+    /// The pair of nodes, one in each component, with the closest object poses, among the
+    /// pairs no merge tried and not known undecomposable.
+    fn closest_pair(&self, c1: usize, c2: usize) -> Option<(usize, usize)> {
+        let members = |c: usize| -> Vec<usize> { (0..self.nodes.len()).filter(|&i| self.graph.component(i) == c).collect() };
+        let (m1, m2) = (members(c1), members(c2));
+        let mut best: Option<(Real, usize, usize)> = None;
+        for &i in &m1 {
+            for &j in &m2 {
                 let d = self.pose_distance(&self.nodes[i], &self.nodes[j]);
-                if d < best.0 {
-                    best = (d, i, j);
+                let pair = (i.min(j), i.max(j));
+                if best.is_none_or(|b| d < b.0) && !self.tried_merges.contains(&pair) && !self.undecomposable.contains(&pair) {
+                    best = Some((d, i, j));
                 }
             }
         }
-        (best.1, best.2)
+        best.map(|(_, i, j)| (i, j))
     }
 
     /// Algorithm 3's loop until solved, the deadline, or the node limit; `generator` keeps
