@@ -14,7 +14,7 @@ use super::roadmap::{reverse_segments, Edge, Roadmap};
 use super::solution::{Segment, SegmentKind, Solution, SolveStats, SolveStatus};
 use super::transfer_regrasp::LocalPlanner;
 use crate::config::Configuration;
-use crate::math::Real;
+use crate::math::{Isometry3, Real};
 use crate::path::{check_motion, Motion, PathKind, Resolution, Scratch, World};
 use crate::scene::{AlphaSchedule, Endpoint, EndpointContacts, Scene};
 
@@ -288,7 +288,13 @@ fn merge_transfers(segments: Vec<Segment>) -> Vec<Segment> {
             continue;
         }
         if let Some(last) = out.last_mut() {
-            if last.kind == SegmentKind::Transfer && s.kind == SegmentKind::Transfer {
+            // A transfer bringing the object back where the previous one took it from stays
+            // apart: joined, the object would not move from the start to the end of it.
+            let returns = match (last.configurations.first(), s.configurations.last()) {
+                (Some(a), Some(b)) => !poses_differ(&a.object_pose, &b.object_pose),
+                _ => false,
+            };
+            if last.kind == SegmentKind::Transfer && s.kind == SegmentKind::Transfer && !returns {
                 last.configurations.extend(s.configurations.into_iter().skip(1));
                 continue;
             }
@@ -306,6 +312,10 @@ const STILL_OBJECT: Real = 1e-7;
 /// Whether the object moves during a segment (a transfer that does not is dropped).
 fn object_moves(s: &Segment) -> bool {
     let (Some(a), Some(b)) = (s.configurations.first(), s.configurations.last()) else { return false };
-    let (a, b) = (&a.object_pose, &b.object_pose);
+    poses_differ(&a.object_pose, &b.object_pose)
+}
+
+/// Whether two object poses differ by more than [`STILL_OBJECT`].
+fn poses_differ(a: &Isometry3, b: &Isometry3) -> bool {
     (a.translation.vector - b.translation.vector).norm() > STILL_OBJECT || a.rotation.angle_to(&b.rotation) > STILL_OBJECT
 }

@@ -3,7 +3,7 @@
 
 use super::interpolate::{configuration_at, PathKind};
 use super::world::{Invalid, Scratch, World};
-use crate::config::{pose::rotation_angle, Configuration};
+use crate::config::{interpolate_pose, pose::rotation_angle, Configuration};
 use crate::math::Real;
 
 /// Largest steps between checked samples. The defaults are half the continuity limits of the
@@ -131,6 +131,7 @@ impl Walker<'_> {
             next.joints.clone_from(&self.previous.joints);
         }
         self.world.place_and_check(&mut next, scratch)?;
+        self.object_free_halfway(&next)?;
         match continuity(&self.previous, &next, self.res) {
             Ok(()) => {
                 visit(&next);
@@ -145,6 +146,17 @@ impl Walker<'_> {
             }
             Err(e) => Err(e),
         }
+    }
+
+    /// The object halfway from the last valid sample to `next` is free of the palm and the
+    /// obstacles too: the trajectory checker tests there, and an object moving a millimetre
+    /// per step past an edge can touch it between two free samples.
+    fn object_free_halfway(&self, next: &Configuration) -> Result<(), Invalid> {
+        if matches!(self.kind, PathKind::Regrasp { .. }) {
+            return Ok(());
+        }
+        let mid = interpolate_pose(&self.previous.object_pose, &next.object_pose, 0.5);
+        self.world.checker.check_object(&mid).map_or(Ok(()), |c| Err(Invalid::Collision(c)))
     }
 }
 
