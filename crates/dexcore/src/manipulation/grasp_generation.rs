@@ -152,6 +152,17 @@ impl PoseZone {
         self.cells.len()
     }
 
+    /// Whether `p` lies in a feasible voxel.
+    #[must_use]
+    pub fn contains(&self, p: &Point3) -> bool {
+        let v = (p - self.origin) / self.voxel;
+        if v.iter().any(|c| !(*c >= 0.0 && *c < Real::from(u32::MAX))) {
+            return false;
+        }
+        let cell = [v.x as u32, v.y as u32, v.z as u32];
+        self.cells.binary_search(&cell).is_ok()
+    }
+
     /// A uniformly distributed position of the zone (None when it is empty).
     pub fn sample_position(&self, rng: &mut impl Rng) -> Option<Point3> {
         if self.cells.is_empty() {
@@ -201,6 +212,12 @@ impl<'w> GraspGenerator<'w> {
         };
         let pose = Isometry3::from_parts(position.coords.into(), random_rotation(rng));
         self.attempt_at(&pose, rng, scratch)
+    }
+
+    /// The zone object positions are drawn in.
+    #[must_use]
+    pub fn zone(&self) -> &PoseZone {
+        &self.zone
     }
 
     /// Up to `attempts` attempts at random poses.

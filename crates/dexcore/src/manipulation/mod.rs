@@ -1,6 +1,7 @@
 //! The dexterous manipulation method of thesis chapter 3.
 //!
 //! - [`grasp_generation`]: random GS_n configurations (3.2.2), with rejection counts.
+//! - [`object_path`]: the object planned alone, to guide GS_n sampling (beyond 4.2.5).
 //! - [`regrasp`]: regrasp paths, one finger by bidirectional RRT (2.2.2, 3.2.3).
 //! - [`transfer_regrasp`]: the elementary transfer-regrasp / regrasp-transfer local methods.
 //! - [`roadmap`]: the manipulation graph, Algorithm 3, with merging (Algorithm 4).
@@ -8,6 +9,7 @@
 //! - [`solve`]: one whole solve and its statistics; [`solution`]: what it returns.
 pub mod decompose;
 pub mod grasp_generation;
+pub mod object_path;
 pub mod regrasp;
 pub mod roadmap;
 pub mod solution;

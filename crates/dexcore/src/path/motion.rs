@@ -4,7 +4,7 @@
 use super::interpolate::{configuration_at, PathKind};
 use super::world::{Invalid, Scratch, World};
 use crate::config::{interpolate_pose, pose::rotation_angle, Configuration};
-use crate::math::Real;
+use crate::math::{Isometry3, Real};
 
 /// Largest steps between checked samples. The defaults are half the continuity limits of the
 /// trajectory format (2 mm, 0.02 rad), so checked samples can be written as waypoints.
@@ -48,15 +48,20 @@ pub enum Motion {
     },
 }
 
+/// Steps (not rounded) that keep the object's motion from pose `a` to pose `b` under `res`.
+#[must_use]
+pub fn pose_steps(world: &World, a: &Isometry3, b: &Isometry3, res: &Resolution) -> Real {
+    let dx = (a.translation.vector - b.translation.vector).norm();
+    let dr = rotation_angle(&a.rotation, &b.rotation);
+    // The surface points of a rotating object also travel in the world: one object radius
+    // per radian of rotation at most.
+    (dx / res.position).max(dr / res.rotation).max(dr * world.surface.characteristic_length() / res.position)
+}
+
 /// Number of steps that keeps every step of the `kind` path from `a` to `b` under `res`.
 #[must_use]
 pub fn steps(world: &World, a: &Configuration, b: &Configuration, kind: PathKind, res: &Resolution) -> usize {
-    let dx = (a.object_pose.translation.vector - b.object_pose.translation.vector).norm();
-    let dr = rotation_angle(&a.object_pose.rotation, &b.object_pose.rotation);
-    let mut n = (dx / res.position).max(dr / res.rotation);
-    // The contact points of a moving object also travel in the world: one object radius
-    // per radian of rotation at most.
-    n = n.max(dr * world.surface.characteristic_length() / res.position);
+    let mut n = pose_steps(world, &a.object_pose, &b.object_pose, res);
     if kind == PathKind::Gsn {
         for (ca, cb) in a.contacts.iter().zip(&b.contacts) {
             if let (Some(ca), Some(cb)) = (ca, cb) {
@@ -85,6 +90,19 @@ pub fn sample_motion(world: &World, scratch: &mut Scratch, a: &Configuration, b:
         Motion::Valid => Some(out),
         Motion::Blocked { .. } => None,
     }
+}
+
+/// The samples of the `kind` path from `a` toward `b` at resolution `res`, `a` first, up to
+/// the last valid one, with its path parameter (1 when `b` is reached): a transfer as far as
+/// it goes.
+#[must_use]
+pub fn sample_until_blocked(world: &World, scratch: &mut Scratch, a: &Configuration, b: &Configuration, kind: PathKind, res: &Resolution) -> (Vec<Configuration>, Real) {
+    let mut out = vec![a.clone()];
+    let fraction = match walk(world, scratch, a, b, kind, res, |c| out.push(c.clone())) {
+        Motion::Valid => 1.0,
+        Motion::Blocked { fraction, .. } => fraction,
+    };
+    (out, fraction)
 }
 
 /// Halvings of one step allowed when the joints move faster than the resolution.
