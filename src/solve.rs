@@ -67,6 +67,13 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
         "  time {:.3} s: explore {:.3}, merge {:.3}, decompose {:.3}, smooth {:.3}",
         t.total, t.explore, t.merge, t.decompose, t.smooth
     );
+    let o = &s.object_path;
+    if !o.status.is_empty() {
+        out!(
+            "  object path {:.3} s: {}, {} iterations, {} waypoints, length {:.3}; guided grasp attempts {}, valid {}; transfers along it {}, replans {}",
+            t.object_path, o.status, o.iterations, o.waypoints, o.length, s.generation.guided_attempts, s.generation.guided_successes, o.transfers, o.replans
+        );
+    }
     out!(
         "  nodes generated {}, graph nodes {}, components {}, merge attempts {}, final alpha {:.2}, failed decompositions {}",
         s.nodes_generated, s.graph_nodes, s.components, s.merge_attempts, s.alpha, s.decomposition_failures

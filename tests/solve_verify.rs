@@ -1,5 +1,6 @@
-//! `dex solve` and `dex verify` together: the sphere task over seeds, determinism, and the
-//! checker rejecting trajectories corrupted on purpose, each by the right rule.
+//! `dex solve` and `dex verify` together: the sphere task over seeds, determinism, the box
+//! and the bulb (its narrow passage), and the checker rejecting trajectories corrupted on
+//! purpose, each by the right rule.
 
 use std::sync::OnceLock;
 
@@ -177,4 +178,17 @@ fn box_is_solved_across_its_edges_and_verifies() {
         let v = dex(&["verify", out.to_str().unwrap()]);
         assert_eq!(v.status.code(), Some(0), "seed {seed}: {}", stdout(&v));
     }
+}
+
+#[test]
+fn bulb_goes_into_its_socket_and_verifies() {
+    // The narrow passage of thesis 4.2.5, solved through the object-path guide (about a
+    // second for this seed; every seed 0-19 solves, see the bench).
+    let dir = temp_dir("bulb");
+    let out = dir.join("bulb.json");
+    let o = dex(&["solve", "bulb", "--seed", "3", "--time-limit", "30", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+    assert!(stdout(&o).contains("object path"), "{}", stdout(&o));
+    let v = dex(&["verify", out.to_str().unwrap()]);
+    assert_eq!(v.status.code(), Some(0), "{}", stdout(&v));
 }

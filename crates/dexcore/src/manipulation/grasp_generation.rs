@@ -14,6 +14,7 @@
 use rand::seq::SliceRandom;
 use rand::Rng;
 
+use super::object_path::ObjectPath;
 use crate::config::Configuration;
 use crate::geometry::SurfacePoint;
 use crate::math::{Isometry3, Point3, Real, UnitQuaternion, Vector3};
@@ -41,6 +42,10 @@ pub struct GenerationStats {
     pub collision: u64,
     /// Some sub-grasp is not force closure.
     pub unstable: u64,
+    /// Attempts whose pose was drawn on the object path (included in `attempts`).
+    pub guided_attempts: u64,
+    /// Valid configurations among them (included in `successes`).
+    pub guided_successes: u64,
 }
 
 impl GenerationStats {
@@ -53,6 +58,8 @@ impl GenerationStats {
         self.no_ik += o.no_ik;
         self.collision += o.collision;
         self.unstable += o.unstable;
+        self.guided_attempts += o.guided_attempts;
+        self.guided_successes += o.guided_successes;
     }
 }
 
@@ -187,11 +194,39 @@ pub fn random_rotation(rng: &mut impl Rng) -> UnitQuaternion {
     ))
 }
 
+/// Share of the random object poses drawn on the object path when there is one
+/// ([`GraspGenerator::set_guide`]), exactly on it (no noise: a pose off the path may collide
+/// in a passage of a millimetre or two, and transfers start from the path). The rest are
+/// drawn in the pose zone as in the thesis, so the graph still covers what the path misses.
+/// Measured on the bulb, seeds 0-19: 0 solves none in 60 s; 0.25, 0.5, 0.75 and 1 all solve
+/// the 20, in 4.4, 3.0, 4.5 and 3.4 s on average (differences within the spread over seeds).
+pub const GUIDED_FRACTION: Real = 0.5;
+/// Share of the guided poses drawn in the gap, where the start's and goal's components do
+/// not reach yet along the path ([`GraspGenerator::set_focus`]): the effort goes where the
+/// graph is missing, often a stretch where grasps are rare. Bulb, seeds 0-19: 0 gives 5.9 s
+/// on average, 0.5 gives 3.0 s, 1 gives 3.5 s.
+pub const FOCUS_FRACTION: Real = 0.5;
+/// How far (pose metric) the gap is widened each way, so that it overlaps the components it
+/// should join.
+pub const FOCUS_MARGIN: Real = 0.05;
+
+/// A generated configuration and, when its object pose was drawn on the object path, the arc
+/// length there.
+#[derive(Clone, Debug)]
+pub struct Sample {
+    /// The configuration.
+    pub config: Configuration,
+    /// Where on the object path its pose lies.
+    pub path_at: Option<Real>,
+}
+
 /// Generates random GS_n configurations.
 pub struct GraspGenerator<'w> {
     world: &'w World,
     zone: PoseZone,
     candidates: Vec<u32>,
+    guide: Option<ObjectPath>,
+    focus: Option<(Real, Real)>,
     /// Counts of attempts and rejections.
     pub stats: GenerationStats,
 }
@@ -200,18 +235,7 @@ impl<'w> GraspGenerator<'w> {
     /// A generator over `world`.
     #[must_use]
     pub fn new(world: &'w World) -> Self {
-        GraspGenerator { world, zone: PoseZone::new(world), candidates: Vec::new(), stats: GenerationStats::default() }
-    }
-
-    /// One attempt at a random pose; `None` when rejected (the cause is counted).
-    pub fn attempt(&mut self, rng: &mut impl Rng, scratch: &mut Scratch) -> Option<Configuration> {
-        let Some(position) = self.zone.sample_position(rng) else {
-            self.stats.attempts += 1;
-            self.stats.out_of_reach += 1;
-            return None;
-        };
-        let pose = Isometry3::from_parts(position.coords.into(), random_rotation(rng));
-        self.attempt_at(&pose, rng, scratch)
+        GraspGenerator { world, zone: PoseZone::new(world), candidates: Vec::new(), guide: None, focus: None, stats: GenerationStats::default() }
     }
 
     /// The zone object positions are drawn in.
@@ -220,9 +244,56 @@ impl<'w> GraspGenerator<'w> {
         &self.zone
     }
 
+    /// Draws [`GUIDED_FRACTION`] of the poses of [`GraspGenerator::attempt`] on `path` from
+    /// now on (`None`: none).
+    pub fn set_guide(&mut self, path: Option<ObjectPath>) {
+        self.guide = path;
+    }
+
+    /// Draws [`FOCUS_FRACTION`] of the guided poses between these arc lengths on the path
+    /// (widened by [`FOCUS_MARGIN`]) from now on (`None`: along the whole path).
+    pub fn set_focus(&mut self, focus: Option<(Real, Real)>) {
+        self.focus = focus;
+    }
+
+    /// The object path guiding sampling, if any.
+    #[must_use]
+    pub fn guide(&self) -> Option<&ObjectPath> {
+        self.guide.as_ref()
+    }
+
+    /// One attempt at a random pose; `None` when rejected (the cause is counted).
+    pub fn attempt(&mut self, rng: &mut impl Rng, scratch: &mut Scratch) -> Option<Configuration> {
+        self.draw(rng, scratch).map(|s| s.config)
+    }
+
     /// Up to `attempts` attempts at random poses.
-    pub fn generate(&mut self, rng: &mut impl Rng, scratch: &mut Scratch, attempts: usize) -> Option<Configuration> {
-        (0..attempts).find_map(|_| self.attempt(rng, scratch))
+    pub fn generate(&mut self, rng: &mut impl Rng, scratch: &mut Scratch, attempts: usize) -> Option<Sample> {
+        (0..attempts).find_map(|_| self.draw(rng, scratch))
+    }
+
+    /// One attempt at a random pose, on the object path for [`GUIDED_FRACTION`] of them.
+    fn draw(&mut self, rng: &mut impl Rng, scratch: &mut Scratch) -> Option<Sample> {
+        if let Some(guide) = &self.guide {
+            if rng.random::<Real>() < GUIDED_FRACTION {
+                let (lo, hi) = match self.focus {
+                    Some((a, b)) if rng.random::<Real>() < FOCUS_FRACTION => (a - FOCUS_MARGIN, b + FOCUS_MARGIN),
+                    _ => (0.0, guide.length()),
+                };
+                let (pose, at) = guide.sample(rng, lo, hi);
+                self.stats.guided_attempts += 1;
+                let q = self.attempt_at(&pose, rng, scratch);
+                self.stats.guided_successes += u64::from(q.is_some());
+                return q.map(|config| Sample { config, path_at: Some(at) });
+            }
+        }
+        let Some(position) = self.zone.sample_position(rng) else {
+            self.stats.attempts += 1;
+            self.stats.out_of_reach += 1;
+            return None;
+        };
+        let pose = Isometry3::from_parts(position.coords.into(), random_rotation(rng));
+        self.attempt_at(&pose, rng, scratch).map(|config| Sample { config, path_at: None })
     }
 
     /// One attempt with the object at `pose`.

@@ -2,6 +2,7 @@
 //!
 //! - [`grasp_generation`]: random GS_n configurations (3.2.2), with rejection counts.
 //! - [`object_path`]: the object planned alone, to guide GS_n sampling (beyond 4.2.5).
+//! - [`guided`]: growing the manipulation graph along that path.
 //! - [`regrasp`]: regrasp paths, one finger by bidirectional RRT (2.2.2, 3.2.3).
 //! - [`transfer_regrasp`]: the elementary transfer-regrasp / regrasp-transfer local methods.
 //! - [`roadmap`]: the manipulation graph, Algorithm 3, with merging (Algorithm 4).
@@ -9,6 +10,7 @@
 //! - [`solve`]: one whole solve and its statistics; [`solution`]: what it returns.
 pub mod decompose;
 pub mod grasp_generation;
+pub mod guided;
 pub mod object_path;
 pub mod regrasp;
 pub mod roadmap;

@@ -9,7 +9,8 @@
 //! picked together); a pair of nodes is tried by one merge only (the closest pair is
 //! deterministic, and the same costly failure was repeated); a GS_n edge that could not be
 //! decomposed is never added again (a merge found the same pair and the same valid coarse
-//! path, and the solver failed on it forever).
+//! path, and the solver failed on it forever). Exploration guided by an object path is in
+//! [`super::guided`].
 
 use std::time::Instant;
 
@@ -20,6 +21,7 @@ use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeSet;
 
 use super::grasp_generation::GraspGenerator;
+use super::guided::Guidance;
 use super::solution::Segment;
 use super::transfer_regrasp::LocalPlanner;
 use crate::config::{interpolate_pose, Configuration};
@@ -72,6 +74,8 @@ pub struct Roadmap<'w> {
     pub merge_attempts: usize,
     /// Consecutive samples that did not become guards (visibility-PRM's ntry).
     pub ntry: usize,
+    /// Exploration along the object path, when there is one.
+    pub guidance: Guidance,
     /// Node pairs a merge tried, lower index first.
     tried_merges: BTreeSet<(usize, usize)>,
     /// Node pairs whose GS_n edge could not be decomposed, lower index first.
@@ -99,6 +103,7 @@ impl<'w> Roadmap<'w> {
             nodes_generated: 0,
             merge_attempts: 0,
             ntry: 0,
+            guidance: Guidance::default(),
             tried_merges: BTreeSet::new(),
             undecomposable: BTreeSet::new(),
             explore_time: 0.0,
@@ -111,6 +116,7 @@ impl<'w> Roadmap<'w> {
 
     pub(super) fn add_node(&mut self, c: Configuration) -> usize {
         self.nodes.push(c);
+        self.guidance.path_at.push(None);
         let i = self.graph.add_node();
         let (nodes, metric) = (&self.nodes, &self.world.metric);
         self.nn.push(|a, b| metric.distance(&nodes[a].object_pose, &nodes[b].object_pose));
@@ -188,11 +194,14 @@ impl<'w> Roadmap<'w> {
         }
     }
 
-    /// One exploration step: a random GS_n configuration, inserted.
+    /// One exploration step: a random GS_n configuration, inserted (along the object path
+    /// when there is one: [`Roadmap::explore_guided`]).
     pub fn explore(&mut self, generator: &mut GraspGenerator, rng: &mut ChaCha8Rng, scratch: &mut Scratch) {
-        if let Some(q) = generator.generate(rng, scratch, GENERATION_ATTEMPTS) {
+        if generator.guide().is_some() {
+            self.explore_guided(generator, rng, scratch);
+        } else if let Some(sample) = generator.generate(rng, scratch, GENERATION_ATTEMPTS) {
             self.nodes_generated += 1;
-            self.insert(q, scratch);
+            self.insert(sample.config, scratch);
         }
     }
 

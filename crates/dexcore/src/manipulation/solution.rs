@@ -36,6 +36,8 @@ pub struct PhaseTimes {
     pub decompose: Real,
     /// Smoothing.
     pub smooth: Real,
+    /// Planning the object alone (object-path guidance).
+    pub object_path: Real,
     /// Everything.
     pub total: Real,
 }
@@ -65,6 +67,28 @@ pub struct SolveStats {
     pub alpha: Real,
     /// Grasp-generation attempts and rejections.
     pub generation: super::GenerationStats,
+    /// The object planned alone to guide GS_n sampling.
+    pub object_path: ObjectPathStats,
+}
+
+/// How planning the object alone went (see [`super::object_path`]).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct ObjectPathStats {
+    /// The RRT's status (`ExactSolution` when a path guides sampling; empty when the scene
+    /// asks for no guide).
+    pub status: String,
+    /// RRT iterations run.
+    pub iterations: usize,
+    /// Nodes in both RRT trees.
+    pub tree_nodes: usize,
+    /// Waypoints of the path after shortcuts (0: no path).
+    pub waypoints: usize,
+    /// Its length (eq. 3.11 metric).
+    pub length: Real,
+    /// Transfers along it added to the graph (along the later paths too).
+    pub transfers: usize,
+    /// Object paths planned again where the graph stalled along the last one.
+    pub replans: usize,
 }
 
 /// How a solve ended.

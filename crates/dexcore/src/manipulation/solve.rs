@@ -1,5 +1,6 @@
-//! One whole solve: endpoints, the manipulation graph (Algorithm 3), the graph search, GS_n
-//! smoothing, decomposition (Algorithm 5), and the statistics.
+//! One whole solve: endpoints, the object planned alone to guide sampling (beyond the
+//! thesis, [`super::object_path`]), the manipulation graph (Algorithm 3), the graph search,
+//! GS_n smoothing, decomposition (Algorithm 5), and the statistics.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -10,13 +11,15 @@ use rand_chacha::ChaCha8Rng;
 
 use super::decompose::decompose;
 use super::grasp_generation::GraspGenerator;
+use super::object_path::{plan_object_path, ObjectPath, OBJECT_PATH_ITERATIONS, OBJECT_PATH_TIME_SHARE};
 use super::roadmap::{reverse_segments, Edge, Roadmap};
-use super::solution::{Segment, SegmentKind, Solution, SolveStats, SolveStatus};
+use super::solution::{ObjectPathStats, Segment, SegmentKind, Solution, SolveStats, SolveStatus};
 use super::transfer_regrasp::LocalPlanner;
 use crate::config::Configuration;
 use crate::math::{Isometry3, Real};
 use crate::path::{check_motion, Motion, PathKind, Resolution, Scratch, World};
-use crate::scene::{AlphaSchedule, Endpoint, EndpointContacts, Scene};
+use crate::planner::Budget;
+use crate::scene::{AlphaSchedule, Endpoint, EndpointContacts, Guide, Scene};
 
 /// Grasp-generation attempts for an `auto` endpoint.
 pub const ENDPOINT_ATTEMPTS: usize = 5000;
@@ -75,8 +78,17 @@ pub fn solve_in(world: &World, scene: &Scene, options: &SolveOptions) -> Solutio
     };
     let endpoint_time = t.elapsed().as_secs_f64();
 
+    if scene.planner.guide == Guide::ObjectPath {
+        let t = Instant::now();
+        let share = started + Duration::from_secs_f64(time_limit.max(0.0) * OBJECT_PATH_TIME_SHARE);
+        stats.object_path = guide_generator(world, &mut generator, &start.object_pose, &goal.object_pose, seed, share.min(deadline));
+        stats.time_s.object_path = t.elapsed().as_secs_f64();
+    }
     let local = LocalPlanner::new(world, Resolution::default(), Some(deadline));
     let mut roadmap = Roadmap::new(world, local, start, goal);
+    if let Some(path) = generator.guide() {
+        roadmap.start_guidance(path, &mut scratch);
+    }
     let interrupt = options.interrupt.clone();
     let mut smoothing = true;
     let segments = loop {
@@ -175,6 +187,25 @@ pub fn endpoint_configuration(world: &World, endpoint: &Endpoint, generator: &mu
     }
 }
 
+/// Plans the object alone from the start pose to the goal pose (its own random stream, 3)
+/// and, when a path is found, guides the generator's GS_n sampling along it.
+fn guide_generator(world: &World, generator: &mut GraspGenerator, start: &Isometry3, goal: &Isometry3, seed: u64, deadline: Instant) -> ObjectPathStats {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(3);
+    let budget = Budget { iterations: OBJECT_PATH_ITERATIONS, deadline: Some(deadline) };
+    let r = plan_object_path(world, generator.zone(), &[], start, goal, &budget, &mut rng);
+    let stats = ObjectPathStats {
+        status: format!("{:?}", r.status),
+        iterations: r.iterations,
+        tree_nodes: r.nodes,
+        waypoints: r.path.as_ref().map_or(0, |p| p.poses().len()),
+        length: r.path.as_ref().map_or(0.0, ObjectPath::length),
+        ..ObjectPathStats::default()
+    };
+    generator.set_guide(r.path);
+    stats
+}
+
 fn record_graph_stats(stats: &mut SolveStats, roadmap: &Roadmap, generator: &GraspGenerator, alpha: &AlphaSchedule, endpoint_time: Real) {
     stats.time_s.explore = endpoint_time + roadmap.explore_time;
     stats.time_s.merge = roadmap.merge_time;
@@ -184,6 +215,8 @@ fn record_graph_stats(stats: &mut SolveStats, roadmap: &Roadmap, generator: &Gra
     stats.merge_attempts = roadmap.merge_attempts;
     stats.alpha = alpha.value(roadmap.merge_attempts);
     stats.generation = generator.stats.clone();
+    stats.object_path.transfers = roadmap.guidance.transfers;
+    stats.object_path.replans = roadmap.guidance.replans;
 }
 
 /// Decomposes every GS_n step (Algorithm 5); on failure, the graph edge of the failed step

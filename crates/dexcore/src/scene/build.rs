@@ -152,6 +152,16 @@ impl AlphaSchedule {
     }
 }
 
+/// What guides the random object poses of GS_n sampling.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Guide {
+    /// The thesis's sampling: poses uniform in the reachable zone.
+    None,
+    /// Part of the poses drawn along a path of the object planned alone
+    /// ([`crate::manipulation::object_path`]).
+    ObjectPath,
+}
+
 /// Planner parameters of a scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlannerParams {
@@ -163,6 +173,8 @@ pub struct PlannerParams {
     pub node_limit: usize,
     /// Seed.
     pub seed: u64,
+    /// What guides GS_n sampling.
+    pub guide: Guide,
 }
 
 /// The object: its surface (sampling, projection, rays) and its collision body.
@@ -366,7 +378,7 @@ fn endpoint_from_spec(
 }
 
 fn planner_from_spec(spec: &SceneSpec, checks: &Checks) -> Result<PlannerParams> {
-    let p = spec.planner.clone().unwrap_or(super::spec::PlannerSpec { alpha: None, time_limit: None, node_limit: None, seed: None });
+    let p = spec.planner.clone().unwrap_or(super::spec::PlannerSpec { alpha: None, time_limit: None, node_limit: None, seed: None, guide: None });
     let alpha = match p.alpha.unwrap_or(AlphaSpec::Fixed(0.8)) {
         AlphaSpec::Fixed(a) => {
             check_probability(checks, "planner.alpha", a)?;
@@ -390,7 +402,12 @@ fn planner_from_spec(spec: &SceneSpec, checks: &Checks) -> Result<PlannerParams>
     if node_limit < 2 {
         return Err(checks.invalid("planner.node_limit", "must be at least 2"));
     }
-    Ok(PlannerParams { alpha, time_limit, node_limit, seed: p.seed.unwrap_or(0) })
+    let guide = match p.guide.as_deref().unwrap_or("object_path") {
+        "object_path" => Guide::ObjectPath,
+        "none" => Guide::None,
+        other => return Err(checks.invalid("planner.guide", format!("unknown guide `{other}`, expected object_path or none"))),
+    };
+    Ok(PlannerParams { alpha, time_limit, node_limit, seed: p.seed.unwrap_or(0), guide })
 }
 
 fn check_probability(checks: &Checks, field: &str, a: Real) -> Result<()> {
@@ -437,6 +454,16 @@ mod tests {
         assert!((s.planner.alpha.value(100) - 0.3).abs() < 1e-12);
         let bad = sphere_text().replace("alpha = 0.9", "alpha = 1.5");
         assert!(load(&bad).unwrap_err().to_string().contains("planner.alpha"));
+    }
+
+    #[test]
+    fn the_guide_defaults_to_the_object_path_and_unknown_ones_are_named() {
+        assert_eq!(load(&sphere_text()).unwrap().planner.guide, Guide::ObjectPath);
+        let none = sphere_text().replace("seed = 0", "seed = 0\nguide = \"none\"");
+        assert_eq!(load(&none).unwrap().planner.guide, Guide::None);
+        let bad = sphere_text().replace("seed = 0", "seed = 0\nguide = \"magic\"");
+        let e = load(&bad).unwrap_err().to_string();
+        assert!(e.contains("planner.guide") && e.contains("unknown guide `magic`"), "{e}");
     }
 
     #[test]

@@ -227,6 +227,9 @@ pub struct PlannerSpec {
     pub node_limit: Option<usize>,
     /// Seed of the random generator.
     pub seed: Option<u64>,
+    /// What guides GS_n sampling: `object_path` (the object planned alone first; the
+    /// default) or `none` (the thesis's sampling).
+    pub guide: Option<String>,
 }
 
 /// A whole scene file.

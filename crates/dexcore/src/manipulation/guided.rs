@@ -1,0 +1,154 @@
+//! Growing the manipulation graph along an object path (beyond the thesis; the path is
+//! planned in [`super::object_path`], after the remark of 4.2.5 that the bulb's path alone
+//! needs a motion planner).
+//!
+//! - Part of the exploration's object poses are drawn on the path ([`GraspGenerator`]'s
+//!   guide), half of those in the *gap*: the stretch of the path between the farthest point
+//!   the start's component reaches along it and the nearest the goal's does. A configuration
+//!   drawn in the gap is kept even when it sees a single component.
+//! - Each new node on the path, and the start and the goal, is carried along the path both
+//!   ways by a transfer (2.2.2) as far as its grasp holds, and a node is added where it
+//!   stops. A narrow passage is crossed by such transfers, where a straight GS_n path between
+//!   two random grasps almost never stays inside it.
+//! - When the gap has not shrunk over [`REPLAN_ATTEMPTS`] guided attempts (the path passes
+//!   where the hand can hardly hold the object), a new path is planned away from the gap's
+//!   stretch; the graph stays.
+//!
+//! The path is only a hint: every node and edge is a configuration or path checked as
+//! elsewhere, so guidance can make a solution more likely, never invalid.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::grasp_generation::GraspGenerator;
+use super::object_path::{plan_object_path, transfer_along, ObjectPath, AVOID_RADIUS, OBJECT_PATH_ITERATIONS};
+use super::roadmap::{Edge, Roadmap, GENERATION_ATTEMPTS};
+use super::solution::{Segment, SegmentKind};
+use crate::math::Real;
+use crate::path::Scratch;
+use crate::planner::Budget;
+
+/// Shortest transfer along the path (pose metric) worth a node of its own.
+pub const MIN_PATH_TRANSFER: Real = 0.02;
+/// Guided grasp attempts without the gap shrinking after which a new object path is planned
+/// (about two seconds of sampling on the bulb task).
+pub const REPLAN_ATTEMPTS: u64 = 15_000;
+/// Most object paths planned again in one solve.
+pub const MAX_REPLANS: usize = 6;
+/// Edge weight added per transfer along the path, as for the merges' manipulation edges.
+const TRANSFER_EDGE_COST: Real = 0.1;
+
+/// The roadmap's state of guidance.
+#[derive(Clone, Debug, Default)]
+pub struct Guidance {
+    /// Where each node's pose lies on the current path (arc length), when it was drawn there
+    /// or carried there.
+    pub path_at: Vec<Option<Real>>,
+    /// Transfers along a path added to the graph.
+    pub transfers: usize,
+    /// Paths planned again.
+    pub replans: usize,
+    /// The gap at the last exploration step, and the guided attempts made when it last
+    /// changed.
+    last_gap: Option<(Real, Real)>,
+    gap_since: u64,
+}
+
+impl Roadmap<'_> {
+    /// Puts the start and the goal at the two ends of `path` and carries each along it.
+    pub fn start_guidance(&mut self, path: &ObjectPath, scratch: &mut Scratch) {
+        self.guidance.path_at.iter_mut().for_each(|t| *t = None);
+        self.guidance.path_at[0] = Some(0.0);
+        self.guidance.path_at[1] = Some(path.length());
+        self.guidance.last_gap = None;
+        self.transfer_along(path, 0, 0.0, path.length(), scratch);
+        self.transfer_along(path, 1, path.length(), 0.0, scratch);
+    }
+
+    /// One exploration step with an object path: a new path if the gap stalled, else a
+    /// random GS_n configuration (on the path for part of them), inserted, and carried along
+    /// the path.
+    pub(super) fn explore_guided(&mut self, generator: &mut GraspGenerator, rng: &mut ChaCha8Rng, scratch: &mut Scratch) {
+        let gap = self.path_gap();
+        if self.stalled(gap, generator) {
+            self.replan(generator, gap, rng, scratch);
+            return;
+        }
+        generator.set_focus(gap);
+        let Some(sample) = generator.generate(rng, scratch, GENERATION_ATTEMPTS) else { return };
+        self.nodes_generated += 1;
+        let in_gap = matches!((sample.path_at, gap), (Some(at), Some((a, b))) if at >= a && at <= b);
+        let added = self.insert_or_keep(sample.config, in_gap, scratch);
+        if let (Some(n), Some(at), Some(path)) = (added, sample.path_at, generator.guide()) {
+            self.guidance.path_at[n] = Some(at);
+            self.transfer_along(path, n, at, path.length(), scratch);
+            self.transfer_along(path, n, at, 0.0, scratch);
+        }
+    }
+
+    /// The arc lengths on the path between the farthest node of the start's component and
+    /// the nearest node of the goal's (`None` when they overlap).
+    #[must_use]
+    pub fn path_gap(&self) -> Option<(Real, Real)> {
+        let (cs, cg) = (self.graph.component(0), self.graph.component(1));
+        let (mut a, mut b) = (Real::NEG_INFINITY, Real::INFINITY);
+        for (i, at) in self.guidance.path_at.iter().enumerate() {
+            let Some(at) = *at else { continue };
+            let c = self.graph.component(i);
+            if c == cs {
+                a = a.max(at);
+            } else if c == cg {
+                b = b.min(at);
+            }
+        }
+        (a.is_finite() && b.is_finite() && a < b).then_some((a, b))
+    }
+
+    /// Whether the gap has not changed over [`REPLAN_ATTEMPTS`] guided attempts (and
+    /// replans are left).
+    fn stalled(&mut self, gap: Option<(Real, Real)>, generator: &GraspGenerator) -> bool {
+        let g = &mut self.guidance;
+        let attempts = generator.stats.guided_attempts;
+        if gap != g.last_gap {
+            g.last_gap = gap;
+            g.gap_since = attempts;
+        }
+        gap.is_some() && g.replans < MAX_REPLANS && attempts - g.gap_since > REPLAN_ATTEMPTS
+    }
+
+    /// Plans a new object path away from the gap's stretch of the current one (its own
+    /// stream drawn from `rng`) and guides sampling along it; when none is found the current
+    /// path stays, for another [`REPLAN_ATTEMPTS`].
+    fn replan(&mut self, generator: &mut GraspGenerator, gap: Option<(Real, Real)>, rng: &mut ChaCha8Rng, scratch: &mut Scratch) {
+        self.guidance.replans += 1;
+        self.guidance.gap_since = generator.stats.guided_attempts;
+        let (Some(old), Some((a, b))) = (generator.guide(), gap) else { return };
+        let avoid = old.stretch(a, b, 0.5 * AVOID_RADIUS, AVOID_RADIUS, &self.world.metric);
+        let mut plan_rng = ChaCha8Rng::seed_from_u64(rng.random());
+        let budget = Budget { iterations: OBJECT_PATH_ITERATIONS, deadline: self.local.deadline };
+        let (start, goal) = (self.nodes[0].object_pose, self.nodes[1].object_pose);
+        let Some(path) = plan_object_path(self.world, generator.zone(), &avoid, &start, &goal, &budget, &mut plan_rng).path else { return };
+        self.start_guidance(&path, scratch);
+        generator.set_guide(Some(path));
+    }
+
+    /// Transfers node `n`, at arc length `from` on `path`, along it toward `to` as far as
+    /// its grasp holds, and adds where it stops as a node, joined to `n` by that transfer
+    /// and by GS_n paths to the other components it sees.
+    pub fn transfer_along(&mut self, path: &ObjectPath, n: usize, from: Real, to: Real, scratch: &mut Scratch) {
+        let q = self.nodes[n].clone();
+        let (configurations, reached) = transfer_along(self.world, scratch, path, &q, from, to, &self.local.resolution);
+        let Some(tip) = configurations.last().cloned() else { return };
+        if self.pose_distance(&q, &tip) < MIN_PATH_TRANSFER {
+            return;
+        }
+        self.guidance.transfers += 1;
+        let seen = self.visible_components(&tip, Some(self.graph.component(n)), scratch);
+        let t = self.add_node(tip);
+        self.guidance.path_at[t] = Some(reached);
+        let w = self.pose_distance(&q, &self.nodes[t]) + TRANSFER_EDGE_COST;
+        // `t` is the newer node: the motion runs from the lower index to the higher.
+        self.graph.add_edge(n, t, w, Edge::Manipulation(vec![Segment { kind: SegmentKind::Transfer, configurations }]));
+        self.connect_gsn(t, &seen);
+    }
+}
