@@ -105,7 +105,8 @@ fn bad_arguments_are_input_errors() {
 
 #[test]
 fn a_run_out_of_time_ends_with_statistics_and_exit_3() {
-    let out = dex(&["solve", "sphere", "--seed", "4", "--time-limit", "0.2"]);
+    // A millisecond: the limit passes before the graph can connect anything.
+    let out = dex(&["solve", "sphere", "--seed", "4", "--time-limit", "0.001"]);
     assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
     let text = stdout(&out);
     assert!(text.contains("no solution within limits") && text.contains("nodes generated"), "{text}");

@@ -1,6 +1,7 @@
 //! Capsule against triangle mesh, exactly and without GJK: the mesh's BVH gives the
 //! triangles whose boxes meet the capsule's box, and each is tested by the closed-form
-//! segment-triangle distance (Ericson, *Real-Time Collision Detection*, 5.1.5, 5.1.9, 5.3.6).
+//! segment-triangle distance (Ericson, *Real-Time Collision Detection*, 5.1.5, 5.1.9, 5.3.6),
+//! after two cheap exact rejections (the triangle's bounding ball, its plane).
 //! Profiling the planner showed parry's generic GJK capsule-triangle test dominating; this
 //! is several times faster and exact.
 
@@ -57,7 +58,7 @@ impl CapsuleMeshTester {
             }
             let [i, j, k] = indices[t as usize];
             let tri = [vertices[i as usize], vertices[j as usize], vertices[k as usize]];
-            segment_triangle_distance_squared(a, b, &tri) <= r2
+            !segment_beyond_plane(a, b, &tri, radius) && segment_triangle_distance_squared(a, b, &tri) <= r2
         });
         touches
     }
@@ -69,6 +70,16 @@ fn point_segment_distance_squared(p: &Point3, a: &Point3, b: &Point3) -> Real {
     let len2 = ab.norm_squared();
     let t = if len2 > 0.0 { ((p - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
     (a + ab * t - p).norm_squared()
+}
+
+/// Whether both ends of segment `p`-`q` lie farther than `radius` from the triangle's plane,
+/// on one side: an exact rejection much cheaper than the distance (a link beside a convex
+/// patch of the surface lies beyond the planes of nearly all the triangles its box meets).
+fn segment_beyond_plane(p: &Point3, q: &Point3, tri: &[Point3; 3], radius: Real) -> bool {
+    let n = (tri[1] - tri[0]).cross(&(tri[2] - tri[0]));
+    let (dp, dq) = (n.dot(&(p - tri[0])), n.dot(&(q - tri[0])));
+    let limit = radius * n.norm();
+    (dp > limit && dq > limit) || (dp < -limit && dq < -limit)
 }
 
 /// Squared distance between segment `p`-`q` and a triangle.

@@ -201,6 +201,13 @@ impl CollisionChecker {
         self.check_object(object_pose).or_else(|| self.check_links(object_pose, link_poses, holding, None))
     }
 
+    /// First collision involving a link (the object against the palm and obstacles is not
+    /// tested: for an object pose already known free, as during a regrasp).
+    #[must_use]
+    pub fn check_hand(&self, object_pose: &Isometry3, link_poses: &[Isometry3], holding: &[bool]) -> Option<Collision> {
+        self.check_links(object_pose, link_poses, holding, None)
+    }
+
     /// First collision involving finger `finger`'s links only (the moving finger of a regrasp).
     #[must_use]
     pub fn check_finger(
@@ -216,18 +223,26 @@ impl CollisionChecker {
     /// First collision of the object with the palm or an obstacle.
     #[must_use]
     pub fn check_object(&self, object_pose: &Isometry3) -> Option<Collision> {
+        self.check_object_with(object_pose, CLEARANCE_MARGIN)
+    }
+
+    /// First body among the palm and the obstacles that the object at `object_pose` comes
+    /// within `margin` of (at least [`CLEARANCE_MARGIN`]).
+    #[must_use]
+    pub fn check_object_with(&self, object_pose: &Isometry3, margin: Real) -> Option<Collision> {
+        let margin = margin.max(CLEARANCE_MARGIN);
         let centre = object_pose * self.object_centre;
         let statics = std::iter::once((Body::Palm, &self.palm))
             .chain(self.obstacles.iter().enumerate().map(|(i, o)| (Body::Obstacle(i), o)));
         for (body, placed) in statics {
-            if spheres_apart(&centre, self.object_radius + CLEARANCE_MARGIN, &placed.centre, placed.radius) {
+            if spheres_apart(&centre, self.object_radius + margin, &placed.centre, placed.radius) {
                 continue;
             }
             // The object's bounding ball against the exact static shape: one GJK query that
             // clears most poses near a flat palm, where the spheres above cannot.
             let ball = Isometry3::translation(centre.x, centre.y, centre.z);
             let bound = parry3d_f64::shape::Ball::new(self.object_radius);
-            if query::distance(&ball, &bound, &placed.pose, &*placed.shape).is_ok_and(|d| d > CLEARANCE_MARGIN) {
+            if query::distance(&ball, &bound, &placed.pose, &*placed.shape).is_ok_and(|d| d > margin) {
                 continue;
             }
             // A ball inside the object that meets the shape is a collision for sure.
@@ -235,7 +250,7 @@ impl CollisionChecker {
             if self.object_inner_radius > 0.0 && query::intersection_test(&ball, &inner, &placed.pose, &*placed.shape).unwrap_or(false) {
                 return Some(Collision { a: Body::Object, b: body });
             }
-            if intersects_with_margin(object_pose, &*self.object, &placed.pose, &*placed.shape) {
+            if intersects_with_margin(object_pose, &*self.object, &placed.pose, &*placed.shape, margin) {
                 return Some(Collision { a: Body::Object, b: body });
             }
         }
@@ -407,10 +422,12 @@ impl CollisionChecker {
     }
 }
 
-/// Whether two shapes come closer than [`CLEARANCE_MARGIN`] (the first is already inflated
-/// for links; for the object it is tested with a distance bound).
-fn intersects_with_margin(p1: &Isometry3, s1: &dyn Shape, p2: &Isometry3, s2: &dyn Shape) -> bool {
-    match query::closest_points(p1, s1, p2, s2, CLEARANCE_MARGIN) {
+/// Whether two shapes come closer than `margin`.
+fn intersects_with_margin(p1: &Isometry3, s1: &dyn Shape, p2: &Isometry3, s2: &dyn Shape, margin: Real) -> bool {
+    if let (Some(m1), Some(m2)) = (s1.as_trimesh(), s2.as_trimesh()) {
+        return super::mesh_mesh::meshes_within(p1, m1, p2, m2, margin);
+    }
+    match query::closest_points(p1, s1, p2, s2, margin) {
         Ok(query::ClosestPoints::Disjoint) => false,
         Ok(_) => true,
         Err(_) => query::intersection_test(p1, s1, p2, s2).unwrap_or(true),
@@ -449,7 +466,7 @@ mod tests {
         for _ in 0..400 {
             let t = crate::math::Vector3::new(rng.random_range(-0.06..0.06), rng.random_range(-0.06..0.06), rng.random_range(-0.06..0.06));
             let pose = Isometry3::from_parts(t.into(), crate::manipulation::grasp_generation::random_rotation(&mut rng));
-            let exact = intersects_with_margin(&pose, &*c.object, &c.palm.pose, &*c.palm.shape);
+            let exact = intersects_with_margin(&pose, &*c.object, &c.palm.pose, &*c.palm.shape, CLEARANCE_MARGIN);
             assert_eq!(c.check_object(&pose).is_some(), exact, "pose {pose:?}");
             if exact { hits += 1 } else { misses += 1 }
         }

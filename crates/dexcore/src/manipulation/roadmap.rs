@@ -6,6 +6,15 @@
 //! The same graph runs the thesis's baseline, the classical method of 4.2.1: a
 //! visibility-PRM over the same random GS_n configurations whose local method is a plain
 //! transfer-regrasp or regrasp-transfer sequence, with no GS_n paths and no merging phase.
+//!
+//! Three departures from the thesis, each for a failure seen on the bulb task (4.2.5):
+//! Algorithm 4's two components are those of two random nodes (weighted by size, not
+//! uniform: among a hundred small components the start's and the goal's were almost never
+//! picked together); a pair of nodes is tried by one merge only (the closest pair is
+//! deterministic, and the same costly failure was repeated); a GS_n edge that could not be
+//! decomposed is never added again (a merge found the same pair and the same valid coarse
+//! path, and the solver failed on it forever). Exploration guided by an object path is in
+//! [`super::guided`].
 
 use std::time::Instant;
 
@@ -13,7 +22,10 @@ use rand::seq::IndexedRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use std::collections::BTreeSet;
+
 use super::grasp_generation::{GenerationStats, GraspGenerator};
+use super::guided::Guidance;
 use super::solution::Segment;
 use super::transfer_regrasp::LocalPlanner;
 use crate::config::{interpolate_pose, Configuration};
@@ -106,6 +118,12 @@ pub struct Roadmap<'w> {
     pub merge_attempts: usize,
     /// Consecutive samples that did not become guards (visibility-PRM's ntry).
     pub ntry: usize,
+    /// Exploration along the object path, when there is one.
+    pub guidance: Guidance,
+    /// Node pairs a merge tried, lower index first.
+    tried_merges: BTreeSet<(usize, usize)>,
+    /// Node pairs whose GS_n edge could not be decomposed, lower index first.
+    undecomposable: BTreeSet<(usize, usize)>,
     /// Time in exploration and merging (s).
     pub explore_time: Real,
     /// Time merging (s).
@@ -131,6 +149,9 @@ impl<'w> Roadmap<'w> {
             nodes_generated: 0,
             merge_attempts: 0,
             ntry: 0,
+            guidance: Guidance::default(),
+            tried_merges: BTreeSet::new(),
+            undecomposable: BTreeSet::new(),
             explore_time: 0.0,
             merge_time: 0.0,
         };
@@ -139,15 +160,16 @@ impl<'w> Roadmap<'w> {
         r
     }
 
-    fn add_node(&mut self, c: Configuration) -> usize {
+    pub(super) fn add_node(&mut self, c: Configuration) -> usize {
         self.nodes.push(c);
+        self.guidance.path_at.push(None);
         let i = self.graph.add_node();
         let (nodes, metric) = (&self.nodes, &self.world.metric);
         self.nn.push(|a, b| metric.distance(&nodes[a].object_pose, &nodes[b].object_pose));
         i
     }
 
-    fn pose_distance(&self, a: &Configuration, b: &Configuration) -> Real {
+    pub(super) fn pose_distance(&self, a: &Configuration, b: &Configuration) -> Real {
         self.world.metric.distance(&a.object_pose, &b.object_pose)
     }
 
@@ -170,14 +192,42 @@ impl<'w> Roadmap<'w> {
 
     /// Inserts a new valid GS_n configuration visibility-PRM style: a guard when it sees no
     /// component, a connector when it sees two or more; otherwise it is dropped.
-    /// Returns whether it was added.
-    pub fn insert(&mut self, q: Configuration, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> bool {
-        let near = self.nn.k_nearest(VISIBILITY_NEIGHBOURS, |i| self.pose_distance(&q, &self.nodes[i]));
+    /// Returns its node when it was added.
+    pub fn insert(&mut self, q: Configuration, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> Option<usize> {
+        self.insert_or_keep(q, false, rng, scratch)
+    }
+
+    /// As [`Roadmap::insert`]; with `keep`, a configuration that sees one component is added
+    /// too, joined to it.
+    pub(super) fn insert_or_keep(&mut self, q: Configuration, keep: bool, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> Option<usize> {
+        let seen = self.visible_components(&q, None, rng, scratch);
+        match seen.len() {
+            0 => {
+                self.ntry = 0;
+                Some(self.add_node(q))
+            }
+            1 if !keep => {
+                self.ntry += 1;
+                None
+            }
+            _ => {
+                let new = self.add_node(q);
+                self.connect_seen(new, seen);
+                self.ntry += 1;
+                Some(new)
+            }
+        }
+    }
+
+    /// For each component but `except`, among the nearest nodes, one that `q` sees by the
+    /// method's local path, as (component, node, edge from the node to `q`).
+    pub(super) fn visible_components(&self, q: &Configuration, except: Option<usize>, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> Vec<(usize, usize, Edge)> {
+        let near = self.nn.k_nearest(VISIBILITY_NEIGHBOURS, |i| self.pose_distance(q, &self.nodes[i]));
         let mut seen: Vec<(usize, usize, Edge)> = Vec::new(); // (component, node, edge)
         let mut tries: Vec<(usize, usize)> = Vec::new(); // (component, tries)
         for (i, _) in near {
             let comp = self.graph.component(i);
-            if seen.iter().any(|(c, _, _)| *c == comp) {
+            if Some(comp) == except || seen.iter().any(|(c, _, _)| *c == comp) {
                 continue;
             }
             let count = tries.iter_mut().find(|(c, _)| *c == comp);
@@ -186,37 +236,29 @@ impl<'w> Roadmap<'w> {
                 Some((_, n)) => *n += 1,
                 None => tries.push((comp, 1)),
             }
-            if let Some(edge) = self.sees(&q, i, rng, scratch) {
+            if let Some(edge) = self.sees(q, i, rng, scratch) {
                 seen.push((comp, i, edge));
             }
         }
-        match seen.len() {
-            0 => {
-                self.add_node(q);
-                self.ntry = 0;
-                true
-            }
-            1 => {
-                self.ntry += 1;
-                false
-            }
-            _ => {
-                let new = self.add_node(q);
-                for (_, i, edge) in seen {
-                    let w = self.edge_weight(i, new, &edge);
-                    self.graph.add_edge(i, new, w, edge);
-                }
-                self.ntry += 1;
-                true
-            }
+        seen
+    }
+
+    /// An edge to node `n` from each seen (component, node, edge), `n` being the newest node.
+    pub(super) fn connect_seen(&mut self, n: usize, seen: Vec<(usize, usize, Edge)>) {
+        for (_, i, edge) in seen {
+            let w = self.edge_weight(i, n, &edge);
+            self.graph.add_edge(i, n, w, edge);
         }
     }
 
-    /// One exploration step: a random GS_n configuration, inserted.
+    /// One exploration step: a random GS_n configuration, inserted (along the object path
+    /// when there is one: [`Roadmap::explore_guided`]).
     pub fn explore(&mut self, generator: &mut GraspGenerator, rng: &mut ChaCha8Rng, scratch: &mut Scratch) {
-        if let Some(q) = generator.generate(rng, scratch, GENERATION_ATTEMPTS) {
+        if generator.guide().is_some() {
+            self.explore_guided(generator, rng, scratch);
+        } else if let Some(sample) = generator.generate(rng, scratch, GENERATION_ATTEMPTS) {
             self.nodes_generated += 1;
-            self.insert(q, rng, scratch);
+            self.insert(sample.config, rng, scratch);
         }
     }
 
@@ -233,7 +275,7 @@ impl<'w> Roadmap<'w> {
                         let mut g = GraspGenerator::new(world);
                         let mut r = ChaCha8Rng::seed_from_u64(batch_seed);
                         r.set_stream(t);
-                        let q = g.generate(&mut r, &mut Scratch::default(), GENERATION_ATTEMPTS);
+                        let q = g.generate(&mut r, &mut Scratch::default(), GENERATION_ATTEMPTS).map(|s| s.config);
                         (q, g.stats)
                     })
                 })
@@ -252,12 +294,9 @@ impl<'w> Roadmap<'w> {
     /// One merge attempt (Algorithm 4) between two random components.
     pub fn merge(&mut self, generator: &mut GraspGenerator, rng: &mut ChaCha8Rng, scratch: &mut Scratch) {
         self.merge_attempts += 1;
-        let roots = self.graph.component_roots();
-        if roots.len() < 2 {
-            return;
-        }
-        let picked: Vec<usize> = roots.choose_multiple(rng, 2).copied().collect();
-        let (q1, q2) = self.closest_pair(picked[0], picked[1]);
+        let Some((c1, c2)) = self.pick_components(rng) else { return };
+        let Some((q1, q2)) = self.closest_pair(c1, c2) else { return };
+        self.tried_merges.insert((q1.min(q2), q1.max(q2)));
         let (a, b) = (self.nodes[q1].clone(), self.nodes[q2].clone());
         let res = self.graph_resolution;
         let s1 = match check_motion(self.world, scratch, &a, &b, PathKind::Gsn, &res) {
@@ -300,9 +339,24 @@ impl<'w> Roadmap<'w> {
         self.pose_distance(&self.nodes[a], &self.nodes[b]) + SEGMENT_PENALTY * segments as Real
     }
 
+    /// The components of two random nodes of different components (`None` with one
+    /// component): each component weighted by its size.
+    fn pick_components(&self, rng: &mut ChaCha8Rng) -> Option<(usize, usize)> {
+        let n = self.nodes.len();
+        let c1 = self.graph.component(rng.random_range(0..n));
+        let others: Vec<usize> = (0..n).filter(|&i| self.graph.component(i) != c1).collect();
+        let j = *others.choose(rng)?;
+        Some((c1, self.graph.component(j)))
+    }
+
     /// Drops edge `e` from the graph (its decomposition failed); the components are
-    /// recomputed, so the planner goes on growing the graph.
+    /// recomputed, so the planner goes on growing the graph, and a GS_n edge never joins the
+    /// pair again.
     pub fn drop_edge(&mut self, e: usize) {
+        let (a, b, _, edge) = self.graph.edge(e);
+        if matches!(edge, Edge::Gsn) {
+            self.undecomposable.insert((a.min(b), a.max(b)));
+        }
         let graph = std::mem::replace(&mut self.graph, Graph::new());
         self.graph = graph.filtered(|i| i != e);
     }
@@ -318,19 +372,22 @@ impl<'w> Roadmap<'w> {
         n
     }
 
-    /// The pair of nodes, one in each component, with the closest object poses.
-    fn closest_pair(&self, c1: usize, c2: usize) -> (usize, usize) {
-        let members = |c: usize| (0..self.nodes.len()).filter(move |&i| self.graph.component(i) == c);
-        let mut best = (Real::INFINITY, 0, 0);
-        for i in members(c1) {
-            for j in members(c2) {
+    /// The pair of nodes, one in each component, with the closest object poses, among the
+    /// pairs no merge tried and not known undecomposable.
+    fn closest_pair(&self, c1: usize, c2: usize) -> Option<(usize, usize)> {
+        let members = |c: usize| -> Vec<usize> { (0..self.nodes.len()).filter(|&i| self.graph.component(i) == c).collect() };
+        let (m1, m2) = (members(c1), members(c2));
+        let mut best: Option<(Real, usize, usize)> = None;
+        for &i in &m1 {
+            for &j in &m2 {
                 let d = self.pose_distance(&self.nodes[i], &self.nodes[j]);
-                if d < best.0 {
-                    best = (d, i, j);
+                let pair = (i.min(j), i.max(j));
+                if best.is_none_or(|b| d < b.0) && !self.tried_merges.contains(&pair) && !self.undecomposable.contains(&pair) {
+                    best = Some((d, i, j));
                 }
             }
         }
-        (best.1, best.2)
+        best.map(|(_, i, j)| (i, j))
     }
 
     /// Algorithm 3's loop until solved, the deadline, or the node limit; `generator` keeps
@@ -344,7 +401,8 @@ impl<'w> Roadmap<'w> {
             // the configurations of the exploring steps are generated in parallel, then the
             // steps run in order. With one thread this is Algorithm 3's loop as written.
             let explore = |r: &mut ChaCha8Rng, merges: usize| self.method == Method::Classical || r.random::<Real>() < alpha.value(merges);
-            if self.threads <= 1 {
+            if self.threads <= 1 || generator.guide().is_some() {
+                // (Guided exploration reads the graph between steps: serial only, for now.)
                 let t = Instant::now();
                 if explore(rng, self.merge_attempts) {
                     self.explore(generator, rng, scratch);
