@@ -13,6 +13,7 @@ pub mod decompose;
 pub mod grasp_generation;
 pub mod guided;
 pub mod object_path;
+pub mod pose_zone;
 pub mod regrasp;
 pub mod roadmap;
 pub mod solution;

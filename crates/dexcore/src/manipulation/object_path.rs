@@ -14,7 +14,8 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::grasp_generation::{random_rotation, PoseZone};
+use super::grasp_generation::random_rotation;
+use super::pose_zone::PoseZone;
 use crate::config::{interpolate_pose, Configuration, PoseMetric};
 use crate::math::{Isometry3, Point3, Real};
 use crate::path::motion::{pose_steps, sample_until_blocked};

@@ -5,7 +5,7 @@ use crate::config::{Configuration, PoseMetric};
 use crate::geometry::{Surface, SurfacePoint};
 use crate::grasp::{Contact, ContactModel, GraspAnalyzer};
 use crate::kinematics::{Hand, MAX_DOF, MAX_FINGERS};
-use crate::manipulation::grasp_generation::PoseZone;
+use crate::manipulation::pose_zone::PoseZone;
 use crate::math::{Isometry3, Point3, Real};
 use crate::scene::Scene;
 
