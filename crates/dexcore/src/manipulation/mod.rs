@@ -14,6 +14,7 @@ pub mod grasp_generation;
 pub mod guided;
 pub mod object_path;
 pub mod pose_zone;
+pub mod reach;
 pub mod regrasp;
 pub mod roadmap;
 pub mod solution;

@@ -26,6 +26,9 @@ use crate::planner::{Budget, MotionProblem, PlannerStatus};
 
 /// RRT iterations of one object path (the bulb's take 30 to 330).
 pub const OBJECT_PATH_ITERATIONS: usize = 2000;
+/// RRT iterations of the first try, with every finger reaching deep ([`FreeObject`]); the
+/// pencil's take 1 to 300. Past them the path is planned for collisions only.
+pub const DEEP_REACH_ITERATIONS: usize = 500;
 /// Share of the solve's time limit the first object path may take (it only ever aborts).
 pub const OBJECT_PATH_TIME_SHARE: Real = 0.25;
 /// Clearance (m) the object keeps from the palm and the obstacles along its path, more than
@@ -49,7 +52,8 @@ const SMOOTHING_GAIN: Real = 0.02;
 
 /// The object alone, free-flying among the palm and the obstacles: positions in the pose
 /// zone of grasp generation (where fingers can touch the object at all; a valid state stays
-/// in it), rotations uniform, the roadmap's pose metric (eq. 3.11), and transfer-like local
+/// in it), every finger reaching the object deep inside its workspace as at the endpoints
+/// ([`ReachMap`](super::reach::ReachMap)), rotations uniform, the roadmap's pose metric (eq. 3.11), and transfer-like local
 /// paths (position linear, SLERP) checked at `resolution`, returning the last valid state.
 pub struct FreeObject<'a> {
     world: &'a World,
@@ -57,13 +61,17 @@ pub struct FreeObject<'a> {
     resolution: Resolution,
     /// Poses within [`AVOID_RADIUS`] of these are invalid (where an earlier path stalled).
     avoid: &'a [Isometry3],
+    /// Per finger, the surface samples it must reach ([`ReachMap::thresholds`](super::reach::ReachMap::thresholds)).
+    reach: Vec<usize>,
 }
 
 impl<'a> FreeObject<'a> {
-    /// The free object of `world`, positions in `zone`, away from the poses of `avoid`.
+    /// The free object of `world`, positions in `zone`, away from the poses of `avoid`, as
+    /// reachable as `start` and `goal`.
     #[must_use]
-    pub fn new(world: &'a World, zone: &'a PoseZone, avoid: &'a [Isometry3], resolution: Resolution) -> Self {
-        FreeObject { world, zone, resolution, avoid }
+    pub fn new(world: &'a World, zone: &'a PoseZone, avoid: &'a [Isometry3], resolution: Resolution, start: &Isometry3, goal: &Isometry3) -> Self {
+        let reach = world.reach_map().thresholds(world, start, goal);
+        FreeObject { world, zone, resolution, avoid, reach }
     }
 }
 
@@ -82,6 +90,7 @@ impl MotionProblem for FreeObject<'_> {
 
     fn is_valid(&mut self, s: &Isometry3) -> bool {
         self.zone.contains(&s.translation.vector.into())
+            && self.world.reach_map().reachable(self.world, s, &self.reach)
             && self.avoid.iter().all(|a| self.world.metric.distance(a, s) >= AVOID_RADIUS)
             && self.world.checker.check_object_with(s, OBJECT_PATH_CLEARANCE).is_none()
     }
@@ -217,8 +226,15 @@ pub struct ObjectPathResult {
 /// within `budget`, then [`smooth`].
 #[must_use]
 pub fn plan_object_path(world: &World, zone: &PoseZone, avoid: &[Isometry3], start: &Isometry3, goal: &Isometry3, budget: &Budget, rng: &mut ChaCha8Rng) -> ObjectPathResult {
-    let mut problem = FreeObject::new(world, zone, avoid, Resolution::default());
-    let r = rrt_connect(&mut problem, start, goal, budget, rng);
+    let mut problem = FreeObject::new(world, zone, avoid, Resolution::default(), start, goal);
+    let deep = Budget { iterations: budget.iterations.min(DEEP_REACH_ITERATIONS), deadline: budget.deadline };
+    let mut r = rrt_connect(&mut problem, start, goal, &deep, rng);
+    if r.status != PlannerStatus::ExactSolution && problem.reach.iter().any(|&m| m > 0) {
+        // No path keeps every finger reaching deep (the box rotated a quarter turn leaves a
+        // finger only its workspace's edge): plan again asking only for collision freedom.
+        problem.reach.iter_mut().for_each(|m| *m = 0);
+        r = rrt_connect(&mut problem, start, goal, budget, rng);
+    }
     let path = (r.status == PlannerStatus::ExactSolution).then(|| ObjectPath::new(smooth(&mut problem, r.path, rng), &world.metric));
     ObjectPathResult { status: r.status, path, iterations: r.iterations, nodes: r.nodes }
 }

@@ -6,6 +6,7 @@ use crate::geometry::{Surface, SurfacePoint};
 use crate::grasp::{Contact, ContactModel, GraspAnalyzer};
 use crate::kinematics::{Hand, MAX_DOF, MAX_FINGERS};
 use crate::manipulation::pose_zone::PoseZone;
+use crate::manipulation::reach::ReachMap;
 use crate::math::{Isometry3, Point3, Real};
 use crate::scene::Scene;
 
@@ -79,6 +80,8 @@ pub struct World {
     /// The zone of object positions for grasp generation, built on first use and shared by
     /// every solve in this world (its construction costs about 0.2 s).
     pose_zone: std::sync::OnceLock<PoseZone>,
+    /// Where each finger can touch the object, built on first use.
+    reach_map: std::sync::OnceLock<ReachMap>,
 }
 
 impl World {
@@ -115,12 +118,18 @@ impl World {
             joint_offsets,
             link_offsets,
             pose_zone: std::sync::OnceLock::new(),
+            reach_map: std::sync::OnceLock::new(),
         }
     }
 
     /// The zone where grasp generation draws object positions (thesis 3.2.2).
     pub fn pose_zone(&self) -> &PoseZone {
         self.pose_zone.get_or_init(|| PoseZone::new(self))
+    }
+
+    /// The fingers' voxel workspaces against the object's surface samples.
+    pub fn reach_map(&self) -> &ReachMap {
+        self.reach_map.get_or_init(|| ReachMap::new(self))
     }
 
     /// Number of fingers.
