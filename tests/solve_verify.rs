@@ -242,6 +242,25 @@ fn a_solve_on_two_threads_is_deterministic_and_verifies() {
 }
 
 #[test]
+fn pencil_is_flipped_low_enough_to_stay_held_and_changes_ends() {
+    // Thesis 4.2.4: turned in place the pencil would lie level 14 cm above the palm, out of
+    // the fingers' reach; the object path keeps it reachable, so the object comes down on the
+    // way, and the grasp moves from one end (object z < 0, low at the start) to the other.
+    let dir = temp_dir("pencil");
+    let out = dir.join("pencil.json");
+    let o = dex(&["solve", "pencil", "--seed", "5", "--time-limit", "30", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+    let v = dex(&["verify", out.to_str().unwrap()]);
+    assert_eq!(v.status.code(), Some(0), "{}", stdout(&v));
+    let f = load(&out);
+    let lowest = f.waypoints.iter().map(|w| w.object_pose.position[2]).fold(f64::INFINITY, f64::min);
+    assert!(lowest < 0.12, "the pencil never came down: lowest centre at z = {lowest}");
+    let mean_z = |w: &dexcore::trajectory::format::WaypointJson| w.contacts.iter().map(|c| c.point[2]).sum::<f64>() / w.contacts.len() as f64;
+    let (first, last) = (&f.waypoints[0], &f.waypoints[f.waypoints.len() - 1]);
+    assert!(mean_z(first) < -0.03 && mean_z(last) > 0.03, "contacts along the axis: {} -> {}", mean_z(first), mean_z(last));
+}
+
+#[test]
 fn bulb_goes_into_its_socket_and_verifies() {
     // The narrow passage of thesis 4.2.5, solved through the object-path guide (about a
     // second for this seed; every seed 0-19 solves, see the bench).
