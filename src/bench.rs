@@ -9,6 +9,7 @@ use std::path::PathBuf;
 use dexcore::bench::{grasp_generation, run_scene, BenchSettings, RunRecord, Summary};
 use dexcore::manipulation::Method;
 use dexcore::path::World;
+use dexcore::scene::Guide;
 use dexcore::Scene;
 
 use crate::{resolve_scene, Failure};
@@ -34,6 +35,10 @@ pub struct BenchArgs {
     /// Constant alphas, comma-separated (an alpha sweep); default: each scene's schedule.
     #[arg(long, value_delimiter = ',')]
     pub alpha: Vec<f64>,
+    /// What guides GS_n sampling, overriding the scene's `[planner] guide`: `object_path`
+    /// or `none` (the thesis's sampling).
+    #[arg(long)]
+    pub guide: Option<Guide>,
     /// Runs in parallel; the results are those of a serial run (each run uses one thread).
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
@@ -69,7 +74,10 @@ impl BenchArgs {
 /// Runs the command.
 pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     args.validate()?;
-    let scenes = args.scenes.iter().map(|n| Ok(Scene::load(&resolve_scene(n)?)?)).collect::<Result<Vec<Scene>, Failure>>()?;
+    let mut scenes = args.scenes.iter().map(|n| Ok(Scene::load(&resolve_scene(n)?)?)).collect::<Result<Vec<Scene>, Failure>>()?;
+    if let Some(g) = args.guide {
+        scenes.iter_mut().for_each(|s| s.planner.guide = g);
+    }
     if args.grasp_gen {
         return run_grasp_gen(args, &scenes);
     }
@@ -106,7 +114,10 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
 }
 
 fn print_summary(s: &Summary, args: &BenchArgs) {
-    let alpha = s.alpha.map_or_else(|| "scene's alpha".to_string(), |a| format!("alpha {a}"));
+    let mut alpha = s.alpha.map_or_else(|| "scene's alpha".to_string(), |a| format!("alpha {a}"));
+    if let Some(g) = args.guide {
+        alpha += if g == Guide::None { ", guide none" } else { ", guide object_path" };
+    }
     out!(
         "{} [{}, {alpha}]: {} runs (seeds {}..{}), {} solved, {} censored at {} s",
         s.scene,

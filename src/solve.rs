@@ -8,6 +8,7 @@ use dexcore::manipulation::solve::solve_in;
 use dexcore::manipulation::{Method, SolveOptions, SolveStatus};
 use dexcore::path::World;
 use dexcore::trajectory::{export, ExportOptions};
+use dexcore::scene::Guide;
 use dexcore::Scene;
 
 use crate::{resolve_scene, Failure};
@@ -29,6 +30,10 @@ pub struct SolveArgs {
     /// The planner: `gsn` (the thesis's method) or `classical` (the baseline of 4.2.1).
     #[arg(long, default_value = "gsn")]
     pub method: Method,
+    /// What guides GS_n sampling, overriding the scene's `[planner] guide`: `object_path`
+    /// or `none` (the thesis's sampling).
+    #[arg(long)]
+    pub guide: Option<Guide>,
     /// Threads of this one solve (deterministic for a given seed and thread count).
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
@@ -43,7 +48,10 @@ pub struct SolveArgs {
 /// Runs the command: exit 0 when solved, 3 when not within the limits.
 pub fn run(args: &SolveArgs) -> Result<(), Failure> {
     let path = resolve_scene(&args.scene)?;
-    let scene = Scene::load(&path)?;
+    let mut scene = Scene::load(&path)?;
+    if let Some(g) = args.guide {
+        scene.planner.guide = g;
+    }
     if let Some(t) = args.time_limit {
         if !(t.is_finite() && t > 0.0) {
             return Err(Failure::input(format!("--time-limit must be a positive number of seconds, got {t}")));

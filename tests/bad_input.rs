@@ -101,6 +101,10 @@ fn start_grasp_not_force_closure_is_reported() {
 fn bad_arguments_are_input_errors() {
     assert_input_error(&["solve", "sphere", "--alpha", "1.5"], &["--alpha"]);
     assert_input_error(&["check-scene", "no-such-scene"], &["no-such-scene", "no such scene"]);
+    // Values clap parses: its own message (with a usage hint), exit 2.
+    let out = dex(&["solve", "sphere", "--guide", "bogus"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("'--guide <GUIDE>': unknown guide `bogus`, expected object_path or none"), "{}", stderr(&out));
 }
 
 #[test]

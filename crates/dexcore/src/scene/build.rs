@@ -162,6 +162,17 @@ pub enum Guide {
     ObjectPath,
 }
 
+impl std::str::FromStr for Guide {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "object_path" => Ok(Guide::ObjectPath),
+            "none" => Ok(Guide::None),
+            other => Err(format!("unknown guide `{other}`, expected object_path or none")),
+        }
+    }
+}
+
 /// Planner parameters of a scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlannerParams {
@@ -402,10 +413,9 @@ fn planner_from_spec(spec: &SceneSpec, checks: &Checks) -> Result<PlannerParams>
     if node_limit < 2 {
         return Err(checks.invalid("planner.node_limit", "must be at least 2"));
     }
-    let guide = match p.guide.as_deref().unwrap_or("object_path") {
-        "object_path" => Guide::ObjectPath,
-        "none" => Guide::None,
-        other => return Err(checks.invalid("planner.guide", format!("unknown guide `{other}`, expected object_path or none"))),
+    let guide = match p.guide.as_deref().unwrap_or("object_path").parse() {
+        Ok(g) => g,
+        Err(e) => return Err(checks.invalid("planner.guide", e)),
     };
     Ok(PlannerParams { alpha, time_limit, node_limit, seed: p.seed.unwrap_or(0), guide })
 }
