@@ -37,8 +37,11 @@ impl PoseZone {
         let voxel = reach / VOXELS_PER_RADIUS;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5eed_2007);
         let tips: Vec<Vec<Point3>> = world.hand.fingers.iter().map(|f| {
+            let mut q = vec![0.0; f.joints.len()];
             (0..WORKSPACE_SAMPLES).map(|_| {
-                let q: Vec<Real> = f.joints.iter().map(|j| rng.random_range(j.limits[0]..=j.limits[1])).collect();
+                for (v, j) in q.iter_mut().zip(&f.joints) {
+                    *v = rng.random_range(j.limits[0]..=j.limits[1]);
+                }
                 f.tip_centre(&q)
             }).collect()
         }).collect();
@@ -53,30 +56,28 @@ impl PoseZone {
         }
         let dims: [usize; 3] = std::array::from_fn(|k| (((upper[k] - lower[k]) / voxel).ceil() as usize).max(1));
         let grid = Grid { lower, voxel, dims };
-        let index = |i: usize, j: usize, k: usize| grid.index(i, j, k);
-        let mut count = vec![0u8; dims[0] * dims[1] * dims[2]];
-        let mut marked = vec![false; count.len()];
         let half_diagonal = 0.5 * voxel * (3.0 as Real).sqrt();
+        let mut feasible: Option<Bits> = None;
+        let mut shared: Vec<Stencils> = Vec::new();
         for (f, t) in tips.iter().enumerate() {
-            marked.iter_mut().for_each(|m| *m = false);
-            let r = radius(f);
+            let mut marked = Bits::new(&grid);
             let r_min = (inradius + world.hand.fingers[f].tip_radius - half_diagonal).max(0.0);
-            mark_shell(t, r_min, r + half_diagonal, &grid, &mut marked);
-            for (c, m) in count.iter_mut().zip(&marked) {
-                *c += u8::from(*m);
+            let r_max = radius(f) + half_diagonal;
+            // Fingers with the same tip radius share their stencils.
+            if !shared.iter().any(|s| s.r_min == r_min && s.r_max == r_max) {
+                shared.push(Stencils::new(r_min, r_max, &grid));
             }
-        }
-        let n = world.finger_count() as u8;
-        let mut cells = Vec::new();
-        for i in 0..dims[0] {
-            for j in 0..dims[1] {
-                for k in 0..dims[2] {
-                    if count[index(i, j, k)] == n {
-                        cells.push([i as u32, j as u32, k as u32]);
-                    }
+            let stencils = shared.iter_mut().find(|s| s.r_min == r_min && s.r_max == r_max);
+            mark_shell(t, stencils.expect("just pushed"), &grid, &mut marked);
+            feasible = Some(match feasible {
+                Some(mut all) => {
+                    all.intersect(&marked);
+                    all
                 }
-            }
+                None => marked,
+            });
         }
+        let cells = feasible.map_or_else(Vec::new, |all| all.cells(&grid));
         PoseZone { origin: lower, voxel, cells }
     }
 
@@ -116,6 +117,7 @@ struct Grid {
 }
 
 impl Grid {
+    #[cfg(test)]
     fn index(&self, i: usize, j: usize, k: usize) -> usize {
         (i * self.dims[1] + j) * self.dims[2] + k
     }
@@ -126,37 +128,232 @@ impl Grid {
     }
 }
 
-/// Marks the voxels whose centre lies at a distance in `[r_min, r_max]` of some tip sample:
-/// per voxel column (i, j), the range of k follows in closed form, so the cost is per column,
-/// not per voxel (the construction is part of every solve).
-fn mark_shell(tips: &[Point3], r_min: Real, r_max: Real, grid: &Grid, marked: &mut [bool]) {
-    let span = (r_max / grid.voxel).ceil() as isize + 1;
-    let dims = grid.dims.map(|d| d as isize);
-    for p in tips {
-        let c: [isize; 3] = std::array::from_fn(|k| ((p[k] - grid.lower[k]) / grid.voxel).floor() as isize);
-        for i in (c[0] - span).max(0)..=(c[0] + span).min(dims[0] - 1) {
-            for j in (c[1] - span).max(0)..=(c[1] + span).min(dims[1] - 1) {
-                // |dz| within [sqrt(r_min^2 - h^2), sqrt(r_max^2 - h^2)] for this column.
-                let h2 = (grid.centre(i, 0) - p[0]).powi(2) + (grid.centre(j, 1) - p[1]).powi(2);
-                if h2 > r_max * r_max {
-                    continue;
+/// Marked voxels of a [`Grid`] as bits, one run of 64-bit words per (i, j) column, bit k of
+/// a column for voxel (i, j, k). The padding bits past `dims[2]` are set, so that a window
+/// reaching past the column reads as already marked.
+struct Bits {
+    words_per_column: usize,
+    words: Vec<u64>,
+}
+
+impl Bits {
+    fn new(grid: &Grid) -> Self {
+        let words_per_column = grid.dims[2].div_ceil(64);
+        let mut words = vec![0u64; grid.dims[0] * grid.dims[1] * words_per_column];
+        let tail = grid.dims[2] % 64;
+        if tail != 0 {
+            for column in words.chunks_mut(words_per_column) {
+                column[words_per_column - 1] = !0u64 << tail;
+            }
+        }
+        Bits { words_per_column, words }
+    }
+
+    fn column(&mut self, grid: &Grid, i: usize, j: usize) -> &mut [u64] {
+        let start = (i * grid.dims[1] + j) * self.words_per_column;
+        &mut self.words[start..start + self.words_per_column]
+    }
+
+    fn intersect(&mut self, other: &Bits) {
+        self.words.iter_mut().zip(&other.words).for_each(|(a, b)| *a &= b);
+    }
+
+    /// The marked voxels as (i, j, k), in increasing order.
+    fn cells(mut self, grid: &Grid) -> Vec<[u32; 3]> {
+        let mut cells = Vec::new();
+        for i in 0..grid.dims[0] {
+            for j in 0..grid.dims[1] {
+                let column = self.column(grid, i, j);
+                cells.extend((0..grid.dims[2]).filter(|&k| column[k / 64] >> (k % 64) & 1 == 1).map(|k| [i as u32, j as u32, k as u32]));
+            }
+        }
+        cells
+    }
+}
+
+/// The 64 bits of `column` from bit `start` on (bits outside the column read as set).
+fn window(column: &[u64], start: isize) -> u64 {
+    let word = |w: isize| usize::try_from(w).ok().and_then(|w| column.get(w)).copied().unwrap_or(!0);
+    let (w, r) = (start.div_euclid(64), start.rem_euclid(64) as u32);
+    if r == 0 { word(w) } else { (word(w) >> r) | (word(w + 1) << (64 - r)) }
+}
+
+/// Sets the bits of `mask`, shifted to start at bit `start`, in `column` (clipped to it).
+fn set_window(column: &mut [u64], start: isize, mask: u64) {
+    let mut or = |w: isize, m: u64| {
+        if let Some(word) = usize::try_from(w).ok().and_then(|w| column.get_mut(w)) {
+            *word |= m;
+        }
+    };
+    let (w, r) = (start.div_euclid(64), start.rem_euclid(64) as u32);
+    if r == 0 {
+        or(w, mask);
+    } else {
+        or(w, mask << r);
+        or(w + 1, mask >> (64 - r));
+    }
+}
+
+/// Tip positions are classed by the octant of their voxel they lie in (a sub-cell half a
+/// voxel wide): one [`Stencils::class`] per octant serves every tip in it.
+const OCTANTS: usize = 8;
+
+/// 64 voxels of a column at offset (di, dj) from a tip's voxel, from k offset `dk` on:
+/// `inner` surely in the shell for the tips concerned, `boundary` possibly.
+#[derive(Clone, Copy, Default)]
+struct StencilWord {
+    di: isize,
+    dj: isize,
+    dk: isize,
+    inner: u64,
+    boundary: u64,
+}
+
+/// The voxels around a voxel holding tips whose centre may lie at a distance in
+/// `[r_min, r_max]` of one of them, by the set of octants the tips lie in.
+struct Stencils {
+    r_min: Real,
+    r_max: Real,
+    /// Per set of octants (a bit each), every word of the cube of offsets the shell can
+    /// reach, in a fixed order (the union of the octants' own).
+    dense: Vec<Option<Vec<StencilWord>>>,
+    /// The nonzero words of `dense`.
+    sparse: Vec<Option<Vec<StencilWord>>>,
+}
+
+impl Stencils {
+    /// The stencils of the shell `[r_min, r_max]` around tips on `grid`.
+    fn new(r_min: Real, r_max: Real, grid: &Grid) -> Self {
+        let mut dense = vec![None; 1 << OCTANTS];
+        for c in 0..OCTANTS {
+            dense[1 << c] = Some(Self::octant([c >> 2, c >> 1 & 1, c & 1], r_min / grid.voxel, r_max / grid.voxel));
+        }
+        Stencils { r_min, r_max, dense, sparse: vec![None; 1 << OCTANTS] }
+    }
+
+    /// For a tip in octant `sub`: it is within the octant's half-diagonal of the octant's
+    /// centre, so the distance to that centre (in voxels) decides up to that much.
+    fn octant(sub: [usize; 3], r_min: Real, r_max: Real) -> Vec<StencilWord> {
+        let slack = 0.25 * (3.0 as Real).sqrt() + 1e-9;
+        let centre = sub.map(|s| 0.25 + 0.5 * s as Real);
+        let span = (r_max + slack).ceil() as isize + 1;
+        // Squared bounds: surely in the shell within [in_lo, in_hi], possibly within [lo, hi].
+        let in_lo = (r_min + slack).powi(2);
+        let in_hi = if r_max > slack { (r_max - slack).powi(2) } else { -1.0 };
+        let lo = if r_min > slack { (r_min - slack).powi(2) } else { 0.0 };
+        let hi = (r_max + slack).powi(2);
+        let mut words = Vec::new();
+        for di in -span..=span {
+            for dj in -span..=span {
+                let h2 = (di as Real + 0.5 - centre[0]).powi(2) + (dj as Real + 0.5 - centre[1]).powi(2);
+                for dk in (-span..=span).step_by(64) {
+                    let mut word = StencilWord { di, dj, dk, inner: 0, boundary: 0 };
+                    for (bit, k) in (dk..=span.min(dk + 63)).enumerate() {
+                        let d2 = h2 + (k as Real + 0.5 - centre[2]).powi(2);
+                        if d2 >= in_lo && d2 <= in_hi {
+                            word.inner |= 1 << bit;
+                        } else if d2 >= lo && d2 <= hi {
+                            word.boundary |= 1 << bit;
+                        }
+                    }
+                    words.push(word);
                 }
-                let dz_max = (r_max * r_max - h2).sqrt();
-                let dz_min = (r_min * r_min - h2).max(0.0).sqrt();
-                let k_of = |z: Real| (z - grid.lower[2]) / grid.voxel - 0.5;
-                for (from, to) in [(p[2] - dz_max, p[2] - dz_min), (p[2] + dz_min, p[2] + dz_max)] {
-                    let k0 = k_of(from).ceil().max(0.0);
-                    let k1 = k_of(to).floor().min(dims[2] as Real - 1.0);
-                    if k1 < k0 {
-                        continue;
-                    }
-                    for k in k0 as usize..=k1 as usize {
-                        marked[grid.index(i as usize, j as usize, k)] = true;
-                    }
+            }
+        }
+        words
+    }
+
+    fn dense(&mut self, set: usize) -> &[StencilWord] {
+        if self.dense[set].is_none() {
+            // The union of the set without its lowest octant and of that octant's own.
+            let lowest = 1 << set.trailing_zeros();
+            let mut words = self.dense(set & !lowest).to_vec();
+            for (w, x) in words.iter_mut().zip(self.dense[lowest].as_deref().unwrap_or_default()) {
+                w.inner |= x.inner;
+                w.boundary |= x.boundary;
+            }
+            self.dense[set] = Some(words);
+        }
+        self.dense[set].as_deref().unwrap_or_default()
+    }
+
+    /// The stencil of a voxel whose tips lie in the octants of `set` (not empty).
+    fn union(&mut self, set: usize) -> &[StencilWord] {
+        if self.sparse[set].is_none() {
+            let mut words = self.dense(set).to_vec();
+            words.retain_mut(|w| {
+                w.boundary &= !w.inner;
+                w.inner | w.boundary != 0
+            });
+            self.sparse[set] = Some(words);
+        }
+        self.sparse[set].as_deref().unwrap_or_default()
+    }
+}
+
+/// Offset of the voxel coordinates packed in a [`locate`] key (20 bits each).
+const KEY_OFFSET: isize = 1 << 19;
+
+/// A tip's voxel and the octant of it the tip lies in, packed in a key ordered by voxel.
+fn locate(grid: &Grid, p: &Point3) -> u64 {
+    let mut key = 0;
+    let mut octant = 0;
+    for a in 0..3 {
+        let u = (p[a] - grid.lower[a]) / grid.voxel;
+        // floor without a libm call (this runs for every tip sample).
+        let cell = u as isize - isize::from(((u as isize) as Real) > u);
+        debug_assert!(cell.abs() < KEY_OFFSET);
+        key = key << 20 | (cell + KEY_OFFSET) as u64;
+        octant = octant << 1 | u64::from(u - cell as Real >= 0.5);
+    }
+    key << 3 | octant
+}
+
+/// The voxel of a [`locate`] key.
+fn key_cell(key: u64) -> [isize; 3] {
+    [2, 1, 0].map(|a| (key >> (3 + 20 * a) & 0xf_ffff) as isize - KEY_OFFSET)
+}
+
+/// Marks the voxels whose centre lies at a distance in `[r_min, r_max]` of some tip sample.
+/// Tips are grouped by voxel; per voxel, the [`Stencils`] of its tips' octants marks the
+/// voxels surely in the shell a column word at a time; then only the possible ones not
+/// marked yet are decided by their exact distance to the voxel's tips (the construction is
+/// part of every solve).
+fn mark_shell(tips: &[Point3], stencils: &mut Stencils, grid: &Grid, marked: &mut Bits) {
+    let (r_min, r_max) = (stencils.r_min, stencils.r_max);
+    let mut located: Vec<(u64, &Point3)> = tips.iter().map(|p| (locate(grid, p), p)).collect();
+    located.sort_unstable_by_key(|t| t.0);
+    let groups: Vec<_> = located.chunk_by(|x, y| x.0 >> 3 == y.0 >> 3).map(|g| (key_cell(g[0].0), g.iter().fold(0, |set, t| set | 1 << (t.0 & 7)), g)).collect();
+    for (cell, set, _) in &groups {
+        for w in stencils.union(*set).iter().filter(|w| w.inner != 0) {
+            if let Some((i, j)) = column_of(grid, cell, w) {
+                set_window(marked.column(grid, i, j), cell[2] + w.dk, w.inner);
+            }
+        }
+    }
+    for (cell, set, group) in &groups {
+        for w in stencils.union(*set).iter().filter(|w| w.boundary != 0) {
+            let Some((i, j)) = column_of(grid, cell, w) else { continue };
+            let column = marked.column(grid, i, j);
+            let start = cell[2] + w.dk;
+            let mut open = w.boundary & !window(column, start);
+            while open != 0 {
+                let bit = open.trailing_zeros();
+                open &= open - 1;
+                let centre = Point3::new(grid.centre(i as isize, 0), grid.centre(j as isize, 1), grid.centre(start + bit as isize, 2));
+                if group.iter().any(|t| (r_min..=r_max).contains(&(centre - t.1).norm())) {
+                    set_window(column, start, 1 << bit);
                 }
             }
         }
     }
+}
+
+/// The grid column (i, j) a stencil word reaches from a tip's voxel, if inside the grid.
+fn column_of(grid: &Grid, cell: &[isize; 3], w: &StencilWord) -> Option<(usize, usize)> {
+    let i = usize::try_from(cell[0] + w.di).ok().filter(|&i| i < grid.dims[0])?;
+    let j = usize::try_from(cell[1] + w.dj).ok().filter(|&j| j < grid.dims[1])?;
+    Some((i, j))
 }
 
 #[cfg(test)]
@@ -180,19 +377,49 @@ mod tests {
         }
     }
 
-    #[test]
-    fn shell_marking_by_columns_matches_the_voxel_by_voxel_definition() {
+    fn marked_cells(tips: &[Point3], r_min: Real, r_max: Real, grid: &Grid) -> (Vec<[u32; 3]>, Vec<[u32; 3]>) {
+        let mut fast = Bits::new(grid);
+        mark_shell(tips, &mut Stencils::new(r_min, r_max, grid), grid, &mut fast);
+        let mut brute = vec![false; grid.dims.iter().product()];
+        mark_shell_brute(tips, r_min, r_max, grid, &mut brute);
+        let brute = (0..grid.dims[0])
+            .flat_map(|i| (0..grid.dims[1]).flat_map(move |j| (0..grid.dims[2]).map(move |k| [i, j, k])))
+            .filter(|&[i, j, k]| brute[grid.index(i, j, k)])
+            .map(|c| c.map(|x| x as u32))
+            .collect();
+        (fast.cells(grid), brute)
+    }
+
+    /// Tips inside and around `grid`, a few of them on sub-cell and voxel boundaries.
+    fn tips_around(grid: &Grid, count: usize, seed: u64) -> Vec<Point3> {
         use rand::SeedableRng;
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        let grid = Grid { lower: Point3::new(-0.1, -0.08, -0.05), voxel: 0.01, dims: [20, 16, 12] };
-        let tips: Vec<Point3> = (0..40).map(|_| Point3::new(rng.random_range(-0.1..0.1), rng.random_range(-0.08..0.08), rng.random_range(-0.05..0.07))).collect();
-        for (r_min, r_max) in [(0.0, 0.03), (0.02, 0.045), (0.041, 0.042)] {
-            let (mut fast, mut brute) = (vec![false; 20 * 16 * 12], vec![false; 20 * 16 * 12]);
-            mark_shell(&tips, r_min, r_max, &grid, &mut fast);
-            mark_shell_brute(&tips, r_min, r_max, &grid, &mut brute);
-            let differ = fast.iter().zip(&brute).filter(|(a, b)| a != b).count();
-            assert_eq!(differ, 0, "shell [{r_min}, {r_max}]: {differ} voxels differ");
-            assert!(fast.iter().any(|m| *m));
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let extent = |a: usize| grid.voxel * grid.dims[a] as Real;
+        (0..count)
+            .map(|n| {
+                let u: [Real; 3] = std::array::from_fn(|a| rng.random_range(-0.2..1.2) * extent(a));
+                let u = if n % 5 == 0 { u.map(|x| (x / grid.voxel * 2.0).round() * grid.voxel / 2.0) } else { u };
+                grid.lower + Vector3::new(u[0], u[1], u[2])
+            })
+            .collect()
+    }
+
+    #[test]
+    fn shell_marking_by_stencils_matches_the_voxel_by_voxel_definition() {
+        let flat = Grid { lower: Point3::new(-0.1, -0.08, -0.05), voxel: 0.01, dims: [20, 16, 12] };
+        // Deeper than one 64-bit word per column.
+        let tall = Grid { lower: Point3::new(0.02, -0.01, -0.15), voxel: 0.002, dims: [6, 5, 150] };
+        let cases = [
+            (&flat, vec![(0.0, 0.03), (0.02, 0.045), (0.041, 0.042), (0.1, 0.12), (0.0, 0.35)]),
+            (&tall, vec![(0.0, 0.004), (0.01, 0.02), (0.05, 0.08), (0.0, 0.2)]),
+        ];
+        for (g, (grid, shells)) in cases.into_iter().enumerate() {
+            let tips = tips_around(grid, 60, 3 + g as u64);
+            for (r_min, r_max) in shells {
+                let (fast, brute) = marked_cells(&tips, r_min, r_max, grid);
+                assert_eq!(fast, brute, "grid {g}, shell [{r_min}, {r_max}]");
+                assert!(!fast.is_empty());
+            }
         }
     }
 }
