@@ -18,6 +18,11 @@ use crate::planner::{Budget, MotionProblem, PlannerStatus};
 pub const LIFT_DISTANCES: [Real; 4] = [4e-3, 2e-3, 8e-3, 1e-3];
 /// RRT iterations per regrasp.
 pub const RRT_ITERATIONS: usize = 1500;
+/// A joint-space lift gives up once the tip has travelled this many lift distances without
+/// getting the lift distance away: it is sliding along the surface or around an obstacle,
+/// not lifting (successful lifts travel 1 to 1.5 distances, rarely more than 5), and every
+/// step costs a hand collision check.
+const MAX_LIFT_TRAVEL: Real = 5.0;
 /// Shortcut attempts on a regrasp path.
 const SHORTCUT_ATTEMPTS: usize = 30;
 
@@ -178,6 +183,7 @@ fn lift_in_joint_space(world: &World, scratch: &mut Scratch, config: &Configurat
         current.contacts[finger] = None;
         let mut q = q0.clone();
         let step = 0.5 * res.joint;
+        let (mut tip, mut travelled) = (tip0, 0.0);
         for _ in 0..200 {
             for (k, j) in f.joints.iter().enumerate() {
                 q[k] = (q[k] + u[k] * step).clamp(j.limits[0], j.limits[1]);
@@ -187,9 +193,15 @@ fn lift_in_joint_space(world: &World, scratch: &mut Scratch, config: &Configurat
                 break;
             }
             out.push(current.clone());
-            let moved = (f.tip_centre(&q) - tip0).norm();
-            if moved >= distance && (f.tip_centre(&q) - tip0).dot(&d) > 0.5 * moved {
+            let next = f.tip_centre(&q);
+            travelled += (next - tip).norm();
+            tip = next;
+            let moved = (tip - tip0).norm();
+            if moved >= distance && (tip - tip0).dot(&d) > 0.5 * moved {
                 return Some(out);
+            }
+            if travelled > MAX_LIFT_TRAVEL * distance {
+                break;
             }
         }
     }
@@ -240,19 +252,44 @@ fn back_off_along(world: &World, scratch: &mut Scratch, config: &Configuration, 
     Some(out)
 }
 
-/// Plans a regrasp of `finger` from its contact in `from` to `to_contact`, the object and the
-/// other fingers fixed. `from` must hold with every finger it lists.
-pub fn plan_regrasp(
-    world: &World,
-    scratch: &mut Scratch,
-    from: &Configuration,
+/// A regrasp ready for its free motion ([`prepare_regrasp`]): the landed configuration and
+/// the first lift distance at which the finger can back off both contacts.
+pub struct PreparedRegrasp {
+    from: Configuration,
     finger: usize,
-    to_contact: &SurfacePoint,
-    res: &Resolution,
-    rng: &mut ChaCha8Rng,
-    deadline: Option<std::time::Instant>,
-) -> Result<Regrasp, RegraspFailure> {
-    let old_contact = from.contacts[finger].ok_or(RegraspFailure::NoClearance)?;
+    to_contact: SurfacePoint,
+    landing: Configuration,
+    clearance: Clearance,
+}
+
+/// Back-offs at `LIFT_DISTANCES[lift]`: off the old contact (`up`), onto the new (`down`,
+/// in landing order).
+struct Clearance {
+    lift: usize,
+    up: Vec<Configuration>,
+    down: Vec<Configuration>,
+}
+
+/// The first lift distance from index `first` on at which the finger backs off both its
+/// contact in `from` and its new contact in `landing`.
+#[allow(clippy::too_many_arguments)]
+fn clearance(world: &World, scratch: &mut Scratch, from: &Configuration, landing: &Configuration, finger: usize, to_contact: &SurfacePoint, res: &Resolution, first: usize) -> Option<Clearance> {
+    let old_contact = from.contacts[finger]?;
+    (first..LIFT_DISTANCES.len()).find_map(|lift| {
+        let up = back_off(world, scratch, from, finger, &old_contact, LIFT_DISTANCES[lift], res)?;
+        let mut down = back_off(world, scratch, landing, finger, to_contact, LIFT_DISTANCES[lift], res)?;
+        down.reverse();
+        Some(Clearance { lift, up, down })
+    })
+}
+
+/// The checks of a regrasp of `finger` from its contact in `from` to `to_contact` that need
+/// no free motion (the others' stability, the landing, the back-offs): cheap next to the
+/// RRT, so a sequence of regrasps can be given up before any of its motions is planned.
+pub fn prepare_regrasp(world: &World, scratch: &mut Scratch, from: &Configuration, finger: usize, to_contact: &SurfacePoint, res: &Resolution) -> Result<PreparedRegrasp, RegraspFailure> {
+    if from.contacts[finger].is_none() {
+        return Err(RegraspFailure::NoClearance);
+    }
     let mut others = from.clone();
     others.contacts[finger] = None;
     if !world.is_stable(&others, scratch) {
@@ -266,44 +303,69 @@ pub fn plan_regrasp(
     if world.place_holding_fingers(&mut landing).is_err() || world.check_hand(&landing, scratch, false).is_err() {
         return Err(RegraspFailure::InvalidLanding);
     }
-    let mut last_failure = RegraspFailure::NoClearance;
-    for &lift in &LIFT_DISTANCES {
-        let Some(up) = back_off(world, scratch, from, finger, &old_contact, lift, res) else { continue };
-        let Some(mut down) = back_off(world, scratch, &landing, finger, to_contact, lift, res) else { continue };
-        down.reverse();
+    let clearance = clearance(world, scratch, from, &landing, finger, to_contact, res, 0).ok_or(RegraspFailure::NoClearance)?;
+    Ok(PreparedRegrasp { from: from.clone(), finger, to_contact: *to_contact, landing, clearance })
+}
+
+/// Plans the free motion of a prepared regrasp: at its lift distance, then at the next ones
+/// with clearance while the RRT fails.
+pub fn finish_regrasp(world: &World, scratch: &mut Scratch, prepared: PreparedRegrasp, res: &Resolution, rng: &mut ChaCha8Rng, deadline: Option<std::time::Instant>) -> Result<Regrasp, RegraspFailure> {
+    let PreparedRegrasp { from, finger, to_contact, landing, clearance: first } = prepared;
+    let mut next = Some(first);
+    while let Some(Clearance { lift, up, down }) = next {
         let start_cfg = up.last().expect("back_off has samples").clone();
         let goal_cfg = down.first().expect("back_off has samples").clone();
         let mut space = FreeFinger::new(world, scratch, start_cfg.clone(), finger, *res);
         let (qs, qg) = (space.joints_of(&start_cfg), space.joints_of(&goal_cfg));
         let budget = Budget { iterations: RRT_ITERATIONS, deadline };
         let result = rrt_connect(&mut space, &qs, &qg, &budget, rng);
-        if result.status != PlannerStatus::ExactSolution {
-            last_failure = RegraspFailure::NoPath;
-            if result.status == PlannerStatus::Timeout {
-                return Err(RegraspFailure::NoPath);
-            }
-            continue;
+        if result.status == PlannerStatus::ExactSolution {
+            let mut path = result.path;
+            shortcut(&mut space, &mut path, SHORTCUT_ATTEMPTS, rng);
+            let mut configurations = vec![from.clone()];
+            configurations.extend(up);
+            densify(&mut space, &path, res, &mut configurations);
+            configurations.extend(down.into_iter().skip(1));
+            configurations.push(landing);
+            return Ok(Regrasp { finger, configurations });
         }
-        let mut path = result.path;
-        shortcut(&mut space, &mut path, SHORTCUT_ATTEMPTS, rng);
-        let mut configurations = vec![from.clone()];
-        configurations.extend(up);
-        // Densify the free motion at the joint resolution.
-        for w in path.windows(2) {
-            let largest = (0..space.dof).map(|i| (w[1][i] - w[0][i]).abs()).fold(0.0, Real::max);
-            let n = ((largest / res.joint).ceil() as usize).max(1);
-            for i in 1..=n {
-                let s = i as Real / n as Real;
-                let mut q = [0.0; MAX_DOF];
-                for k in 0..space.dof {
-                    q[k] = w[0][k] + (w[1][k] - w[0][k]) * s;
-                }
-                configurations.push(space.configuration(&q));
-            }
+        if result.status == PlannerStatus::Timeout {
+            break;
         }
-        configurations.extend(down.into_iter().skip(1));
-        configurations.push(landing.clone());
-        return Ok(Regrasp { finger, configurations });
+        next = clearance(world, scratch, &from, &landing, finger, &to_contact, res, lift + 1);
     }
-    Err(last_failure)
+    Err(RegraspFailure::NoPath)
+}
+
+/// Appends the free motion `path` at the joint resolution (without its first point).
+fn densify(space: &mut FreeFinger, path: &[FingerJoints], res: &Resolution, out: &mut Vec<Configuration>) {
+    for w in path.windows(2) {
+        let largest = (0..space.dof).map(|i| (w[1][i] - w[0][i]).abs()).fold(0.0, Real::max);
+        let n = ((largest / res.joint).ceil() as usize).max(1);
+        for i in 1..=n {
+            let s = i as Real / n as Real;
+            let mut q = [0.0; MAX_DOF];
+            for k in 0..space.dof {
+                q[k] = w[0][k] + (w[1][k] - w[0][k]) * s;
+            }
+            out.push(space.configuration(&q));
+        }
+    }
+}
+
+/// Plans a regrasp of `finger` from its contact in `from` to `to_contact`, the object and the
+/// other fingers fixed. `from` must hold with every finger it lists.
+#[allow(clippy::too_many_arguments)]
+pub fn plan_regrasp(
+    world: &World,
+    scratch: &mut Scratch,
+    from: &Configuration,
+    finger: usize,
+    to_contact: &SurfacePoint,
+    res: &Resolution,
+    rng: &mut ChaCha8Rng,
+    deadline: Option<std::time::Instant>,
+) -> Result<Regrasp, RegraspFailure> {
+    let prepared = prepare_regrasp(world, scratch, from, finger, to_contact, res)?;
+    finish_regrasp(world, scratch, prepared, res, rng, deadline)
 }

@@ -6,7 +6,7 @@ use std::cell::Cell;
 
 use rand_chacha::ChaCha8Rng;
 
-use super::regrasp::plan_regrasp;
+use super::regrasp::{finish_regrasp, prepare_regrasp};
 use super::solution::{Segment, SegmentKind};
 use crate::config::Configuration;
 use crate::geometry::SurfacePoint;
@@ -105,14 +105,20 @@ impl<'a> LocalPlanner<'a> {
         Some(stations)
     }
 
+    /// Every regrasp of the order is prepared (landing, back-offs) before any free motion is
+    /// planned: an order that fails at its last finger's clearance costs no RRT.
     fn regrasp_through(&self, scratch: &mut Scratch, stations: &[Configuration], order: &[usize], rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
-        let mut segments = Vec::new();
+        let mut prepared = Vec::with_capacity(order.len());
         for (k, &f) in order.iter().enumerate() {
             let target = stations[k + 1].contacts[f]?;
             if !self.spend_regrasp() {
                 return None;
             }
-            let r = plan_regrasp(self.world, scratch, &stations[k], f, &target, &self.resolution, rng, self.deadline).ok()?;
+            prepared.push(prepare_regrasp(self.world, scratch, &stations[k], f, &target, &self.resolution).ok()?);
+        }
+        let mut segments = Vec::with_capacity(order.len());
+        for (p, &f) in prepared.into_iter().zip(order) {
+            let r = finish_regrasp(self.world, scratch, p, &self.resolution, rng, self.deadline).ok()?;
             segments.push(Segment { kind: SegmentKind::Regrasp { finger: f }, configurations: r.configurations });
         }
         Some(segments)
