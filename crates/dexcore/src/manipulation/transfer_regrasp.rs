@@ -15,6 +15,15 @@ use crate::path::{motion::sample_motion, PathKind, Resolution, Scratch, World};
 /// Regrasp orders tried before giving up (of at most n! orders).
 const MAX_ORDERS: usize = 6;
 
+/// Why a local method failed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Blocked {
+    /// This finger cannot back off its contact, or onto its new one, to regrasp.
+    NoClearance(usize),
+    /// Anything else (a blocked transfer, no valid station, no free motion).
+    Other,
+}
+
 /// Whether two contacts are the same point.
 fn same_contact(a: &Option<SurfacePoint>, b: &Option<SurfacePoint>) -> bool {
     match (a, b) {
@@ -65,9 +74,14 @@ impl<'a> LocalPlanner<'a> {
     /// Regrasps at `from`'s pose, finger by finger, until the grasp is `to`'s; every
     /// intermediate grasp is a valid GS_n configuration so the next finger may lift.
     pub fn regrasps(&self, scratch: &mut Scratch, from: &Configuration, to: &Configuration, rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
+        self.regrasps_or_blocker(scratch, from, to, rng).ok()
+    }
+
+    /// [`Self::regrasps`], or why not.
+    fn regrasps_or_blocker(&self, scratch: &mut Scratch, from: &Configuration, to: &Configuration, rng: &mut ChaCha8Rng) -> Result<Vec<Segment>, Blocked> {
         let moving: Vec<usize> = (0..self.world.finger_count()).filter(|&f| !same_contact(&from.contacts[f], &to.contacts[f])).collect();
         if moving.is_empty() {
-            return Some(Vec::new());
+            return Ok(Vec::new());
         }
         let mut tried = 0;
         for order in permutations(&moving) {
@@ -77,16 +91,16 @@ impl<'a> LocalPlanner<'a> {
             let Some(stations) = self.stations(scratch, from, to, &order) else { continue };
             tried += 1;
             match self.regrasp_through(scratch, &stations, &order, rng) {
-                Ok(segments) => return Some(segments),
+                Ok(segments) => return Ok(segments),
                 // A finger that cannot back off its contact or onto its new one in one
                 // order cannot in the others either (the other fingers barely differ):
                 // over seeds 0-19 of the bundled scenes, none of the 560 orders tried after
-                // such a failure succeeded.
-                Err(RegraspFailure::NoClearance) => return None,
+                // such a failure succeeded, all failed on the same finger.
+                Err((finger, RegraspFailure::NoClearance)) => return Err(Blocked::NoClearance(finger)),
                 Err(_) => {}
             }
         }
-        None
+        Err(Blocked::Other)
     }
 
     /// The intermediate configurations of a regrasp order (first = `from`), if all valid.
@@ -113,18 +127,18 @@ impl<'a> LocalPlanner<'a> {
 
     /// Every regrasp of the order is prepared (landing, back-offs) before any free motion is
     /// planned: an order that fails at its last finger's clearance costs no RRT.
-    fn regrasp_through(&self, scratch: &mut Scratch, stations: &[Configuration], order: &[usize], rng: &mut ChaCha8Rng) -> Result<Vec<Segment>, RegraspFailure> {
+    fn regrasp_through(&self, scratch: &mut Scratch, stations: &[Configuration], order: &[usize], rng: &mut ChaCha8Rng) -> Result<Vec<Segment>, (usize, RegraspFailure)> {
         let mut prepared = Vec::with_capacity(order.len());
         for (k, &f) in order.iter().enumerate() {
-            let target = stations[k + 1].contacts[f].ok_or(RegraspFailure::InvalidLanding)?;
+            let target = stations[k + 1].contacts[f].ok_or((f, RegraspFailure::InvalidLanding))?;
             if !self.spend_regrasp() {
-                return Err(RegraspFailure::NoPath);
+                return Err((f, RegraspFailure::NoPath));
             }
-            prepared.push(prepare_regrasp(self.world, scratch, &stations[k], f, &target, &self.resolution)?);
+            prepared.push(prepare_regrasp(self.world, scratch, &stations[k], f, &target, &self.resolution).map_err(|e| (f, e))?);
         }
         let mut segments = Vec::with_capacity(order.len());
         for (p, &f) in prepared.into_iter().zip(order) {
-            let r = finish_regrasp(self.world, scratch, p, &self.resolution, rng, self.deadline)?;
+            let r = finish_regrasp(self.world, scratch, p, &self.resolution, rng, self.deadline).map_err(|e| (f, e))?;
             segments.push(Segment { kind: SegmentKind::Regrasp { finger: f }, configurations: r.configurations });
         }
         Ok(segments)
@@ -132,11 +146,16 @@ impl<'a> LocalPlanner<'a> {
 
     /// Transfer from `a` to `b`'s pose, then regrasp to `b`'s grasp.
     pub fn transfer_then_regrasp(&self, scratch: &mut Scratch, a: &Configuration, b: &Configuration, rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
-        let transfer = self.transfer(scratch, a, b)?;
-        let reached = transfer.configurations.last()?.clone();
+        self.transfer_then_regrasp_or_blocker(scratch, a, b, rng).ok()
+    }
+
+    /// [`Self::transfer_then_regrasp`], or why not.
+    pub fn transfer_then_regrasp_or_blocker(&self, scratch: &mut Scratch, a: &Configuration, b: &Configuration, rng: &mut ChaCha8Rng) -> Result<Vec<Segment>, Blocked> {
+        let transfer = self.transfer(scratch, a, b).ok_or(Blocked::Other)?;
+        let reached = transfer.configurations.last().ok_or(Blocked::Other)?.clone();
         let mut segments = vec![transfer];
-        segments.extend(self.regrasps(scratch, &reached, b, rng)?);
-        Some(segments)
+        segments.extend(self.regrasps_or_blocker(scratch, &reached, b, rng)?);
+        Ok(segments)
     }
 
     /// Regrasp at `a`'s pose to `b`'s grasp, then transfer to `b`'s pose.
