@@ -181,6 +181,7 @@ fn lift_in_joint_space(world: &World, scratch: &mut Scratch, config: &Configurat
         let mut out: Vec<Configuration> = Vec::new();
         let mut current = config.clone();
         current.contacts[finger] = None;
+        let holding = current.holding();
         let mut q = q0.clone();
         let step = 0.5 * res.joint;
         let (mut tip, mut travelled) = (tip0, 0.0);
@@ -189,7 +190,7 @@ fn lift_in_joint_space(world: &World, scratch: &mut Scratch, config: &Configurat
                 q[k] = (q[k] + u[k] * step).clamp(j.limits[0], j.limits[1]);
             }
             current.joints[o..o + dof].copy_from_slice(&q);
-            if world.check_hand(&current, scratch, true).is_err() {
+            if !lifted_valid(world, scratch, &current, finger, &holding) {
                 break;
             }
             out.push(current.clone());
@@ -206,6 +207,18 @@ fn lift_in_joint_space(world: &World, scratch: &mut Scratch, config: &Configurat
         }
     }
     None
+}
+
+/// Whether `config`, met while `finger` backs off a contact of a valid configuration (the
+/// others' contacts and joints unchanged, their grasp checked stable by
+/// [`prepare_regrasp`]), is valid: as [`World::check_hand`] with sub-grasps, but only what
+/// the moving finger changes (its joint limits and its links' collisions) is tested.
+fn lifted_valid(world: &World, scratch: &mut Scratch, config: &Configuration, finger: usize, holding: &[bool]) -> bool {
+    if !world.hand.fingers[finger].within_limits(world.finger_joints(&config.joints, finger), 1e-9) {
+        return false;
+    }
+    world.link_poses(&config.joints, &mut scratch.link_poses);
+    world.checker.check_finger(finger, &config.object_pose, &scratch.link_poses, holding).is_none()
 }
 
 /// Directions (object frame) in which a fingertip may leave its contact: the normal, then
@@ -232,6 +245,7 @@ fn back_off_along(world: &World, scratch: &mut Scratch, config: &Configuration, 
     let mut out: Vec<Configuration> = Vec::with_capacity(steps);
     let mut current = config.clone();
     current.contacts[finger] = None;
+    let holding = current.holding();
     for i in 1..=steps {
         // The tip centre at contact + tip_radius * normal + d * direction.
         let d = distance * i as Real / steps as Real;
@@ -239,7 +253,7 @@ fn back_off_along(world: &World, scratch: &mut Scratch, config: &Configuration, 
         if !world.place_finger(&current.object_pose, finger, &lifted, &mut current.joints) {
             return None;
         }
-        if world.check_hand(&current, scratch, true).is_err() {
+        if !lifted_valid(world, scratch, &current, finger, &holding) {
             return None;
         }
         let previous = out.last().unwrap_or(config);
