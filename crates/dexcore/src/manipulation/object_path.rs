@@ -89,10 +89,11 @@ impl MotionProblem for FreeObject<'_> {
     }
 
     fn is_valid(&mut self, s: &Isometry3) -> bool {
+        // Cheapest first: the reach test scans the surface samples.
         self.zone.contains(&s.translation.vector.into())
-            && self.world.reach_map().reachable(self.world, s, &self.reach)
             && self.avoid.iter().all(|a| self.world.metric.distance(a, s) >= AVOID_RADIUS)
             && self.world.checker.check_object_with(s, OBJECT_PATH_CLEARANCE).is_none()
+            && self.world.reach_map().reachable(self.world, s, &self.reach)
     }
 
     fn last_valid(&mut self, from: &Isometry3, to: &Isometry3) -> (Isometry3, bool) {

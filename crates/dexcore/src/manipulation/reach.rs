@@ -126,7 +126,7 @@ impl Workspace {
     fn cell(&self, p: &Point3) -> Option<[usize; 3]> {
         let mut c = [0usize; 3];
         for k in 0..3 {
-            let x = (p[k] - self.lower[k]) / WORKSPACE_VOXEL;
+            let x = (p[k] - self.lower[k]) * (1.0 / WORKSPACE_VOXEL);
             if !(x >= 0.0 && x < self.dims[k] as Real) {
                 return None;
             }
@@ -173,13 +173,15 @@ impl ReachMap {
         let local_centre = pose.inverse_transform_point(&centre);
         let r = finger.tip_radius;
         let limit = (reach + r) * (reach + r);
+        // The rotation as a matrix: a third of the flops of a quaternion per sample.
+        let (rotation, translation) = (pose.rotation.to_rotation_matrix(), pose.translation.vector);
         let mut count = 0;
         for s in &self.samples {
             let to_centre = local_centre - s.point;
             if to_centre.norm_squared() > limit || to_centre.dot(&s.normal) <= 0.0 {
                 continue;
             }
-            if self.workspaces[f].contains(&(pose * (s.point + s.normal * r))) {
+            if self.workspaces[f].contains(&(rotation * (s.point + s.normal * r) + translation)) {
                 count += 1;
                 if count >= enough {
                     break;
