@@ -65,7 +65,7 @@ impl CapsuleMeshTester {
 }
 
 /// Squared distance from point `p` to segment `a`-`b`.
-fn point_segment_distance_squared(p: &Point3, a: &Point3, b: &Point3) -> Real {
+pub(crate) fn point_segment_distance_squared(p: &Point3, a: &Point3, b: &Point3) -> Real {
     let ab = b - a;
     let len2 = ab.norm_squared();
     let t = if len2 > 0.0 { ((p - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };

@@ -124,6 +124,9 @@ pub struct CollisionChecker {
     object_radius: Real,
     /// Radius of a ball about `object_centre` inside the object (0 if the centre is outside).
     object_inner_radius: Real,
+    /// The exact ball about the object frame's origin whose tessellation the object mesh is,
+    /// when the object is a sphere: see [`CollisionChecker::use_exact_ball`].
+    object_ball: Option<Real>,
     obstacles: Vec<Placed>,
 }
 
@@ -178,8 +181,19 @@ impl CollisionChecker {
             object_centre,
             object_radius,
             object_inner_radius,
+            object_ball: None,
             obstacles: obstacles.iter().map(|(b, p)| Placed::new(b, *p)).collect(),
         }
+    }
+
+    /// Tests the links that do not hold the object against the exact ball of `radius` about
+    /// the object frame's origin, in closed form, instead of against its tessellation: the
+    /// mesh test of every link was 45% of a sphere solve. Conservative: the tessellation is
+    /// inscribed (its vertices on the ball), so a link clear of the ball is clear of the mesh
+    /// the verifier checks; holding fingertips, which touch the mesh's faces (up to the
+    /// tessellation tolerance inside the ball), are still tested against the mesh.
+    pub fn use_exact_ball(&mut self, radius: Real) {
+        self.object_ball = Some(radius);
     }
 
     /// Number of links over all fingers (the length of the flat `link_poses` slices).
@@ -306,7 +320,7 @@ impl CollisionChecker {
         if !spheres_apart(&centre, radius, &object_centre, self.object_radius) {
             let is_holding_tip = holding[self.finger_of[k]] && self.is_tip(k);
             let probe = if is_holding_tip { &link.tip_band } else { &link.inflated };
-            let hit = self.capsule_touches_object(pose, probe, object_pose) || self.segment_inside_object(capsule, object_pose);
+            let hit = self.capsule_touches_object(pose, probe, object_pose, is_holding_tip) || self.segment_inside_object(capsule, object_pose);
             if hit {
                 return Some(Collision { a: body, b: Body::Object });
             }
@@ -329,7 +343,13 @@ impl CollisionChecker {
     }
 
     /// Whether a link capsule (in its link frame at `pose`) touches the object's surface.
-    fn capsule_touches_object(&self, pose: &Isometry3, capsule: &Capsule, object_pose: &Isometry3) -> bool {
+    fn capsule_touches_object(&self, pose: &Isometry3, capsule: &Capsule, object_pose: &Isometry3, holding_tip: bool) -> bool {
+        if let (Some(r), false) = (self.object_ball, holding_tip) {
+            let to_object = object_pose.inverse() * pose;
+            let (a, b) = (to_object * capsule.segment.a, to_object * capsule.segment.b);
+            let reach = r + capsule.radius;
+            return super::capsule_mesh::point_segment_distance_squared(&Point3::origin(), &a, &b) <= reach * reach;
+        }
         match &self.object_mesh {
             Some(mesh) => {
                 let to_object = object_pose.inverse() * pose;
@@ -439,6 +459,43 @@ mod tests {
     use super::*;
     use crate::scene::Scene;
     use std::path::Path;
+
+    #[test]
+    fn the_exact_ball_test_is_conservative_against_its_tessellation() {
+        // Capsules near the sphere object: whenever the closed-form ball test finds one
+        // clear, the mesh test (what the verifier checks) must too; and the two disagree
+        // only within the tessellation tolerance of the surface.
+        use crate::math::Vector3;
+        use rand::{Rng, SeedableRng};
+        let scene = sphere_scene();
+        let r = scene.object.exact_ball.expect("the sphere scene's object is a sphere");
+        let tester = super::super::capsule_mesh::CapsuleMeshTester::new(scene.object.surface.shape().clone());
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let (mut clear, mut disagree) = (0, 0);
+        for _ in 0..20_000 {
+            let a = Point3::from(Vector3::from_fn(|_, _| rng.random_range(-0.06..0.06)));
+            let b = a + Vector3::from_fn(|_, _| rng.random_range(-0.03..0.03));
+            let radius = rng.random_range(0.0..0.01);
+            let reach = r + radius;
+            let ball = super::super::capsule_mesh::point_segment_distance_squared(&Point3::origin(), &a, &b) <= reach * reach;
+            let inside = a.coords.norm() < r && b.coords.norm() < r;
+            if inside {
+                continue; // a capsule wholly inside touches no triangle; the checker tests it apart
+            }
+            let mesh = tester.touches(&a, &b, radius);
+            if !ball {
+                clear += 1;
+                assert!(!mesh, "ball clear, mesh touched: {a} {b} {radius}");
+            } else if !mesh {
+                disagree += 1;
+                let d = super::super::capsule_mesh::point_segment_distance_squared(&Point3::origin(), &a, &b).sqrt();
+                // Within the scene tessellation tolerance (the default, 5e-5 m).
+                assert!(d > reach - 5e-5 - 1e-9, "disagree {} from the surface", reach - d);
+            }
+        }
+        assert!(clear > 1000, "{clear} clear capsules");
+        assert!(disagree < 200, "{disagree} disagreements");
+    }
 
     fn sphere_scene() -> Scene {
         Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml")).expect("bundled scene")

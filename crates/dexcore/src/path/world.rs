@@ -89,13 +89,16 @@ impl World {
     #[must_use]
     pub fn new(scene: &Scene) -> Self {
         let surface = scene.object.surface.clone();
-        let checker = CollisionChecker::new(
+        let mut checker = CollisionChecker::new(
             &scene.hand,
             scene.object.body.shape.clone(),
             surface.centroid(),
             surface.characteristic_length(),
             &scene.obstacles,
         );
+        if let Some(radius) = scene.object.exact_ball {
+            checker.use_exact_ball(radius);
+        }
         let mut planning_model = scene.contact_model.clone();
         planning_model.mu *= PLANNING_FRICTION_MARGIN;
         planning_model.mu_t *= PLANNING_FRICTION_MARGIN;

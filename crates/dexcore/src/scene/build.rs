@@ -197,6 +197,9 @@ pub struct ObjectModel {
     pub body: BodyShape,
     /// Human description (`sphere r=0.035`, `mesh bulb.obj`).
     pub description: String,
+    /// The radius of the exact ball the mesh tessellates, when the object is a sphere (its
+    /// links' collision test can then be closed form).
+    pub exact_ball: Option<Real>,
 }
 
 /// The grasp of an endpoint.
@@ -304,7 +307,11 @@ fn object_from_spec(spec: &SceneSpec, checks: &Checks, dir: &Path) -> Result<Obj
     let mesh = Arc::new(mesh);
     let surface = Surface::with_source((*mesh).clone(), checks.file)?;
     let body = BodyShape::new(ShapeKind::Mesh(mesh), tolerance).map_err(|r| checks.invalid("object.shape", r))?;
-    Ok(ObjectModel { surface, body, description })
+    let exact_ball = match spec.object.shape {
+        ShapeSpec::Sphere { radius } => Some(radius),
+        _ => None,
+    };
+    Ok(ObjectModel { surface, body, description, exact_ball })
 }
 
 fn describe_shape(spec: &ShapeSpec, triangles: usize) -> String {
