@@ -60,7 +60,7 @@ def test_sphere_solution_arrays(sphere_solution: dexcore.Solution) -> None:
 
 def test_stats_are_the_planners(sphere_solution: dexcore.Solution) -> None:
     st = sphere_solution.stats
-    assert set(st["time_s"]) == {"explore", "merge", "decompose", "smooth", "total"}
+    assert set(st["time_s"]) == {"explore", "merge", "decompose", "smooth", "object_path", "total"}
     assert st["time_s"]["total"] >= st["time_s"]["explore"] > 0
     for key in ("nodes_generated", "graph_nodes", "components", "merge_attempts", "decomposition_failures"):
         assert isinstance(st[key], int)
@@ -209,8 +209,13 @@ except KeyboardInterrupt:
 """
 
 
-def test_ctrl_c_interrupts_a_long_solve() -> None:
-    p = subprocess.Popen([sys.executable, "-c", INTERRUPT_SCRIPT, str(SCENES / "pencil.toml")],
+def test_ctrl_c_interrupts_a_long_solve(tmp_path: Path) -> None:
+    # The bulb without the object-path guide: the thesis's sampling does not find the bore
+    # within a minute (BENCHMARKS.md), so the solve is still running when Ctrl-C comes.
+    text = (SCENES / "bulb.toml").read_text().replace('file = "meshes/', f'file = "{SCENES}/meshes/')
+    scene = tmp_path / "bulb_unguided.toml"
+    scene.write_text(text.replace("\n[planner]\n", '\n[planner]\nguide = "none"\n', 1))
+    p = subprocess.Popen([sys.executable, "-c", INTERRUPT_SCRIPT, str(scene)],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert p.stdout is not None
     assert p.stdout.readline().strip() == "solving"
