@@ -100,6 +100,14 @@ impl Finger {
         self.joints.iter().zip(q).all(|(j, &v)| v >= j.limits[0] - tol && v <= j.limits[1] + tol)
     }
 
+    /// Joint values drawn uniformly within the limits (inclusive), one draw per joint in
+    /// order, written into `q` (`q.len() == dof`).
+    pub fn sample_joints(&self, rng: &mut (impl rand::Rng + ?Sized), q: &mut [Real]) {
+        for (v, j) in q.iter_mut().zip(&self.joints) {
+            *v = rng.random_range(j.limits[0]..=j.limits[1]);
+        }
+    }
+
     /// Mid-range joint values (a neutral posture).
     #[must_use]
     pub fn mid_range(&self) -> Vec<Real> {

@@ -39,9 +39,7 @@ impl PoseZone {
         let tips: Vec<Vec<Point3>> = world.hand.fingers.iter().map(|f| {
             let mut q = vec![0.0; f.joints.len()];
             (0..WORKSPACE_SAMPLES).map(|_| {
-                for (v, j) in q.iter_mut().zip(&f.joints) {
-                    *v = rng.random_range(j.limits[0]..=j.limits[1]);
-                }
+                f.sample_joints(&mut rng, &mut q);
                 f.tip_centre(&q)
             }).collect()
         }).collect();

@@ -10,7 +10,7 @@
 //! reach-sphere centre, put the fingertip centre (the point pushed out by the tip radius
 //! along the normal) in its workspace.
 
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 
 use crate::geometry::SurfacePoint;
 use crate::math::{Isometry3, Point3, Real, Vector3};
@@ -71,9 +71,10 @@ impl Workspace {
     #[must_use]
     pub fn of_finger(finger: &crate::kinematics::Finger) -> Self {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x7ac4_2007);
+        let mut q = vec![0.0; finger.dof()];
         let tips: Vec<Point3> = (0..WORKSPACE_SAMPLES)
             .map(|_| {
-                let q: Vec<Real> = finger.joints.iter().map(|j| rng.random_range(j.limits[0]..=j.limits[1])).collect();
+                finger.sample_joints(&mut rng, &mut q);
                 finger.tip_centre(&q)
             })
             .collect();
@@ -276,9 +277,9 @@ mod tests {
         let finger = &scene.hand.fingers[0];
         let w = Workspace::of_finger(finger);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(99);
-        let mut missed = 0;
+        let (mut missed, mut q) = (0, vec![0.0; finger.dof()]);
         for _ in 0..2000 {
-            let q: Vec<Real> = finger.joints.iter().map(|j| rng.random_range(j.limits[0]..=j.limits[1])).collect();
+            finger.sample_joints(&mut rng, &mut q);
             missed += usize::from(!w.contains(&finger.tip_centre(&q)));
         }
         assert!(missed <= 10, "{missed} of 2000 reachable tips outside the workspace");

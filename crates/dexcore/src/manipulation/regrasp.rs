@@ -88,11 +88,9 @@ impl MotionProblem for FreeFinger<'_> {
     }
 
     fn sample(&mut self, rng: &mut ChaCha8Rng) -> FingerJoints {
-        use rand::Rng;
+        let finger = &self.world.hand.fingers[self.finger];
         let mut q = [0.0; MAX_DOF];
-        for (v, j) in q.iter_mut().zip(&self.world.hand.fingers[self.finger].joints) {
-            *v = rng.random_range(j.limits[0]..=j.limits[1]);
-        }
+        finger.sample_joints(rng, &mut q[..finger.dof()]);
         q
     }
 
