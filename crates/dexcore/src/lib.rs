@@ -16,7 +16,7 @@
 //! - [`planner`]: generic planners: RRT rebound, roadmaps, nearest neighbours, smoothing (1.4-1.5).
 //! - [`scene`]: TOML scenes and hand files.
 //! - [`trajectory`]: trajectory files: export and independent verification.
-//! - [`bench`]: planner statistics over seeds, the figures of chapter 4.
+//! - [`bench`](mod@bench): planner statistics over seeds, the figures of chapter 4.
 #![warn(missing_docs)]
 
 pub mod bench;

@@ -12,7 +12,7 @@ use crate::config::Configuration;
 use crate::math::Real;
 use crate::path::{interpolate::configuration_at, PathKind, Scratch};
 
-/// GS_n distance ([`gsn_distance`]) below which Algorithm 5 stops splitting.
+/// GS_n distance (`gsn_distance`) below which Algorithm 5 stops splitting.
 pub const DECOMPOSITION_EPSILON: Real = 2e-3;
 /// Deepest recursion (2^depth pieces at most).
 const MAX_DEPTH: usize = 14;

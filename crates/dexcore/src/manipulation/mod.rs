@@ -8,7 +8,7 @@
 //! - [`roadmap`]: the manipulation graph, Algorithm 3, with merging (Algorithm 4); also the
 //!   classical baseline of 4.2.1.
 //! - [`decompose`]: GS_n paths into transfers and regrasps (Algorithm 5).
-//! - [`solve`]: one whole solve and its statistics; [`solution`]: what it returns.
+//! - [`solve`](mod@solve): one whole solve and its statistics; [`solution`]: what it returns.
 pub mod decompose;
 pub mod grasp_generation;
 pub mod guided;

@@ -6,7 +6,7 @@
 //!
 //! Here the object is first planned as a free-flying body in SE(3) against the palm and the
 //! obstacles (no fingers), with the generic bidirectional RRT ([`rrt_connect`], thesis
-//! Algorithm 2) over [`FreeObject`]; the path is then shortened ([`smooth`]). The roadmap
+//! Algorithm 2) over [`FreeObject`]; the path is then shortened (`smooth`). The roadmap
 //! draws part of its object poses along it and carries its nodes along it by transfers
 //! ([`transfer_along`], used by [`super::guided`]). The path is only a hint: every node and
 //! edge is still a GS_n configuration or a path checked as elsewhere.
@@ -224,7 +224,7 @@ pub struct ObjectPathResult {
 }
 
 /// Plans the object alone from `start` to `goal`, away from the poses of `avoid`: RRT-connect
-/// within `budget`, then [`smooth`].
+/// within `budget`, then `smooth`.
 #[must_use]
 pub fn plan_object_path(world: &World, zone: &PoseZone, avoid: &[Isometry3], start: &Isometry3, goal: &Isometry3, budget: &Budget, rng: &mut ChaCha8Rng) -> ObjectPathResult {
     let mut problem = FreeObject::new(world, zone, avoid, Resolution::default(), start, goal);

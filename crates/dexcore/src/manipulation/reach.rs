@@ -8,7 +8,12 @@
 //! by one voxel to close the gaps between samples) and the object's surface a fixed set of
 //! uniform samples; at a pose, a finger reaches the object if enough samples, facing its
 //! reach-sphere centre, put the fingertip centre (the point pushed out by the tip radius
-//! along the normal) in its workspace.
+//! along the normal) in its workspace. The workspace is first eroded by [`DEPTH_FRACTION`]
+//! of the finger's reach: a fingertip at the edge of its workspace (the finger stretched
+//! out, or curled at a limit) makes grasps that are almost never found, and a path keeping a
+//! fingertip only just able to touch the object guided sampling where none was (the pencil,
+//! seed 1: 0 valid of 93 000 guided attempts along the middle 40% of its straight flip, and
+//! still almost none with the uneroded test, its path lying level at 12 cm).
 
 use rand::SeedableRng;
 

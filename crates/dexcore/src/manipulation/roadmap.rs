@@ -252,7 +252,7 @@ impl<'w> Roadmap<'w> {
     }
 
     /// One exploration step: a random GS_n configuration, inserted (along the object path
-    /// when there is one: [`Roadmap::explore_guided`]).
+    /// when there is one: `Roadmap::explore_guided`).
     pub fn explore(&mut self, generator: &mut GraspGenerator, rng: &mut ChaCha8Rng, scratch: &mut Scratch) {
         if generator.guide().is_some() {
             self.explore_guided(generator, rng, scratch);

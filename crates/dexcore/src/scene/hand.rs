@@ -20,7 +20,7 @@ const HAND_MESH_TOLERANCE: Real = 2e-5;
 /// The built-in hand `name`, if there is one.
 ///
 /// # Errors
-/// As [`load_hand_text`] (a built-in hand is valid, so only on a broken build).
+/// As `load_hand_text` (a built-in hand is valid, so only on a broken build).
 pub fn builtin_hand(name: &str) -> Option<Result<Hand>> {
     BUILTIN_HANDS
         .iter()
