@@ -1,9 +1,9 @@
 //! Trajectory files in the `dexcore-trajectory/1` format (../shared/TRAJECTORY.md): what a
 //! solve writes, and an independent re-check of every rule.
 //!
-//! - [`format`]: the serde schema.
-//! - [`export`]: a [`crate::manipulation::Solution`] to a self-contained file.
-//! - [`verify`]: re-checks a file on its own (its own wrench and hull code, parry on the
+//! - [`format`](mod@format): the serde schema.
+//! - [`export`](mod@export): a [`crate::manipulation::Solution`] to a self-contained file.
+//! - [`verify`](mod@verify): re-checks a file on its own (its own wrench and hull code, parry on the
 //!   exported meshes, kinematic consistency from the link poses alone).
 
 pub mod export;
