@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use dexcore::bench::{grasp_generation, run_scene, BenchSettings, RunRecord, Summary};
 use dexcore::manipulation::Method;
 use dexcore::path::World;
-use dexcore::scene::Guide;
+use dexcore::scene::{Guide, Sampler};
 use dexcore::Scene;
 
 use crate::{resolve_scene, Failure};
@@ -39,6 +39,10 @@ pub struct BenchArgs {
     /// or `none` (the thesis's sampling).
     #[arg(long)]
     pub guide: Option<Guide>,
+    /// How GS_n configurations away from the guide are drawn, overriding the scene's
+    /// `[planner] sampler`: `grasp_first` or `pose_first` (the thesis's).
+    #[arg(long)]
+    pub sampler: Option<Sampler>,
     /// Runs in parallel; the results are those of a serial run (each run uses one thread).
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
@@ -51,7 +55,8 @@ pub struct BenchArgs {
     /// Write every run and every summary as JSON.
     #[arg(long)]
     pub json: Option<PathBuf>,
-    /// Instead of solving, time the generation of `--runs` random GS_n configurations.
+    /// Instead of solving, time the generation of `--runs` random GS_n configurations (with
+    /// each sampler, unless `--sampler` names one).
     #[arg(long)]
     pub grasp_gen: bool,
 }
@@ -77,6 +82,9 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     let mut scenes = args.scenes.iter().map(|n| Ok(Scene::load(&resolve_scene(n)?)?)).collect::<Result<Vec<Scene>, Failure>>()?;
     if let Some(g) = args.guide {
         scenes.iter_mut().for_each(|s| s.planner.guide = g);
+    }
+    if let Some(sampler) = args.sampler {
+        scenes.iter_mut().for_each(|s| s.planner.sampler = Some(sampler));
     }
     if args.grasp_gen {
         return run_grasp_gen(args, &scenes);
@@ -118,6 +126,9 @@ fn print_summary(s: &Summary, args: &BenchArgs) {
     if let Some(g) = args.guide {
         alpha += if g == Guide::None { ", guide none" } else { ", guide object_path" };
     }
+    if let Some(sampler) = args.sampler {
+        alpha += &format!(", sampler {}", sampler.name());
+    }
     out!(
         "{} [{}, {alpha}]: {} runs (seeds {}..{}), {} solved, {} censored at {} s",
         s.scene,
@@ -156,13 +167,19 @@ fn print_ratio(means: &[(Method, Summary)]) {
 
 fn run_grasp_gen(args: &BenchArgs, scenes: &[Scene]) -> Result<(), Failure> {
     let mut reports = Vec::new();
-    for scene in scenes {
-        let world = World::new(scene);
-        let r = grasp_generation(scene, &world, args.runs as usize, args.seed_base);
+    // Without `--sampler`, both: the thesis's and grasp-first, side by side.
+    let samplers = args.sampler.map_or_else(|| vec![Sampler::PoseFirst, Sampler::GraspFirst], |s| vec![s]);
+    for (scene, sampler) in scenes.iter().flat_map(|s| samplers.iter().map(move |&m| (s, m))) {
+        let mut scene = scene.clone();
+        scene.planner.sampler = Some(sampler);
+        let world = World::new(&scene);
+        let r = grasp_generation(&scene, &world, args.runs as usize, args.seed_base);
         let s = &r.stats;
         out!(
-            "{}: {} valid GS_n configurations of {} asked in {:.3} s: {:.3} ms each; {} attempts ({:.3}% valid)",
+            "{} [{}, set up in {:.3} s]: {} valid GS_n configurations of {} asked in {:.3} s: {:.3} ms each; {} attempts ({:.3}% valid)",
             r.scene,
+            r.sampler.name(),
+            r.setup_s,
             r.valid,
             r.runs,
             r.time_s,

@@ -8,7 +8,7 @@ use dexcore::manipulation::solve::solve_in;
 use dexcore::manipulation::{Method, SolveOptions, SolveStatus};
 use dexcore::path::World;
 use dexcore::trajectory::{export, ExportOptions};
-use dexcore::scene::Guide;
+use dexcore::scene::{Guide, Sampler};
 use dexcore::Scene;
 
 use crate::{resolve_scene, Failure};
@@ -34,6 +34,10 @@ pub struct SolveArgs {
     /// or `none` (the thesis's sampling).
     #[arg(long)]
     pub guide: Option<Guide>,
+    /// How GS_n configurations away from the guide are drawn, overriding the scene's
+    /// `[planner] sampler`: `grasp_first` or `pose_first` (the thesis's).
+    #[arg(long)]
+    pub sampler: Option<Sampler>,
     /// Threads of this one solve (deterministic for a given seed and thread count).
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
@@ -51,6 +55,9 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
     let mut scene = Scene::load(&path)?;
     if let Some(g) = args.guide {
         scene.planner.guide = g;
+    }
+    if let Some(s) = args.sampler {
+        scene.planner.sampler = Some(s);
     }
     if let Some(t) = args.time_limit {
         if !(t.is_finite() && t > 0.0) {

@@ -231,6 +231,11 @@ pub struct GenerationReport {
     pub runs: usize,
     /// Valid configurations produced (fewer when the attempt budget ran out).
     pub valid: usize,
+    /// The sampler measured (the scene's `[planner] sampler`).
+    pub sampler: crate::scene::Sampler,
+    /// One-time construction of what the sampler reads (pose zone, reach map, stable
+    /// contact library), shared by every solve in a world, not in `time_s` (s).
+    pub setup_s: Real,
     /// Total time (s).
     pub time_s: Real,
     /// Mean time per valid configuration (s).
@@ -243,10 +248,20 @@ pub struct GenerationReport {
 const ATTEMPTS_PER_VALID: usize = 1_000_000;
 
 /// Generates `runs` valid random GS_n configurations of a scene (the roadmap's exploration
-/// sampler, thesis 3.2.2) from `seed` and reports their mean cost and the rejections.
+/// sampler away from the object path: the scene's `[planner] sampler`, thesis 3.2.2 with
+/// `pose_first`) from `seed` and reports their mean cost and the rejections. What the
+/// sampler reads is built first and timed apart.
 #[must_use]
 pub fn grasp_generation(scene: &Scene, world: &World, runs: usize, seed: u64) -> GenerationReport {
+    let sampler = scene.planner.sampler();
+    let setup = Instant::now();
+    let _ = world.pose_zone();
+    if sampler == crate::scene::Sampler::GraspFirst {
+        let _ = world.grasp_first();
+    }
+    let setup_s = setup.elapsed().as_secs_f64();
     let mut generator = GraspGenerator::new(world);
+    generator.set_sampler(sampler);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut scratch = Scratch::default();
     let started = Instant::now();
@@ -256,6 +271,8 @@ pub fn grasp_generation(scene: &Scene, world: &World, runs: usize, seed: u64) ->
         scene: scene.name.clone(),
         runs,
         valid,
+        sampler,
+        setup_s,
         time_s,
         time_per_valid_s: if valid == 0 { Real::INFINITY } else { time_s / valid as Real },
         stats: generator.stats,

@@ -166,13 +166,19 @@ pub fn summarize<'py>(py: Python<'py>, rows: Vec<Bound<'py, PyAny>>) -> PyResult
 
 /// Thesis table 4.6: the cost of one random valid GS_n configuration of a scene (the
 /// planner's exploration sampler), over `runs` configurations from `seed`, as
-/// `dex bench --grasp-gen`. Returns `{"scene", "runs", "valid", "time_s",
-/// "time_per_valid_s", "stats"}` (`stats`: attempts and rejections by cause).
+/// `dex bench --grasp-gen`, with `sampler` (`"grasp_first"` or `"pose_first"`; default the
+/// scene's `[planner] sampler`). Returns `{"scene", "runs",
+/// "valid", "sampler", "setup_s", "time_s", "time_per_valid_s", "stats"}` (`setup_s`: the
+/// one-time build of what the sampler reads, not in `time_s`; `stats`: attempts and
+/// rejections by cause).
 #[pyfunction]
-#[pyo3(signature = (scene, runs = 100, seed = 0))]
-pub fn grasp_generation<'py>(py: Python<'py>, scene: &PyScene, runs: usize, seed: u64) -> PyResult<Bound<'py, PyAny>> {
+#[pyo3(signature = (scene, runs = 100, seed = 0, sampler = None))]
+pub fn grasp_generation<'py>(py: Python<'py>, scene: &PyScene, runs: usize, seed: u64, sampler: Option<&str>) -> PyResult<Bound<'py, PyAny>> {
     let world = scene.world(py);
-    let s = scene.scene.clone();
+    let mut s = Scene::clone(&scene.scene);
+    if let Some(name) = sampler {
+        s.planner.sampler = Some(name.parse().map_err(PyValueError::new_err)?);
+    }
     // Not interruptible (the core's generation loop has no flag); Ctrl-C is seen on return.
     let report = py.detach(move || core_grasp_generation(&s, &world, runs, seed));
     let d = to_dict(py, &report)?;

@@ -171,7 +171,9 @@ impl PyGrasp {
 /// collision and every sub-grasp force closure checked).
 ///
 /// With `pose` (`(7,)`), the object stays at that pose; without it, each attempt also draws a
-/// random object pose in the hand's reach (the planner's GS_n samples). At most `attempts`
+/// random object pose in the hand's reach (the planner's GS_n samples away from its object
+/// path, drawn by the scene's `[planner] sampler`: `grasp_first`, a stable contact set then
+/// a pose, or the thesis's `pose_first`). At most `attempts`
 /// attempts are made in all (default 5000 per grasp asked), so fewer than `n` grasps may come
 /// back. Deterministic for a given seed.
 #[pyfunction]
@@ -187,8 +189,10 @@ pub fn sample_grasps(
     let pose = pose.map(|p| convert::pose(&p, "pose")).transpose()?;
     let attempts = attempts.unwrap_or(ENDPOINT_ATTEMPTS.saturating_mul(n));
     let world = scene.world(py);
+    let sampler = scene.scene.planner.sampler();
     let configs = py.detach(|| {
         let mut generator = GraspGenerator::new(&world);
+        generator.set_sampler(sampler);
         let mut scratch = Scratch::default();
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut out = Vec::new();

@@ -9,7 +9,7 @@ use dexcore::geometry::SurfacePoint;
 use dexcore::kinematics::Finger;
 use dexcore::math::{Isometry3, Point3, Real};
 use dexcore::path::World;
-use dexcore::scene::{AlphaSchedule, Endpoint, EndpointContacts};
+use dexcore::scene::{AlphaSchedule, Endpoint, EndpointContacts, Guide};
 use dexcore::trajectory::export::{link_mesh, BODY_MESH_TOLERANCE};
 use dexcore::trajectory::format::MeshJson;
 use dexcore::Scene;
@@ -135,7 +135,9 @@ impl PyScene {
     }
 
     /// The planner parameters: `{"alpha": float | {"start", "step", "min"}, "time_limit",
-    /// "node_limit", "seed"}`.
+    /// "node_limit", "seed", "guide", "sampler"}` (`guide`: `"object_path"` or `"none"`;
+    /// `sampler`: `"grasp_first"` or `"pose_first"`, by default the latter with the object
+    /// path and the former without).
     #[getter]
     fn planner<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let p = &self.scene.planner;
@@ -156,6 +158,8 @@ impl PyScene {
         d.set_item("time_limit", p.time_limit)?;
         d.set_item("node_limit", p.node_limit)?;
         d.set_item("seed", p.seed)?;
+        d.set_item("guide", if p.guide == Guide::None { "none" } else { "object_path" })?;
+        d.set_item("sampler", p.sampler().name())?;
         Ok(d)
     }
 

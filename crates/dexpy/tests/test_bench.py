@@ -79,10 +79,17 @@ def test_summary_and_dataframe(sphere_scene: dexcore.Scene) -> None:
 
 
 def test_grasp_generation(sphere_scene: dexcore.Scene) -> None:
-    r = dexcore.grasp_generation(sphere_scene, runs=4, seed=0)
+    r = dexcore.grasp_generation(sphere_scene, runs=4, seed=0, sampler="grasp_first")
     assert r["scene"] == "sphere" and r["runs"] == 4 and r["valid"] == 4
     assert r["stats"]["successes"] == 4 and r["stats"]["attempts"] > 4
     assert r["time_per_valid_s"] == pytest.approx(r["time_s"] / 4)
+    assert r["sampler"] == "grasp_first" and r["setup_s"] > 0.0
+    # Grasp-first draws stable contact sets: none is rejected as unstable.
+    assert r["stats"]["unstable"] == 0
+    thesis = dexcore.grasp_generation(sphere_scene, runs=4, seed=0)
+    assert thesis["sampler"] == "pose_first" and thesis["stats"]["unstable"] > 0
+    with pytest.raises(ValueError, match="unknown sampler `magic`, expected grasp_first or pose_first"):
+        dexcore.grasp_generation(sphere_scene, runs=1, sampler="magic")
 
 
 def test_bench_arguments() -> None:

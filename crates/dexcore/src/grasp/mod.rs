@@ -37,6 +37,15 @@ pub(crate) mod test_support {
     use crate::math::{Point3, Real, Vector3};
     use rand::Rng;
 
+    /// Ferrari-Canny epsilon of a grasp by the convex hull of its primitive wrenches alone
+    /// (no LP): positive exactly when the grasp is force closure, an independent check of
+    /// the LP test.
+    pub fn hull_epsilon(model: &ContactModel, centre: &Point3, contacts: &[Contact]) -> Real {
+        let mut wrenches = Vec::new();
+        super::primitive_wrenches(model, centre, contacts, &mut wrenches).expect("valid contacts");
+        super::hull::Hull::default().epsilon(&wrenches)
+    }
+
     /// A contact on the unit sphere at direction `dir` (normal = position).
     pub fn sphere_contact(dir: Vector3) -> Contact {
         let n = dir.normalize();

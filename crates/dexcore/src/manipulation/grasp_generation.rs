@@ -14,12 +14,14 @@
 use rand::seq::SliceRandom;
 use rand::Rng;
 
+use super::grasp_first::place_all;
 use super::object_path::ObjectPath;
 use crate::config::Configuration;
 use crate::geometry::{BallRegion, SurfacePoint};
 use crate::math::{Isometry3, Real, UnitQuaternion};
 use super::pose_zone::PoseZone;
 use crate::path::{Invalid, Scratch, World};
+use crate::scene::Sampler;
 
 /// Contacts tried per finger before the pose is given up.
 const CONTACT_TRIES: usize = 40;
@@ -118,6 +120,10 @@ pub struct GraspGenerator<'w> {
     regions_for: Vec<Option<u64>>,
     guide: Option<ObjectPath>,
     focus: Option<(Real, Real)>,
+    /// How poses away from the object path are drawn.
+    sampler: Sampler,
+    /// The contacts of the current grasp-first attempt.
+    drawn: Vec<SurfacePoint>,
     /// Counts of attempts and rejections.
     pub stats: GenerationStats,
 }
@@ -127,7 +133,19 @@ impl<'w> GraspGenerator<'w> {
     #[must_use]
     pub fn new(world: &'w World) -> Self {
         let n = world.finger_count();
-        GraspGenerator { world, zone: world.pose_zone(), regions: vec![BallRegion::default(); n], regions_for: vec![None; n], guide: None, focus: None, stats: GenerationStats::default() }
+        GraspGenerator { world, zone: world.pose_zone(), regions: vec![BallRegion::default(); n], regions_for: vec![None; n], guide: None, focus: None, sampler: Sampler::PoseFirst, drawn: Vec::new(), stats: GenerationStats::default() }
+    }
+
+    /// Draws the poses away from the object path with `sampler` from now on (the thesis's
+    /// [`Sampler::PoseFirst`] until then).
+    pub fn set_sampler(&mut self, sampler: Sampler) {
+        self.sampler = sampler;
+    }
+
+    /// How poses away from the object path are drawn.
+    #[must_use]
+    pub fn sampler(&self) -> Sampler {
+        self.sampler
     }
 
     /// The zone object positions are drawn in.
@@ -179,6 +197,9 @@ impl<'w> GraspGenerator<'w> {
                 return q.map(|config| Sample { config, path_at: Some(at) });
             }
         }
+        if self.sampler == Sampler::GraspFirst {
+            return self.attempt_grasp_first(rng, scratch).map(|config| Sample { config, path_at: None });
+        }
         let Some(position) = self.zone.sample_position(rng) else {
             self.stats.attempts += 1;
             self.stats.out_of_reach += 1;
@@ -222,7 +243,33 @@ impl<'w> GraspGenerator<'w> {
         }
         self.stabilize(&mut config, rng, scratch);
         // The object's own test against the palm and obstacles was the first above.
-        match world.check_hand(&config, scratch, true) {
+        self.finish(config, scratch)
+    }
+
+    /// One grasp-first attempt ([`super::grasp_first`]): a stable contact set, then a pose
+    /// where the fingers may reach it.
+    fn attempt_grasp_first(&mut self, rng: &mut impl Rng, scratch: &mut Scratch) -> Option<Configuration> {
+        self.stats.attempts += 1;
+        let world = self.world;
+        let Some(pose) = world.grasp_first().draw(world, rng, &mut self.drawn) else {
+            self.stats.out_of_reach += 1;
+            return None;
+        };
+        if world.checker.check_object(&pose).is_some() {
+            self.stats.object_collision += 1;
+            return None;
+        }
+        let Some(config) = place_all(world, &pose, &self.drawn) else {
+            self.stats.no_ik += 1;
+            return None;
+        };
+        self.finish(config, scratch)
+    }
+
+    /// The full check of a configuration whose object pose is free: hand collision and
+    /// every sub-grasp's stability, counted.
+    fn finish(&mut self, config: Configuration, scratch: &mut Scratch) -> Option<Configuration> {
+        match self.world.check_hand(&config, scratch, true) {
             Ok(()) => {
                 self.stats.successes += 1;
                 Some(config)

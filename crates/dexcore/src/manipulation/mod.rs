@@ -1,6 +1,7 @@
 //! The dexterous manipulation method of thesis chapter 3.
 //!
-//! - [`grasp_generation`]: random GS_n configurations (3.2.2), with rejection counts.
+//! - [`grasp_generation`]: random GS_n configurations (3.2.2), with rejection counts;
+//!   [`grasp_first`]: contacts before the pose (beyond 3.2.2).
 //! - [`object_path`]: the object planned alone, to guide GS_n sampling (beyond 4.2.5).
 //! - [`guided`]: growing the manipulation graph along that path.
 //! - [`regrasp`]: regrasp paths, one finger by bidirectional RRT (2.2.2, 3.2.3).
@@ -10,6 +11,7 @@
 //! - [`decompose`]: GS_n paths into transfers and regrasps (Algorithm 5).
 //! - [`solve`](mod@solve): one whole solve and its statistics; [`solution`]: what it returns.
 pub mod decompose;
+pub mod grasp_first;
 pub mod grasp_generation;
 pub mod guided;
 pub mod object_path;

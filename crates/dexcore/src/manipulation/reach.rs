@@ -146,13 +146,30 @@ impl Workspace {
     pub fn contains(&self, p: &Point3) -> bool {
         self.cell(p).is_some_and(|c| self.cells[self.index(c)])
     }
+
+    /// The set voxels, as indices for [`Workspace::voxel_corner`], in increasing order.
+    #[must_use]
+    pub fn occupied(&self) -> Vec<u32> {
+        (0..self.cells.len()).filter(|&i| self.cells[i]).map(|i| i as u32).collect()
+    }
+
+    /// The lowest corner of voxel `index` (the voxel spans [`WORKSPACE_VOXEL`] from it).
+    #[must_use]
+    pub fn voxel_corner(&self, index: u32) -> Point3 {
+        let i = index as usize;
+        let (a, b, c) = (i / (self.dims[1] * self.dims[2]), (i / self.dims[2]) % self.dims[1], i % self.dims[2]);
+        self.lower + Vector3::new(a as Real, b as Real, c as Real) * WORKSPACE_VOXEL
+    }
 }
 
 /// The surface samples and the fingers' workspaces of a world.
 #[derive(Clone, Debug)]
 pub struct ReachMap {
     samples: Vec<SurfacePoint>,
+    /// Eroded by [`DEPTH_FRACTION`]: the object path's test.
     workspaces: Vec<Workspace>,
+    /// As sampled (and dilated): where grasp-first generation puts fingertips.
+    full: Vec<Workspace>,
 }
 
 impl ReachMap {
@@ -161,13 +178,19 @@ impl ReachMap {
     pub fn new(world: &World) -> Self {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5a4f_2007);
         let samples: Vec<SurfacePoint> = (0..SURFACE_SAMPLES).map(|_| world.surface.sample(&mut rng)).collect();
-        let workspaces = world
-            .hand
-            .fingers
+        let full: Vec<Workspace> = world.hand.fingers.iter().map(Workspace::of_finger).collect();
+        let workspaces = full
             .iter()
-            .map(|f| Workspace::of_finger(f).eroded((DEPTH_FRACTION * f.reach_sphere().1 / WORKSPACE_VOXEL).ceil() as usize))
+            .zip(&world.hand.fingers)
+            .map(|(w, f)| w.eroded((DEPTH_FRACTION * f.reach_sphere().1 / WORKSPACE_VOXEL).ceil() as usize))
             .collect();
-        ReachMap { samples, workspaces }
+        ReachMap { samples, workspaces, full }
+    }
+
+    /// Finger `f`'s fingertip workspace as sampled (dilated, not eroded).
+    #[must_use]
+    pub fn full_workspace(&self, f: usize) -> &Workspace {
+        &self.full[f]
     }
 
     /// How many surface samples finger `f` may touch with the object at `pose`, counting up

@@ -267,12 +267,13 @@ impl<'w> Roadmap<'w> {
     /// Generation does not depend on the graph, so it can run ahead of the insertions.
     fn generate_batch(&self, n: usize, generator: &mut GraspGenerator, rng: &mut ChaCha8Rng) -> Vec<Option<Configuration>> {
         let batch_seed: u64 = rng.random();
-        let world = self.world;
+        let (world, sampler) = (self.world, generator.sampler());
         let found: Vec<(Option<Configuration>, GenerationStats)> = std::thread::scope(|s| {
             let handles: Vec<_> = (0..n as u64)
                 .map(|t| {
                     s.spawn(move || {
                         let mut g = GraspGenerator::new(world);
+                        g.set_sampler(sampler);
                         let mut r = ChaCha8Rng::seed_from_u64(batch_seed);
                         r.set_stream(t);
                         let q = g.generate(&mut r, &mut Scratch::default(), GENERATION_ATTEMPTS).map(|s| s.config);

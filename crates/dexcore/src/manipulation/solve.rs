@@ -65,6 +65,10 @@ pub fn solve_in(world: &World, scene: &Scene, options: &SolveOptions) -> Solutio
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut scratch = Scratch::default();
     let mut generator = GraspGenerator::new(world);
+    // The classical baseline samples as the thesis does (4.2.1).
+    if options.method == Method::Gsn {
+        generator.set_sampler(scene.planner.sampler());
+    }
     let mut stats = SolveStats::default();
     let finish = |status, segments: Vec<Segment>, mut stats: SolveStats| {
         stats.time_s.total = started.elapsed().as_secs_f64();

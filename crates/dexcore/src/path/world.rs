@@ -5,6 +5,7 @@ use crate::config::{Configuration, PoseMetric};
 use crate::geometry::{Surface, SurfacePoint};
 use crate::grasp::{Contact, ContactModel, GraspAnalyzer};
 use crate::kinematics::{Hand, MAX_DOF, MAX_FINGERS};
+use crate::manipulation::grasp_first::GraspFirstMap;
 use crate::manipulation::pose_zone::PoseZone;
 use crate::manipulation::reach::ReachMap;
 use crate::math::{Isometry3, Point3, Real};
@@ -82,6 +83,8 @@ pub struct World {
     pose_zone: std::sync::OnceLock<PoseZone>,
     /// Where each finger can touch the object, built on first use.
     reach_map: std::sync::OnceLock<ReachMap>,
+    /// Stable contact sets and fingertip voxels for grasp-first generation, built on first use.
+    grasp_first: std::sync::OnceLock<GraspFirstMap>,
 }
 
 impl World {
@@ -122,6 +125,7 @@ impl World {
             link_offsets,
             pose_zone: std::sync::OnceLock::new(),
             reach_map: std::sync::OnceLock::new(),
+            grasp_first: std::sync::OnceLock::new(),
         }
     }
 
@@ -133,6 +137,11 @@ impl World {
     /// The fingers' voxel workspaces against the object's surface samples.
     pub fn reach_map(&self) -> &ReachMap {
         self.reach_map.get_or_init(|| ReachMap::new(self))
+    }
+
+    /// The stable contact sets and fingertip voxels grasp-first generation draws from.
+    pub fn grasp_first(&self) -> &GraspFirstMap {
+        self.grasp_first.get_or_init(|| GraspFirstMap::new(self))
     }
 
     /// Number of fingers.

@@ -173,6 +173,40 @@ impl std::str::FromStr for Guide {
     }
 }
 
+/// How the random GS_n configurations away from the object path are drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Sampler {
+    /// The thesis's (3.2.2): an object pose in the zone, then contacts within reach, then
+    /// stability ([`crate::manipulation::grasp_generation`]).
+    PoseFirst,
+    /// A stable contact set first, then a pose where the fingers reach it
+    /// ([`crate::manipulation::grasp_first`]).
+    GraspFirst,
+}
+
+impl Sampler {
+    /// The name used in scene files and on the command line.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Sampler::PoseFirst => "pose_first",
+            Sampler::GraspFirst => "grasp_first",
+        }
+    }
+}
+
+impl std::str::FromStr for Sampler {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "grasp_first" => Ok(Sampler::GraspFirst),
+            "pose_first" => Ok(Sampler::PoseFirst),
+            other => Err(format!("unknown sampler `{other}`, expected grasp_first or pose_first")),
+        }
+    }
+}
+
 /// Planner parameters of a scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlannerParams {
@@ -186,6 +220,27 @@ pub struct PlannerParams {
     pub seed: u64,
     /// What guides GS_n sampling.
     pub guide: Guide,
+    /// How GS_n configurations away from the guide are drawn; `None`: by the guide (see
+    /// [`PlannerParams::sampler`]).
+    pub sampler: Option<Sampler>,
+}
+
+impl PlannerParams {
+    /// The sampler of GS_n configurations away from the guide: the scene's, or by default
+    /// grasp-first without a guide and the thesis's pose-first with the object path.
+    /// Measured over seeds 0-19 (`dex bench SCENE --runs 20 --sampler S`), mean solve times,
+    /// grasp-first against pose-first: with the object path, sphere 0.28 / 0.20 s, pencil
+    /// 4.2 / 2.4 s, bulb 5.8 / 3.4 s (off-path grasp-first nodes are a third of the
+    /// graph's, and each costs visibility checks, where pose-first ones are 2% of it: the
+    /// path's grasps are what the solve needs); without a guide, sphere 0.35 / 0.73 s and
+    /// box 0.76 / 1.35 s (10 seeds).
+    #[must_use]
+    pub fn sampler(&self) -> Sampler {
+        self.sampler.unwrap_or(match self.guide {
+            Guide::None => Sampler::GraspFirst,
+            Guide::ObjectPath => Sampler::PoseFirst,
+        })
+    }
 }
 
 /// The object: its surface (sampling, projection, rays) and its collision body.
@@ -396,7 +451,7 @@ fn endpoint_from_spec(
 }
 
 fn planner_from_spec(spec: &SceneSpec, checks: &Checks) -> Result<PlannerParams> {
-    let p = spec.planner.clone().unwrap_or(super::spec::PlannerSpec { alpha: None, time_limit: None, node_limit: None, seed: None, guide: None });
+    let p = spec.planner.clone().unwrap_or(super::spec::PlannerSpec { alpha: None, time_limit: None, node_limit: None, seed: None, guide: None, sampler: None });
     let alpha = match p.alpha.unwrap_or(AlphaSpec::Fixed(0.8)) {
         AlphaSpec::Fixed(a) => {
             check_probability(checks, "planner.alpha", a)?;
@@ -424,7 +479,11 @@ fn planner_from_spec(spec: &SceneSpec, checks: &Checks) -> Result<PlannerParams>
         Ok(g) => g,
         Err(e) => return Err(checks.invalid("planner.guide", e)),
     };
-    Ok(PlannerParams { alpha, time_limit, node_limit, seed: p.seed.unwrap_or(0), guide })
+    let sampler = match p.sampler.as_deref().map(str::parse).transpose() {
+        Ok(s) => s,
+        Err(e) => return Err(checks.invalid("planner.sampler", e)),
+    };
+    Ok(PlannerParams { alpha, time_limit, node_limit, seed: p.seed.unwrap_or(0), guide, sampler })
 }
 
 fn check_probability(checks: &Checks, field: &str, a: Real) -> Result<()> {
@@ -481,6 +540,20 @@ mod tests {
         let bad = sphere_text().replace("seed = 0", "seed = 0\nguide = \"magic\"");
         let e = load(&bad).unwrap_err().to_string();
         assert!(e.contains("planner.guide") && e.contains("unknown guide `magic`"), "{e}");
+    }
+
+    #[test]
+    fn the_sampler_follows_the_guide_unless_named_and_unknown_ones_are_named() {
+        assert_eq!(load(&sphere_text()).unwrap().planner.sampler(), Sampler::PoseFirst);
+        let unguided = sphere_text().replace("seed = 0", "seed = 0\nguide = \"none\"");
+        assert_eq!(load(&unguided).unwrap().planner.sampler(), Sampler::GraspFirst);
+        let named = sphere_text().replace("seed = 0", "seed = 0\nsampler = \"grasp_first\"");
+        assert_eq!(load(&named).unwrap().planner.sampler(), Sampler::GraspFirst);
+        let thesis = unguided.replace("seed = 0", "seed = 0\nsampler = \"pose_first\"");
+        assert_eq!(load(&thesis).unwrap().planner.sampler(), Sampler::PoseFirst);
+        let bad = sphere_text().replace("seed = 0", "seed = 0\nsampler = \"magic\"");
+        let e = load(&bad).unwrap_err().to_string();
+        assert!(e.contains("planner.sampler") && e.contains("unknown sampler `magic`"), "{e}");
     }
 
     #[test]

@@ -230,6 +230,10 @@ pub struct PlannerSpec {
     /// What guides GS_n sampling: `object_path` (the object planned alone first; the
     /// default) or `none` (the thesis's sampling).
     pub guide: Option<String>,
+    /// How GS_n configurations away from the guide are drawn: `grasp_first` (a stable
+    /// contact set, then a pose; the default without a guide) or `pose_first` (the
+    /// thesis's; the default with the object path).
+    pub sampler: Option<String>,
 }
 
 /// A whole scene file.

@@ -403,5 +403,5 @@ def summarize(rows: Sequence[Dict[str, Any]]) -> List[Dict[str, Any]]:
     """The tables of ``dex bench`` per scene, method and alpha: runs, solved, censored,
     time_solved, time_all, nodes (each ``{"min", "mean", "median", "max"}``), split."""
 
-def grasp_generation(scene: Scene, runs: int = 100, seed: int = 0) -> Dict[str, Any]:
+def grasp_generation(scene: Scene, runs: int = 100, seed: int = 0, sampler: Optional[str] = None) -> Dict[str, Any]:
     """Thesis table 4.6: the cost of one random valid GS_n configuration."""

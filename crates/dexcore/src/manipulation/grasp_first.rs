@@ -1,0 +1,349 @@
+//! Grasp-first random GS_n configurations (beyond thesis 3.2.2).
+//!
+//! The thesis's sampler ([`super::grasp_generation`]) draws the object pose first, then a
+//! contact within each finger's reach: in the sphere's pose zone 0.3% of its attempts give a
+//! valid configuration (no IK solution 58%, the object in the palm 18%, an unstable grasp
+//! 15%). Stability depends on the contacts alone, in the object frame, so the order can be
+//! turned round:
+//!
+//! 1. a contact set whose every (n-1)-finger sub-grasp is force closure, drawn from a
+//!    library built once per world ([`StableGrasps`], fixed seed);
+//! 2. a uniform rotation of the object;
+//! 3. a position that puts one finger's fingertip centre, at a random point of its sampled
+//!    workspace (the reach map's voxels), on one of the contacts, kept when the other
+//!    fingers can take the other contacts: each fingertip centre in its finger's workspace,
+//!    each contact facing its finger;
+//! 4. the fingers' IK, collision, and the full check, as for any configuration.
+//!
+//! Poses are thereby drawn where the hand can hold the object, not uniformly in the zone;
+//! the roadmap only ever keeps such poses anyway.
+
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+
+use crate::config::Configuration;
+use crate::geometry::SurfacePoint;
+use crate::grasp::Contact;
+use crate::kinematics::MAX_FINGERS;
+use crate::math::{Isometry3, Point3, Real, UnitQuaternion, Vector3};
+use nalgebra::Unit;
+
+type Rotation3 = nalgebra::Rotation3<Real>;
+use crate::path::World;
+
+use super::reach::WORKSPACE_VOXEL;
+
+/// Stable contact sets in the library.
+pub const LIBRARY_SIZE: usize = 256;
+/// Single-contact moves tried to make a drawn contact set stable before a new one is drawn.
+const LIBRARY_REPAIRS: usize = 30;
+/// Stability tests allowed to fill the library (about half a second): an object with almost
+/// no stable set ends with a small library, not a hang.
+const LIBRARY_TEST_LIMIT: usize = 200_000;
+/// How far a contact's outward normal may turn away from its finger's base: the cosine of
+/// the angle between them must exceed `-FACING_SLACK` (up to 107 degrees). Measured with
+/// `dex bench SCENE --grasp-gen --runs 300`, ms per valid configuration for the sphere, box,
+/// pencil and bulb: 0 (the pose-first sampler's test), 1.7 / 1.3 / 0.8 / 16; 0.15, 0.58 /
+/// 0.36 / 0.66 / 3.0; 0.3, 0.30 / 0.26 / 0.64 / 1.25; 0.45, 0.34 / 0.28 / 0.78 / 1.1; 0.6,
+/// 0.39 / 0.34 / 0.93 / 1.5; no test, 0.46 / 0.52 / 2.4 / 4.2 (IK and collision then reject
+/// most). A fingertip reaches round onto a surface tilted away from its base; beyond that
+/// the links cross the object.
+pub const FACING_SLACK: Real = 0.3;
+/// Anchor voxels tried per attempt for a position where every finger takes a contact.
+pub const POSITION_TRIES: usize = 64;
+
+/// Contact sets (object frame) whose every (n-1)-finger sub-grasp is force closure under the
+/// planning model: what [`World::is_stable`] asks of a grasp by all n fingers.
+#[derive(Clone, Debug)]
+pub struct StableGrasps {
+    fingers: usize,
+    contacts: Vec<SurfacePoint>,
+}
+
+impl StableGrasps {
+    /// The library of `world` (deterministic: its own fixed-seed stream). Each set starts
+    /// from uniform surface samples, half the time paired antipodally (the second contact of
+    /// a pair where the first one's inward normal leaves the surface), and gets up to
+    /// [`LIBRARY_REPAIRS`] single-contact moves.
+    #[must_use]
+    pub fn new(world: &World) -> Self {
+        let n = world.finger_count();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x6a5f_2007);
+        let mut analyzer = crate::grasp::GraspAnalyzer::default();
+        let centre = world.surface.centroid();
+        let mut contacts = Vec::with_capacity(LIBRARY_SIZE * n);
+        let mut buffer: Vec<Contact> = Vec::with_capacity(n);
+        let mut tests = 0;
+        'sets: while contacts.len() < LIBRARY_SIZE * n {
+            let mut set: Vec<SurfacePoint> = (0..n).map(|_| world.surface.sample(&mut rng)).collect();
+            if rng.random::<Real>() < 0.5 {
+                for pair in 0..n / 2 {
+                    if let Some(exit) = world.surface.ray_exit(&set[2 * pair]) {
+                        set[2 * pair + 1] = exit;
+                    }
+                }
+            }
+            for _ in 0..LIBRARY_REPAIRS {
+                if tests >= LIBRARY_TEST_LIMIT {
+                    break 'sets;
+                }
+                tests += 1;
+                buffer.clear();
+                buffer.extend(set.iter().map(|c| Contact { point: c.point, normal: c.normal }));
+                if analyzer.all_sub_grasps_force_closure(&world.planning_model, &centre, &buffer) {
+                    contacts.extend_from_slice(&set);
+                    continue 'sets;
+                }
+                let k = rng.random_range(0..n);
+                set[k] = world.surface.sample(&mut rng);
+            }
+        }
+        StableGrasps { fingers: n, contacts }
+    }
+
+    /// Number of sets.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.contacts.len() / self.fingers.max(1)
+    }
+
+    /// Whether the library is empty (no stable set was found).
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.contacts.is_empty()
+    }
+
+    /// Set `i`: one contact per finger, not yet assigned to fingers.
+    #[must_use]
+    pub fn set(&self, i: usize) -> &[SurfacePoint] {
+        &self.contacts[i * self.fingers..(i + 1) * self.fingers]
+    }
+}
+
+/// What grasp-first generation reads, built once per world: the library and, per finger,
+/// the voxels of its sampled fingertip workspace.
+#[derive(Clone, Debug)]
+pub struct GraspFirstMap {
+    /// The stable contact sets.
+    pub library: StableGrasps,
+    occupied: Vec<Vec<u32>>,
+    /// Each finger's reach-sphere centre (its first joint), which contacts must face.
+    bases: Vec<Point3>,
+}
+
+impl GraspFirstMap {
+    /// The map of `world`.
+    #[must_use]
+    pub fn new(world: &World) -> Self {
+        let reach = world.reach_map();
+        let occupied = (0..world.finger_count()).map(|f| reach.full_workspace(f).occupied()).collect();
+        let bases = world.hand.fingers.iter().map(|f| f.reach_sphere().0).collect();
+        GraspFirstMap { library: StableGrasps::new(world), occupied, bases }
+    }
+
+    /// A random point of finger `f`'s sampled workspace (a voxel, then uniform in it).
+    fn random_tip(&self, world: &World, f: usize, rng: &mut impl Rng) -> Point3 {
+        let voxels = &self.occupied[f];
+        let corner = world.reach_map().full_workspace(f).voxel_corner(voxels[rng.random_range(0..voxels.len())]);
+        corner + Vector3::new(rng.random(), rng.random(), rng.random()) * WORKSPACE_VOXEL
+    }
+
+    /// An object pose and contacts (one per finger, in finger order) at which every
+    /// fingertip centre may be reachable and every contact faces its finger, or `None`
+    /// after [`POSITION_TRIES`] tries (or when the library is empty).
+    ///
+    /// A stable set from the library; then, per try, two fingers `a`, `b` and two of the
+    /// set's contacts are aligned as in two-point registration: `a`'s fingertip centre at a
+    /// random point of its workspace, the direction to `b`'s at a random point of `b`'s
+    /// workspace, the pair's distance kept, a random spin about that direction; the other
+    /// fingers then take the other contacts where they can. A uniform rotation instead (one
+    /// anchor, 64 tries per rotation) found a placement in 1 try of 6600 on the sphere.
+    pub fn draw(&self, world: &World, rng: &mut impl Rng, out: &mut Vec<SurfacePoint>) -> Option<Isometry3> {
+        let n = world.finger_count();
+        if n < 2 || self.library.is_empty() || self.occupied.iter().any(Vec::is_empty) {
+            return None;
+        }
+        let set = self.library.set(rng.random_range(0..self.library.len()));
+        let mut assignment = [usize::MAX; MAX_FINGERS];
+        for _ in 0..POSITION_TRIES {
+            let fingers = distinct::<3>(n, rng);
+            let contacts = distinct::<3>(n, rng);
+            let tips = fingers.map(|f| self.random_tip(world, f, rng));
+            let local = std::array::from_fn::<_, 3, _>(|k| tip_centre(&set[contacts[k]], world.hand.fingers[fingers[k]].tip_radius));
+            let Some(quaternion) = register(&local, &tips) else { continue };
+            let rotation = quaternion.to_rotation_matrix();
+            let position = tips[0].coords - rotation * local[0].coords;
+            let placement = Placement { map: self, world, rotation: &rotation, position: &position, set };
+            if !placement.faces(fingers[0], contacts[0]) || !(1..3).all(|k| placement.takes(fingers[k], contacts[k])) {
+                continue;
+            }
+            assignment[..n].fill(usize::MAX);
+            for k in 0..3 {
+                assignment[fingers[k]] = contacts[k];
+            }
+            if placement.assign(&mut assignment[..n], rng) {
+                out.clear();
+                out.extend(assignment[..n].iter().map(|&c| set[c]));
+                return Some(Isometry3::from_parts(position.into(), quaternion));
+            }
+        }
+        None
+    }
+}
+
+/// `K` distinct indices below `n` (all of them, then repeats, when `n < K`).
+fn distinct<const K: usize>(n: usize, rng: &mut impl Rng) -> [usize; K] {
+    let mut out = [0; K];
+    for k in 0..K {
+        out[k] = loop {
+            let i = rng.random_range(0..n);
+            if k >= n || !out[..k].contains(&i) {
+                break i;
+            }
+        };
+    }
+    out
+}
+
+/// The rotation taking the object-frame points `local` to fit the world points `world`
+/// (three-point registration, anchored at the first): the first-to-second direction
+/// exactly, then the spin about it that brings the third point nearest its target.
+fn register(local: &[Point3; 3], world: &[Point3; 3]) -> Option<UnitQuaternion> {
+    let u = (world[1] - world[0]).try_normalize(1e-12)?;
+    let align = UnitQuaternion::rotation_between(&(local[1] - local[0]), &u)?;
+    let flat = |v: Vector3| v - u * u.dot(&v);
+    let from = flat(align * (local[2] - local[0]));
+    let to = flat(world[2] - world[0]);
+    let angle = u.dot(&from.cross(&to)).atan2(from.dot(&to));
+    Some(UnitQuaternion::from_axis_angle(&Unit::new_unchecked(u), angle) * align)
+}
+
+/// Object-frame fingertip centre touching `contact`.
+fn tip_centre(contact: &SurfacePoint, tip_radius: Real) -> Point3 {
+    contact.point + contact.normal * tip_radius
+}
+
+/// A candidate object placement: rotation, position, contact set.
+struct Placement<'a> {
+    map: &'a GraspFirstMap,
+    world: &'a World,
+    rotation: &'a Rotation3,
+    position: &'a Vector3,
+    set: &'a [SurfacePoint],
+}
+
+impl Placement<'_> {
+    /// Whether contact `c` faces finger `f` (its outward normal points toward the finger's
+    /// base, as in the pose-first sampler) and puts the fingertip centre in its workspace.
+    fn takes(&self, f: usize, c: usize) -> bool {
+        let finger = &self.world.hand.fingers[f];
+        let point = self.rotation * self.set[c].point + self.position;
+        let normal = self.rotation * self.set[c].normal;
+        let tip = Point3::from(point.coords + normal * finger.tip_radius);
+        self.faces(f, c) && self.world.reach_map().full_workspace(f).contains(&tip)
+    }
+
+    /// Whether contact `c` faces finger `f`, within [`FACING_SLACK`].
+    fn faces(&self, f: usize, c: usize) -> bool {
+        let point = self.rotation * self.set[c].point + self.position;
+        let normal = self.rotation * self.set[c].normal;
+        (self.map.bases[f] - point).dot(&normal) > -FACING_SLACK * (self.map.bases[f] - point).norm()
+    }
+
+    /// Completes `assignment` (contact per finger, `usize::MAX` where unassigned) so every
+    /// finger takes a distinct contact, trying contacts in random order (backtracking).
+    fn assign(&self, assignment: &mut [usize], rng: &mut impl Rng) -> bool {
+        let Some(f) = assignment.iter().position(|&c| c == usize::MAX) else { return true };
+        let mut order: [usize; MAX_FINGERS] = std::array::from_fn(|i| i);
+        let order = &mut order[..assignment.len()];
+        order.shuffle(rng);
+        for &c in order.iter() {
+            if assignment.contains(&c) || !self.takes(f, c) {
+                continue;
+            }
+            assignment[f] = c;
+            if self.assign(assignment, rng) {
+                return true;
+            }
+            assignment[f] = usize::MAX;
+        }
+        false
+    }
+}
+
+/// The configuration holding `contacts` at `pose` with every finger placed by IK from
+/// mid-range; `None` when some finger has no solution.
+#[must_use]
+pub fn place_all(world: &World, pose: &Isometry3, contacts: &[SurfacePoint]) -> Option<Configuration> {
+    let mut config = Configuration {
+        object_pose: *pose,
+        contacts: contacts.iter().copied().map(Some).collect(),
+        joints: world.hand.fingers.iter().flat_map(crate::kinematics::Finger::mid_range).collect(),
+    };
+    world.place_holding_fingers(&mut config).ok()?;
+    Some(config)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grasp::test_support::hull_epsilon;
+    use crate::path::Scratch;
+    use crate::scene::{Sampler, Scene};
+    use crate::manipulation::GraspGenerator;
+
+    fn world(name: &str) -> World {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenes/{name}.toml"));
+        World::new(&Scene::load(&path).expect("bundled scene"))
+    }
+
+    #[test]
+    fn every_library_set_is_stable_by_the_hull_test_with_any_finger_lifted() {
+        for name in ["sphere", "box"] {
+            let world = world(name);
+            let library = &world.grasp_first().library;
+            assert_eq!(library.len(), LIBRARY_SIZE, "{name}");
+            let centre = world.surface.centroid();
+            for i in 0..library.len() {
+                let set: Vec<Contact> = library.set(i).iter().map(|c| Contact { point: c.point, normal: c.normal }).collect();
+                for lifted in 0..set.len() {
+                    let mut sub = set.clone();
+                    sub.remove(lifted);
+                    assert!(hull_epsilon(&world.planning_model, &centre, &sub) > 0.0, "{name}: set {i} without finger {lifted}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn registration_recovers_a_rigid_rotation_of_three_points() {
+        let local = [Point3::new(0.01, 0.02, -0.03), Point3::new(-0.04, 0.0, 0.01), Point3::new(0.02, -0.05, 0.02)];
+        let truth = UnitQuaternion::from_euler_angles(0.3, -1.1, 2.0);
+        let shift = Vector3::new(0.1, -0.2, 0.05);
+        let world_points = local.map(|p| truth * p + shift);
+        let found = register(&local, &world_points).expect("non-degenerate");
+        assert!(found.angle_to(&truth) < 1e-9, "{}", found.angle_to(&truth));
+    }
+
+    #[test]
+    fn grasp_first_configurations_are_valid_and_far_more_frequent_than_pose_first_ones() {
+        let world = world("sphere");
+        let mut scratch = Scratch::default();
+        let mut valid = |sampler: Sampler| {
+            let mut g = GraspGenerator::new(&world);
+            g.set_sampler(sampler);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+            let found: Vec<Configuration> = (0..3000).filter_map(|_| g.attempt(&mut rng, &mut scratch)).collect();
+            for q in &found {
+                assert_eq!(q.holding_count(), world.finger_count());
+                assert!(world.check(q, &mut scratch).is_ok(), "{sampler:?}: an invalid configuration");
+            }
+            found
+        };
+        let (grasp_first, pose_first) = (valid(Sampler::GraspFirst), valid(Sampler::PoseFirst));
+        // Measured: 8.6% and 0.3% of attempts.
+        assert!(grasp_first.len() >= 10 * pose_first.len().max(1), "grasp first {} vs pose first {}", grasp_first.len(), pose_first.len());
+        // Deterministic for a seed.
+        assert_eq!(valid(Sampler::GraspFirst).iter().map(|q| q.object_pose).collect::<Vec<_>>(), grasp_first.iter().map(|q| q.object_pose).collect::<Vec<_>>());
+    }
+}
