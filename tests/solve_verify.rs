@@ -272,3 +272,19 @@ fn bulb_goes_into_its_socket_and_verifies() {
     let v = dex(&["verify", out.to_str().unwrap()]);
     assert_eq!(v.status.code(), Some(0), "{}", stdout(&v));
 }
+
+#[test]
+fn the_seeds_that_failed_at_200_seeds_solve_and_verify() {
+    // Sphere 75: its goal grasp had a finger with no clearance, so every decomposition into
+    // the goal failed (now endpoint grasps let every finger lift; 0.6 s). Pencil 26: the
+    // start's and goal's components overlapped along the object path without joining, and
+    // the overlap was not sampled as a gap (now it is; 12 s).
+    for (scene, seed) in [("sphere", "75"), ("pencil", "26")] {
+        let dir = temp_dir(&format!("{scene}-{seed}"));
+        let out = dir.join("t.json");
+        let o = dex(&["solve", scene, "--seed", seed, "--time-limit", "60", "--out", out.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(0), "{scene} {seed}: {}", stdout(&o));
+        let v = dex(&["verify", out.to_str().unwrap()]);
+        assert_eq!(v.status.code(), Some(0), "{scene} {seed}: {}", stdout(&v));
+    }
+}

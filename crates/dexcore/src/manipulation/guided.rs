@@ -4,8 +4,9 @@
 //!
 //! - Part of the exploration's object poses are drawn on the path ([`GraspGenerator`]'s
 //!   guide), half of those in the *gap*: the stretch of the path between the farthest point
-//!   the start's component reaches along it and the nearest the goal's does. A configuration
-//!   drawn in the gap is kept even when it sees a single component.
+//!   the start's component reaches along it and the nearest the goal's does (or where they
+//!   overlap, while not joined). A configuration drawn in the gap is kept even when it sees
+//!   a single component.
 //! - Each new node on the path, and the start and the goal, is carried along the path both
 //!   ways by a transfer (2.2.2) as far as its grasp holds, and a node is added where it
 //!   stops. A narrow passage is crossed by such transfers, where a straight GS_n path between
@@ -87,7 +88,11 @@ impl Roadmap<'_> {
     }
 
     /// The arc lengths on the path between the farthest node of the start's component and
-    /// the nearest node of the goal's (`None` when they overlap).
+    /// the nearest node of the goal's, in increasing order: the stretch still to cross, or,
+    /// once the two components overlap along the path without being joined, the stretch
+    /// where they overlap (`None` when joined). The pencil's seed 26 overlapped after 60 000
+    /// guided attempts and stayed apart for the remaining 30 s when the overlap counted as
+    /// no gap (no focus, no replan); with it, solved in 12 s.
     #[must_use]
     pub fn path_gap(&self) -> Option<(Real, Real)> {
         let (cs, cg) = (self.graph.component(0), self.graph.component(1));
@@ -101,7 +106,7 @@ impl Roadmap<'_> {
                 b = b.min(at);
             }
         }
-        (a.is_finite() && b.is_finite() && a < b).then_some((a, b))
+        (a.is_finite() && b.is_finite()).then_some((a.min(b), a.max(b)))
     }
 
     /// Whether the gap has not changed over [`REPLAN_ATTEMPTS`] guided attempts (and

@@ -295,6 +295,15 @@ fn clearance(world: &World, scratch: &mut Scratch, from: &Configuration, landing
     })
 }
 
+/// Whether `finger` of `config` can back off its contact at one of [`LIFT_DISTANCES`]. A
+/// grasp where some finger cannot is left only by moving the object, and reached only by a
+/// transfer ending in it: sphere seed 75's goal grasp, whose third finger had no clearance,
+/// made all 222 decompositions into the goal fail in 60 s.
+#[must_use]
+pub fn can_lift(world: &World, scratch: &mut Scratch, config: &Configuration, finger: usize, res: &Resolution) -> bool {
+    config.contacts[finger].is_some_and(|contact| LIFT_DISTANCES.iter().any(|&d| back_off(world, scratch, config, finger, &contact, d, res).is_some()))
+}
+
 /// The checks of a regrasp of `finger` from its contact in `from` to `to_contact` that need
 /// no free motion (the others' stability, the landing, the back-offs): cheap next to the
 /// RRT, so a sequence of regrasps can be given up before any of its motions is planned.

@@ -11,6 +11,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::decompose::decompose;
 use super::grasp_generation::GraspGenerator;
+use super::regrasp::can_lift;
 use super::object_path::{plan_object_path, ObjectPath, OBJECT_PATH_ITERATIONS, OBJECT_PATH_TIME_SHARE};
 use super::roadmap::{reverse_segments, Edge, Method, Roadmap};
 use super::solution::{ObjectPathStats, Segment, SegmentKind, Solution, SolveStats, SolveStatus};
@@ -191,8 +192,11 @@ pub fn endpoint_configuration(world: &World, endpoint: &Endpoint, generator: &mu
             }
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             rng.set_stream(stream);
+            // Every finger must be able to lift, or regrasps into and out of it all fail.
+            let res = Resolution::default();
+            let liftable = |c: &Configuration, scratch: &mut Scratch| (0..world.finger_count()).all(|f| can_lift(world, scratch, c, f, &res));
             (0..ENDPOINT_ATTEMPTS)
-                .find_map(|_| generator.attempt_at(&endpoint.object_pose, &mut rng, scratch))
+                .find_map(|_| generator.attempt_at(&endpoint.object_pose, &mut rng, scratch).filter(|c| liftable(c, scratch)))
                 .ok_or_else(|| format!("no valid grasp found at this pose in {ENDPOINT_ATTEMPTS} attempts"))
         }
     }
@@ -413,4 +417,28 @@ fn object_moves(s: &Segment) -> bool {
 /// Whether two object poses differ by more than [`STILL_OBJECT`].
 fn poses_differ(a: &Isometry3, b: &Isometry3) -> bool {
     (a.translation.vector - b.translation.vector).norm() > STILL_OBJECT || a.rotation.angle_to(&b.rotation) > STILL_OBJECT
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::manipulation::regrasp::can_lift;
+
+    #[test]
+    fn an_auto_endpoint_grasp_lets_every_finger_lift() {
+        let scene = Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml")).expect("bundled scene");
+        let world = World::new(&scene);
+        let mut scratch = Scratch::default();
+        let res = Resolution::default();
+        // Seed 75's goal stream first draws a valid grasp whose third finger cannot back off.
+        let mut rng = ChaCha8Rng::seed_from_u64(75);
+        rng.set_stream(2);
+        let mut generator = GraspGenerator::new(&world);
+        let first = (0..ENDPOINT_ATTEMPTS).find_map(|_| generator.attempt_at(&scene.goal.object_pose, &mut rng, &mut scratch)).expect("a valid grasp");
+        assert!(!can_lift(&world, &mut scratch, &first, 2, &res));
+        let goal = endpoint_configuration(&world, &scene.goal, &mut generator, &mut scratch, 75, 2).expect("an endpoint grasp");
+        assert_ne!(goal, first);
+        assert!(world.check(&goal, &mut scratch).is_ok());
+        assert!((0..world.finger_count()).all(|f| can_lift(&world, &mut scratch, &goal, f, &res)));
+    }
 }
