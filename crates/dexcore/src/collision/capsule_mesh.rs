@@ -3,7 +3,11 @@
 //! segment-triangle distance (Ericson, *Real-Time Collision Detection*, 5.1.5, 5.1.9, 5.3.6),
 //! after two cheap exact rejections (the triangle's bounding ball, its plane).
 //! Profiling the planner showed parry's generic GJK capsule-triangle test dominating; this
-//! is several times faster and exact.
+//! is several times faster and exact. The box given to the BVH is that of the part of the
+//! segment within the capsule's radius of the mesh's bounding ball, where alone it can touch
+//! a triangle: a holding fingertip's link reaches into the ball only at its tip, and its
+//! whole box met dozens of triangles the exact tests then rejected (the tip test was 31% of
+//! the sphere task's instructions).
 
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::shape::TriMesh;
@@ -21,7 +25,14 @@ pub struct CapsuleMeshTester {
     mesh: TriMesh,
     /// Per triangle: the centroid and the largest vertex distance from it.
     spheres: Vec<(Point3, Real)>,
+    /// A ball holding every vertex (centre, radius), so the whole mesh.
+    bound: (Point3, Real),
 }
+
+/// Slack (m) added to the bounding ball before a segment is clipped to it, far above the
+/// rounding of the clip and far below any clearance: the clipped box can only be larger
+/// than the exact one, so no triangle within reach is left out.
+const CLIP_SLACK: Real = 1e-9;
 
 impl CapsuleMeshTester {
     /// Prepares `mesh`.
@@ -38,15 +49,21 @@ impl CapsuleMeshTester {
                 (centre, radius)
             })
             .collect();
-        CapsuleMeshTester { mesh, spheres }
+        let bound = bounding_ball(vertices);
+        CapsuleMeshTester { mesh, spheres, bound }
     }
 
     /// Whether the capsule (segment `a`-`b`, `radius`, in the mesh frame) comes within its
     /// radius of any triangle (surface contact; a capsule wholly inside is not detected).
     #[must_use]
     pub fn touches(&self, a: &Point3, b: &Point3, radius: Real) -> bool {
-        let r = Vector3::repeat(radius);
-        let aabb = Aabb::new(a.inf(b) - r, a.sup(b) + r);
+        // Only the part of the segment within `radius` of the bounding ball can touch; the
+        // exact tests below still use the whole segment, so the answer is unchanged.
+        let (centre, bound) = self.bound;
+        let Some((s0, s1)) = clip_to_ball(a, b, &centre, bound + radius + CLIP_SLACK) else { return false };
+        let (p, q) = (a + (b - a) * s0, a + (b - a) * s1);
+        let r = Vector3::repeat(radius + CLIP_SLACK);
+        let aabb = Aabb::new(p.inf(&q) - r, p.sup(&q) + r);
         let r2 = radius * radius;
         let vertices = self.mesh.vertices();
         let indices = self.mesh.indices();
@@ -62,6 +79,31 @@ impl CapsuleMeshTester {
         });
         touches
     }
+}
+
+/// The centre of the vertices' box and the largest vertex distance from it.
+fn bounding_ball(vertices: &[Point3]) -> (Point3, Real) {
+    let Some(first) = vertices.first() else { return (Point3::origin(), 0.0) };
+    let (lo, hi) = vertices.iter().fold((*first, *first), |(lo, hi), v| (lo.inf(v), hi.sup(v)));
+    let centre = nalgebra::center(&lo, &hi);
+    (centre, vertices.iter().map(|v| (v - centre).norm()).fold(0.0, Real::max))
+}
+
+/// The parameter range `[s0, s1]` within [0, 1] of the points of segment `a`-`b` inside the
+/// ball (`centre`, `radius`), or `None` when the segment misses it.
+fn clip_to_ball(a: &Point3, b: &Point3, centre: &Point3, radius: Real) -> Option<(Real, Real)> {
+    let (d, m) = (b - a, a - centre);
+    let (qa, qb, qc) = (d.norm_squared(), m.dot(&d), m.norm_squared() - radius * radius);
+    if qa <= 0.0 {
+        return (qc <= 0.0).then_some((0.0, 0.0));
+    }
+    let disc = qb * qb - qa * qc;
+    if disc < 0.0 {
+        return None;
+    }
+    let root = disc.sqrt();
+    let (s0, s1) = (((-qb - root) / qa).max(0.0), ((-qb + root) / qa).min(1.0));
+    (s0 <= s1).then_some((s0, s1))
 }
 
 /// Squared distance from point `p` to segment `a`-`b`.
@@ -198,6 +240,30 @@ mod tests {
             let theirs = query::distance(&id, &Capsule::new(p, q, 0.0), &id, &Triangle::new(tri[0], tri[1], tri[2])).unwrap();
             assert!((ours - theirs).abs() < 1e-7, "{ours} vs {theirs}");
         }
+    }
+
+    #[test]
+    fn clipping_to_the_bounding_ball_keeps_every_triangle_within_reach() {
+        // Long segments reaching into the ball from far away, tips grazing the surface:
+        // the clipped query against every triangle, one by one.
+        let mesh = crate::geometry::primitives::sphere(1.0, 1e-2).unwrap();
+        let tri = crate::collision::body::parry_trimesh(&mesh).unwrap();
+        let tester = CapsuleMeshTester::new(tri.clone());
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(8);
+        let (mut hits, mut misses) = (0, 0);
+        for _ in 0..3000 {
+            let tip = (random_point(&mut rng) - Point3::origin()).normalize() * rng.random_range(0.95..1.3);
+            let far = tip + (random_point(&mut rng) - Point3::origin()) * 3.0;
+            let (a, b) = (Point3::from(far), Point3::from(tip));
+            let r = rng.random_range(0.001..0.2);
+            let brute = tri.triangles().any(|t| segment_triangle_distance_squared(&a, &b, &[t.a, t.b, t.c]) <= r * r);
+            assert_eq!(tester.touches(&a, &b, r), brute, "a {a:?} b {b:?} r {r}");
+            if brute { hits += 1 } else { misses += 1 }
+        }
+        assert!(hits > 300 && misses > 300, "{hits} hits, {misses} misses");
+        assert_eq!(clip_to_ball(&Point3::new(-2.0, 0.0, 0.0), &Point3::new(2.0, 0.0, 0.0), &Point3::origin(), 1.0), Some((0.25, 0.75)));
+        assert_eq!(clip_to_ball(&Point3::new(-2.0, 1.5, 0.0), &Point3::new(2.0, 1.5, 0.0), &Point3::origin(), 1.0), None);
+        assert_eq!(clip_to_ball(&Point3::new(2.0, 0.0, 0.0), &Point3::new(3.0, 0.0, 0.0), &Point3::origin(), 1.0), None);
     }
 
     #[test]
