@@ -119,7 +119,7 @@ fn walk(
     mut visit: impl FnMut(&Configuration),
 ) -> Motion {
     let n = steps(world, a, b, kind, res);
-    let mut walker = Walker { world, a, b, kind, res, previous: a.clone(), at: 0.0 };
+    let mut walker = Walker { world, a, b, kind, res, previous: a.clone(), at: 0.0, stable: None };
     for i in 1..=n {
         if let Err(reason) = walker.reach(scratch, i as Real / n as Real, 0, &mut visit) {
             return Motion::Blocked { last_valid: walker.previous, fraction: walker.at, reason: Some(reason) };
@@ -137,6 +137,8 @@ struct Walker<'a> {
     res: &'a Resolution,
     previous: Configuration,
     at: Real,
+    /// The stability of the grasp, once tested, on a path whose contacts do not change.
+    stable: Option<bool>,
 }
 
 impl Walker<'_> {
@@ -148,7 +150,13 @@ impl Walker<'_> {
             // Holding fingers follow by IK, warm-started from the previous sample.
             next.joints.clone_from(&self.previous.joints);
         }
-        self.world.place_and_check(&mut next, scratch)?;
+        if self.kind == PathKind::Gsn {
+            self.world.place_and_check(&mut next, scratch)?;
+        } else {
+            // The contacts are `a`'s at every sample: their stability is tested once.
+            let stable = *self.stable.get_or_insert_with(|| self.world.is_stable(&next, scratch));
+            self.world.place_and_check_known_stability(&mut next, scratch, stable)?;
+        }
         self.object_free_halfway(&next)?;
         match continuity(&self.previous, &next, self.res) {
             Ok(()) => {
@@ -241,6 +249,31 @@ mod tests {
         for w in samples.windows(2) {
             let dq = w[0].joints.iter().zip(&w[1].joints).map(|(x, y)| (x - y).abs()).fold(0.0, Real::max);
             assert!(dq <= 0.02 + 1e-12, "joint step {dq}");
+        }
+    }
+
+    #[test]
+    fn a_transfer_tests_its_grasp_once_and_an_unstable_one_goes_nowhere() {
+        let (scene, world) = world();
+        let mut scratch = Scratch::default();
+        let (a, _) = two_grasps(&scene, &world, &mut scratch);
+        let mut up = a.clone();
+        up.object_pose.translation.vector.z += 0.005;
+        // Two fingers of four cannot hold the sphere: blocked before the first sample.
+        let mut weak = a.clone();
+        weak.contacts[2] = None;
+        weak.contacts[3] = None;
+        let mut weak_up = weak.clone();
+        weak_up.object_pose = up.object_pose;
+        assert!(!world.is_stable(&weak, &mut scratch));
+        match check_motion(&world, &mut scratch, &weak, &weak_up, PathKind::Transfer, &Resolution::default()) {
+            Motion::Blocked { fraction, reason, .. } => assert!(fraction == 0.0 && reason == Some(Invalid::Unstable)),
+            Motion::Valid => panic!("an unstable grasp cannot be transferred"),
+        }
+        // The stable grasp: every sample passes the full per-sample check too.
+        let samples = sample_motion(&world, &mut scratch, &a, &up, PathKind::Transfer, &Resolution::default()).expect("a short lift is valid");
+        for c in &samples {
+            assert!(world.check(c, &mut scratch).is_ok());
         }
     }
 

@@ -238,7 +238,7 @@ impl World {
     /// # Errors
     /// The first reason found, cheapest checks first.
     pub fn check_with(&self, config: &Configuration, scratch: &mut Scratch, sub_grasps: bool) -> Result<(), Invalid> {
-        self.check_parts(config, scratch, sub_grasps, true)
+        self.check_parts(config, scratch, Stability::Test { sub_grasps }, true)
     }
 
     /// As [`World::check_with`] for an object pose already known to be free of the palm and
@@ -248,16 +248,20 @@ impl World {
     /// # Errors
     /// As [`World::check_with`].
     pub fn check_hand(&self, config: &Configuration, scratch: &mut Scratch, sub_grasps: bool) -> Result<(), Invalid> {
-        self.check_parts(config, scratch, sub_grasps, false)
+        self.check_parts(config, scratch, Stability::Test { sub_grasps }, false)
     }
 
-    fn check_parts(&self, config: &Configuration, scratch: &mut Scratch, sub_grasps: bool, object: bool) -> Result<(), Invalid> {
+    fn check_parts(&self, config: &Configuration, scratch: &mut Scratch, stability: Stability, object: bool) -> Result<(), Invalid> {
         for (f, finger) in self.hand.fingers.iter().enumerate() {
             if !finger.within_limits(self.finger_joints(&config.joints, f), 1e-9) {
                 return Err(Invalid::JointLimit { finger: f });
             }
         }
-        let stable = if sub_grasps { self.is_stable(config, scratch) } else { self.is_force_closure(config, scratch) };
+        let stable = match stability {
+            Stability::Test { sub_grasps: true } => self.is_stable(config, scratch),
+            Stability::Test { sub_grasps: false } => self.is_force_closure(config, scratch),
+            Stability::Known(stable) => stable,
+        };
         if !stable {
             return Err(Invalid::Unstable);
         }
@@ -280,6 +284,27 @@ impl World {
         self.place_holding_fingers(config)?;
         self.check(config, scratch)
     }
+
+    /// As [`World::place_and_check`] with the result of [`World::is_stable`] for `config`
+    /// already known: along a transfer or a regrasp the contacts are fixed in the object
+    /// frame, and the force-closure test reads only them and the centroid, so one test
+    /// holds for every sample (it was a fifth of the sphere task's instructions).
+    ///
+    /// # Errors
+    /// As [`World::place_and_check`].
+    pub fn place_and_check_known_stability(&self, config: &mut Configuration, scratch: &mut Scratch, stable: bool) -> Result<(), Invalid> {
+        self.place_holding_fingers(config)?;
+        self.check_parts(config, scratch, Stability::Known(stable), true)
+    }
+}
+
+/// How [`World::check_parts`] settles the grasp's stability.
+#[derive(Clone, Copy)]
+enum Stability {
+    /// Tested: every sub-grasp ([`World::is_stable`]) or only the grasp itself.
+    Test { sub_grasps: bool },
+    /// Known from an earlier test of the same contacts.
+    Known(bool),
 }
 
 /// The held contacts of `config`, into a reused buffer.
