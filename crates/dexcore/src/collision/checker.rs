@@ -11,6 +11,7 @@
 //! at most [`TIP_PENETRATION`], the band that lets the fingertip touch it.
 //! Obstacles against the palm are static and not tested.
 
+use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::query;
 use parry3d_f64::shape::{Capsule, Shape, SharedShape};
 
@@ -72,6 +73,8 @@ struct Placed {
     pose: Isometry3,
     centre: Point3,
     radius: Real,
+    /// The shape's box in its own frame (`pose`).
+    aabb: Aabb,
 }
 
 impl Placed {
@@ -81,7 +84,19 @@ impl Placed {
             pose: pose * body.local_pose,
             centre: pose * body.bounding_centre(),
             radius: body.bounding_radius,
+            aabb: body.shape.compute_local_aabb(),
         }
+    }
+
+    /// Whether the capsule (world segment `a`-`b`, `radius`) lies wholly beyond one face
+    /// of the shape's box, farther than its radius: then it cannot touch the shape. The
+    /// bounding balls cannot settle a link above the flat palm or beside a thin pillar
+    /// (each ball holds most of the hand), and GJK did, at a fifth of the sphere_obstacle
+    /// task's instructions.
+    fn box_clear_of(&self, a: &Point3, b: &Point3, radius: Real) -> bool {
+        let (la, lb) = (self.pose.inverse_transform_point(a), self.pose.inverse_transform_point(b));
+        let (lo, hi) = (&self.aabb.mins, &self.aabb.maxs);
+        (0..3).any(|k| (la[k] > hi[k] + radius && lb[k] > hi[k] + radius) || (la[k] < lo[k] - radius && lb[k] < lo[k] - radius))
     }
 }
 
@@ -249,7 +264,9 @@ impl CollisionChecker {
         let statics = std::iter::once((Body::Palm, &self.palm))
             .chain(self.obstacles.iter().enumerate().map(|(i, o)| (Body::Obstacle(i), o)));
         for (body, placed) in statics {
-            if spheres_apart(&centre, self.object_radius + margin, &placed.centre, placed.radius) {
+            if spheres_apart(&centre, self.object_radius + margin, &placed.centre, placed.radius)
+                || placed.box_clear_of(&centre, &centre, self.object_radius + margin)
+            {
                 continue;
             }
             // The object's bounding ball against the exact static shape: one GJK query that
@@ -328,12 +345,14 @@ impl CollisionChecker {
         // Palm, except for the finger's first link which is joined to it.
         if self.index_in_finger[k] > 0
             && !spheres_apart(&centre, radius, &self.palm.centre, self.palm.radius)
+            && !self.palm.box_clear_of(&capsule.a, &capsule.b, capsule.radius)
             && query::intersection_test(pose, &link.inflated, &self.palm.pose, &*self.palm.shape).unwrap_or(true)
         {
             return Some(Collision { a: body, b: Body::Palm });
         }
         for (i, obstacle) in self.obstacles.iter().enumerate() {
             if !spheres_apart(&centre, radius, &obstacle.centre, obstacle.radius)
+                && !obstacle.box_clear_of(&capsule.a, &capsule.b, capsule.radius)
                 && query::intersection_test(pose, &link.inflated, &obstacle.pose, &*obstacle.shape).unwrap_or(true)
             {
                 return Some(Collision { a: body, b: Body::Obstacle(i) });
@@ -457,6 +476,7 @@ fn intersects_with_margin(p1: &Isometry3, s1: &dyn Shape, p2: &Isometry3, s2: &d
 #[cfg(test)]
 mod tests {
     use super::*;
+    use super::super::body::ShapeKind;
     use crate::scene::Scene;
     use std::path::Path;
 
@@ -528,6 +548,34 @@ mod tests {
             if exact { hits += 1 } else { misses += 1 }
         }
         assert!(hits > 50 && misses > 50, "{hits} hits, {misses} misses");
+    }
+
+    #[test]
+    fn a_capsule_beyond_a_face_of_the_box_never_touches_the_shape() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+        let kinds = [
+            ShapeKind::Cylinder { radius: 0.05, half_height: 0.005 },
+            ShapeKind::Cylinder { radius: 0.0025, half_height: 0.07 },
+            ShapeKind::Box { half_extents: [0.02, 0.01, 0.03] },
+        ];
+        let (mut cleared, mut touching) = (0, 0);
+        for kind in kinds {
+            let body = BodyShape::new(kind, 1e-4).unwrap();
+            let pose = Isometry3::from_parts(crate::math::Vector3::new(0.01, -0.02, 0.03).into(), crate::manipulation::grasp_generation::random_rotation(&mut rng));
+            let placed = Placed::new(&body, pose);
+            for _ in 0..3000 {
+                let point = |rng: &mut rand_chacha::ChaCha8Rng| Point3::new(rng.random_range(-0.1..0.1), rng.random_range(-0.1..0.1), rng.random_range(-0.05..0.12));
+                let (a, b, r) = (point(&mut rng), point(&mut rng), rng.random_range(0.001..0.02));
+                let hit = query::intersection_test(&Isometry3::identity(), &Capsule::new(a, b, r), &placed.pose, &*placed.shape).unwrap();
+                if placed.box_clear_of(&a, &b, r) {
+                    assert!(!hit, "a {a:?} b {b:?} r {r}");
+                    cleared += 1;
+                }
+                touching += usize::from(hit);
+            }
+        }
+        assert!(cleared > 1000 && touching > 300, "{cleared} cleared, {touching} touching");
     }
 
     #[test]
