@@ -14,6 +14,10 @@
 //! fingertip only just able to touch the object guided sampling where none was (the pencil,
 //! seed 1: 0 valid of 93 000 guided attempts along the middle 40% of its straight flip, and
 //! still almost none with the uneroded test, its path lying level at 12 cm).
+//!
+//! The samples are grouped in small leaves (a ball of points, a cone of normals, a ball of
+//! fingertip centres), so a leaf facing away from the finger or out of its workspace is
+//! skipped whole; the count is the full scan's.
 
 use rand::SeedableRng;
 
@@ -41,6 +45,10 @@ pub struct Workspace {
     lower: Point3,
     dims: [usize; 3],
     cells: Vec<bool>,
+    /// Set voxels in each box from the grid's corner (a summed-volume table, one more
+    /// entry per axis), built by [`Workspace::with_counts`]: whether a box of voxels holds
+    /// any is eight look-ups.
+    counts: Vec<u32>,
 }
 
 impl Workspace {
@@ -57,7 +65,7 @@ impl Workspace {
         lower -= Vector3::repeat(2.0 * WORKSPACE_VOXEL);
         upper += Vector3::repeat(2.0 * WORKSPACE_VOXEL);
         let dims: [usize; 3] = std::array::from_fn(|k| ((upper[k] - lower[k]) / WORKSPACE_VOXEL).ceil() as usize + 1);
-        let mut w = Workspace { lower, dims, cells: vec![false; dims[0] * dims[1] * dims[2]] };
+        let mut w = Workspace { lower, dims, cells: vec![false; dims[0] * dims[1] * dims[2]], counts: Vec::new() };
         for p in tips {
             let Some(c) = w.cell(p) else { continue };
             for di in 0..3 {
@@ -129,6 +137,55 @@ impl Workspace {
         (c[0] * self.dims[1] + c[1]) * self.dims[2] + c[2]
     }
 
+    /// The workspace with its summed-volume table, for [`Workspace::may_hold_ball`].
+    #[must_use]
+    pub fn with_counts(mut self) -> Self {
+        let [n0, n1, n2] = self.dims.map(|d| d + 1);
+        let mut counts = vec![0u32; n0 * n1 * n2];
+        let at = |i: usize, j: usize, k: usize| (i * n1 + j) * n2 + k;
+        for i in 1..n0 {
+            for j in 1..n1 {
+                for k in 1..n2 {
+                    let cell = u32::from(self.cells[self.index([i - 1, j - 1, k - 1])]);
+                    counts[at(i, j, k)] = cell + counts[at(i - 1, j, k)] + counts[at(i, j - 1, k)] + counts[at(i, j, k - 1)]
+                        - counts[at(i - 1, j - 1, k)]
+                        - counts[at(i - 1, j, k - 1)]
+                        - counts[at(i, j - 1, k - 1)]
+                        + counts[at(i - 1, j - 1, k - 1)];
+                }
+            }
+        }
+        self.counts = counts;
+        self
+    }
+
+    /// Whether some point within `radius` of `centre` (palm frame) may be in the set:
+    /// false only when no set voxel meets the ball's box (voxel indices computed as
+    /// [`Workspace::contains`] computes them, so no point it would find is missed).
+    /// Needs [`Workspace::with_counts`].
+    #[must_use]
+    pub fn may_hold_ball(&self, centre: &Point3, radius: Real) -> bool {
+        let mut lo = [0usize; 3];
+        let mut hi = [0usize; 3];
+        for k in 0..3 {
+            let x0 = (centre[k] - radius - self.lower[k]) * (1.0 / WORKSPACE_VOXEL);
+            let x1 = (centre[k] + radius - self.lower[k]) * (1.0 / WORKSPACE_VOXEL);
+            if !(x1 >= 0.0 && x0 < self.dims[k] as Real) {
+                return !(x0 <= x1); // NaN: let the exact test decide
+            }
+            lo[k] = x0.max(0.0) as usize;
+            hi[k] = (x1 as usize).min(self.dims[k] - 1) + 1;
+        }
+        let [_, n1, n2] = self.dims.map(|d| d + 1);
+        let c = |i: usize, j: usize, k: usize| i64::from(self.counts[(i * n1 + j) * n2 + k]);
+        let inside = c(hi[0], hi[1], hi[2]) - c(lo[0], hi[1], hi[2]) - c(hi[0], lo[1], hi[2]) - c(hi[0], hi[1], lo[2])
+            + c(lo[0], lo[1], hi[2])
+            + c(lo[0], hi[1], lo[2])
+            + c(hi[0], lo[1], lo[2])
+            - c(lo[0], lo[1], lo[2]);
+        inside > 0
+    }
+
     fn cell(&self, p: &Point3) -> Option<[usize; 3]> {
         let mut c = [0usize; 3];
         for k in 0..3 {
@@ -148,11 +205,89 @@ impl Workspace {
     }
 }
 
+/// Surface samples per leaf of the tree that groups them by position
+/// ([`ReachMap::reachable_samples`] skips a leaf whose samples all face away from the
+/// finger or whose fingertip centres all miss its workspace). Measured on sphere_obstacle
+/// (`dex bench --runs 10`, callgrind, where the object path's reach tests are 45% of the
+/// instructions): 2.87 G scanning every sample; leaves of 4, 8, 16, 32 samples: 2.54, 2.12,
+/// 2.27, 3.08 G.
+pub const LEAF_SAMPLES: usize = 8;
+/// Slack (m) on a leaf's ball, far above the rounding of the transform.
+const LEAF_SLACK: Real = 1e-9;
+
+/// A run of samples near one another (object frame): the ball holding their points, the
+/// cone holding their normals, and for one finger the ball holding the fingertip centres
+/// over them.
+#[derive(Clone, Debug)]
+struct Leaf {
+    samples: std::ops::Range<usize>,
+    /// Ball of the sample points.
+    point_centre: Point3,
+    point_radius: Real,
+    /// Normal cone: axis, cosine and sine of its half-angle (a negative cosine when the
+    /// cone is a right angle or wider: it bounds nothing).
+    axis: Vector3,
+    cos_half_angle: Real,
+    sin_half_angle: Real,
+    /// Ball of the fingertip centres.
+    tip_centre: Point3,
+    tip_radius: Real,
+}
+
+impl Leaf {
+    /// Whether some sample of the leaf may face `c` (object frame), `(c - p) . n > 0`: the
+    /// largest `(c - centre) . n` over the cone, plus the points' radius, is positive.
+    fn may_face(&self, c: &Point3) -> bool {
+        if self.cos_half_angle < 0.0 {
+            return true;
+        }
+        let u = c - self.point_centre;
+        let (along, length2) = (u.dot(&self.axis), u.norm_squared());
+        let across = (length2 - along * along).max(0.0).sqrt();
+        // Inside the cone the best normal points straight at c; outside, the cone's edge
+        // nearest to it.
+        let best = if along >= 0.0 && across * self.cos_half_angle <= along * self.sin_half_angle {
+            length2.sqrt()
+        } else {
+            along * self.cos_half_angle + across * self.sin_half_angle
+        };
+        best + self.point_radius > -LEAF_SLACK
+    }
+}
+
 /// The surface samples and the fingers' workspaces of a world.
 #[derive(Clone, Debug)]
 pub struct ReachMap {
+    /// Ordered leaf by leaf.
     samples: Vec<SurfacePoint>,
     workspaces: Vec<Workspace>,
+    /// Per finger, the leaves.
+    leaves: Vec<Vec<Leaf>>,
+}
+
+/// Orders `samples` so that each run of [`LEAF_SAMPLES`] lies in one cell of a median
+/// split (longest axis first, as a k-d tree), and returns the runs.
+fn group(samples: &mut [SurfacePoint], offset: usize, out: &mut Vec<std::ops::Range<usize>>) {
+    if samples.len() <= LEAF_SAMPLES {
+        out.push(offset..offset + samples.len());
+        return;
+    }
+    let (mut lo, mut hi) = (samples[0].point, samples[0].point);
+    for s in samples.iter() {
+        lo = lo.inf(&s.point);
+        hi = hi.sup(&s.point);
+    }
+    let axis = (hi - lo).imax();
+    let mid = samples.len() / 2;
+    samples.select_nth_unstable_by(mid, |a, b| a.point[axis].total_cmp(&b.point[axis]));
+    let (left, right) = samples.split_at_mut(mid);
+    group(left, offset, out);
+    group(right, offset + mid, out);
+}
+
+/// The fingertip centre (object frame) over sample `s` for a tip of radius `r`.
+fn tip_over(s: &SurfacePoint, r: Real) -> Point3 {
+    s.point + s.normal * r
 }
 
 impl ReachMap {
@@ -160,14 +295,35 @@ impl ReachMap {
     #[must_use]
     pub fn new(world: &World) -> Self {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5a4f_2007);
-        let samples: Vec<SurfacePoint> = (0..SURFACE_SAMPLES).map(|_| world.surface.sample(&mut rng)).collect();
+        let mut samples: Vec<SurfacePoint> = (0..SURFACE_SAMPLES).map(|_| world.surface.sample(&mut rng)).collect();
         let workspaces = world
             .hand
             .fingers
             .iter()
-            .map(|f| Workspace::of_finger(f).eroded((DEPTH_FRACTION * f.reach_sphere().1 / WORKSPACE_VOXEL).ceil() as usize))
+            .map(|f| Workspace::of_finger(f).eroded((DEPTH_FRACTION * f.reach_sphere().1 / WORKSPACE_VOXEL).ceil() as usize).with_counts())
             .collect();
-        ReachMap { samples, workspaces }
+        let mut runs = Vec::new();
+        group(&mut samples, 0, &mut runs);
+        let leaves = world.hand.fingers.iter().map(|f| runs.iter().map(|run| Self::leaf(&samples, run, f.tip_radius)).collect()).collect();
+        ReachMap { samples, workspaces, leaves }
+    }
+
+    /// The leaf over `samples[run]` for a fingertip of radius `r`.
+    fn leaf(samples: &[SurfacePoint], run: &std::ops::Range<usize>, r: Real) -> Leaf {
+        let members = &samples[run.clone()];
+        let ball = |points: &[Point3]| {
+            let centre = Point3::from(points.iter().map(|t| t.coords).sum::<Vector3>() / points.len().max(1) as Real);
+            (centre, points.iter().map(|t| (t - centre).norm()).fold(0.0, Real::max) + LEAF_SLACK)
+        };
+        let (point_centre, point_radius) = ball(&members.iter().map(|s| s.point).collect::<Vec<_>>());
+        let (tip_centre, tip_radius) = ball(&members.iter().map(|s| tip_over(s, r)).collect::<Vec<_>>());
+        let mean: Vector3 = members.iter().map(|s| s.normal).sum();
+        let axis = mean.try_normalize(1e-12).unwrap_or_else(Vector3::z);
+        // The widest normal, widened by a little for rounding; a right angle or more and
+        // the cone bounds nothing.
+        let cos = members.iter().map(|s| s.normal.dot(&axis) / s.normal.norm()).fold(1.0, Real::min) - 1e-9;
+        let (cos_half_angle, sin_half_angle) = if cos > 0.0 { (cos, (1.0 - cos * cos).sqrt()) } else { (-1.0, 0.0) };
+        Leaf { samples: run.clone(), point_centre, point_radius, axis, cos_half_angle, sin_half_angle, tip_centre, tip_radius }
     }
 
     /// How many surface samples finger `f` may touch with the object at `pose`, counting up
@@ -181,16 +337,24 @@ impl ReachMap {
         let limit = (reach + r) * (reach + r);
         // The rotation as a matrix: a third of the flops of a quaternion per sample.
         let (rotation, translation) = (pose.rotation.to_rotation_matrix(), pose.translation.vector);
+        let workspace = &self.workspaces[f];
         let mut count = 0;
-        for s in &self.samples {
-            let to_centre = local_centre - s.point;
-            if to_centre.norm_squared() > limit || to_centre.dot(&s.normal) <= 0.0 {
+        // The count (up to `enough`) does not depend on the order of the samples; a leaf
+        // none of whose fingertip centres can be in the workspace is skipped whole.
+        for leaf in &self.leaves[f] {
+            if !leaf.may_face(&local_centre) || !workspace.may_hold_ball(&(rotation * leaf.tip_centre + translation), leaf.tip_radius) {
                 continue;
             }
-            if self.workspaces[f].contains(&(rotation * (s.point + s.normal * r) + translation)) {
-                count += 1;
-                if count >= enough {
-                    break;
+            for s in &self.samples[leaf.samples.clone()] {
+                let to_centre = local_centre - s.point;
+                if to_centre.norm_squared() > limit || to_centre.dot(&s.normal) <= 0.0 {
+                    continue;
+                }
+                if workspace.contains(&(rotation * tip_over(s, r) + translation)) {
+                    count += 1;
+                    if count >= enough {
+                        return count;
+                    }
                 }
             }
         }
@@ -288,6 +452,39 @@ mod tests {
             missed += usize::from(!w.contains(&finger.tip_centre(&q)));
         }
         assert!(missed <= 10, "{missed} of 2000 reachable tips outside the workspace");
+    }
+
+    #[test]
+    fn skipping_leaves_counts_what_a_scan_of_every_sample_counts() {
+        // Random poses over the pose zone and near the start: the leaf tests only ever skip
+        // samples the per-sample test rejects.
+        for name in ["sphere_obstacle", "box"] {
+            let scene = crate::scene::Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenes/{name}.toml"))).expect("bundled scene");
+            let world = World::new(&scene);
+            let map = world.reach_map();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+            let (mut some, mut none) = (0, 0);
+            for i in 0..400 {
+                let p = if i % 2 == 0 { world.pose_zone().sample_position(&mut rng).expect("a zone") } else { Point3::from(scene.start.object_pose.translation.vector) };
+                let pose = Isometry3::from_parts(p.coords.into(), crate::manipulation::grasp_generation::random_rotation(&mut rng));
+                for f in 0..world.finger_count() {
+                    let scan = |enough: usize| {
+                        let finger = &world.hand.fingers[f];
+                        let (centre, reach) = finger.reach_sphere();
+                        let c = pose.inverse_transform_point(&centre);
+                        let limit = (reach + finger.tip_radius).powi(2);
+                        let (rotation, translation) = (pose.rotation.to_rotation_matrix(), pose.translation.vector);
+                        let n = map.samples.iter().filter(|s| (c - s.point).norm_squared() <= limit && (c - s.point).dot(&s.normal) > 0.0 && map.workspaces[f].contains(&(rotation * tip_over(s, finger.tip_radius) + translation))).count();
+                        n.min(enough)
+                    };
+                    for enough in [1, 8, SURFACE_SAMPLES] {
+                        assert_eq!(map.reachable_samples(&world, &pose, f, enough), scan(enough), "{name} finger {f} pose {pose:?}");
+                    }
+                    if scan(1) > 0 { some += 1 } else { none += 1 }
+                }
+            }
+            assert!(some > 100 && none > 100, "{name}: {some} reaching, {none} not");
+        }
     }
 
     #[test]
