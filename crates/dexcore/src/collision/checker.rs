@@ -25,6 +25,9 @@ pub const CLEARANCE_MARGIN: Real = 1e-4;
 /// Largest penetration of a holding fingertip's link into the object (metres). Half the
 /// trajectory format's 1e-4, leaving room for exported-mesh deviation.
 pub const TIP_PENETRATION: Real = 5e-5;
+/// Slack (m) on the bounding balls of two links before they settle the pair, far above the
+/// rounding of their centres.
+const LINK_BALL_SLACK: Real = 1e-9;
 /// Largest number of links the stack buffers hold (hand files are checked against it).
 pub const MAX_LINKS: usize = 64;
 
@@ -110,17 +113,23 @@ struct LinkCapsule {
     tip_band: Capsule,
 }
 
-/// A link capsule placed in the world (segment ends, inflated radius).
+/// A link capsule placed in the world (segment ends, inflated radius) and its bounding ball.
 #[derive(Clone, Copy, Default)]
 struct WorldCapsule {
     a: Point3,
     b: Point3,
     radius: Real,
+    centre: Point3,
+    bound: Real,
 }
 
 impl WorldCapsule {
+    fn new(a: Point3, b: Point3, radius: Real) -> Self {
+        WorldCapsule { a, b, radius, centre: nalgebra::center(&a, &b), bound: 0.5 * (b - a).norm() + radius }
+    }
+
     fn bounding(&self) -> (Point3, Real) {
-        (nalgebra::center(&self.a, &self.b), 0.5 * (self.b - self.a).norm() + self.radius)
+        (self.centre, self.bound)
     }
 }
 
@@ -291,7 +300,7 @@ impl CollisionChecker {
     fn world_capsules(&self, link_poses: &[Isometry3], out: &mut [WorldCapsule; MAX_LINKS]) {
         for (k, link) in self.links.iter().enumerate() {
             let seg = &link.inflated.segment;
-            out[k] = WorldCapsule { a: link_poses[k] * seg.a, b: link_poses[k] * seg.b, radius: link.inflated.radius };
+            out[k] = WorldCapsule::new(link_poses[k] * seg.a, link_poses[k] * seg.b, link.inflated.radius);
         }
     }
 
@@ -410,6 +419,12 @@ impl CollisionChecker {
                 continue; // joined by a joint
             }
             let (a, b) = (&world[k], &world[j]);
+            // Bounding balls first: most pairs of links, of fingers apart, are settled by
+            // them (the segment distance was a tenth of the sphere task's instructions).
+            let ((ca, ra), (cb, rb)) = (a.bounding(), b.bounding());
+            if spheres_apart(&ca, ra + LINK_BALL_SLACK, &cb, rb) {
+                continue;
+            }
             let reach = a.radius + b.radius;
             if segment_segment_distance_squared(&a.a, &a.b, &b.a, &b.b) <= reach * reach {
                 return Some(Collision { a: self.body_of(k), b: self.body_of(j) });
