@@ -44,13 +44,15 @@ fn the_same_seed_gives_the_same_file_byte_for_byte() {
     assert!(std::fs::read(a).unwrap() == std::fs::read(b).unwrap(), "files differ");
 }
 
-/// A short valid trajectory: the first segments of a solution, its goal moved to where they
-/// end. Built once, shared by the corruption tests.
+/// A short valid trajectory: the first segments of a solution (eight, or up to its first
+/// transfer and regrasp), its goal moved to where they end. Built once, shared by the corruption tests.
 fn fixture() -> &'static TrajectoryFile {
     static FILE: OnceLock<TrajectoryFile> = OnceLock::new();
     FILE.get_or_init(|| {
         let mut f = load(&solve_sphere(1, "fixture").expect("seed 1 solves"));
-        let keep = 8.min(f.segments.len());
+        // At least eight segments, and a transfer and a regrasp among them.
+        let both = |k: usize| ["transfer", "regrasp"].iter().all(|kind| f.segments[..k].iter().any(|s| s.kind == *kind));
+        let keep = (8.min(f.segments.len())..=f.segments.len()).find(|&k| both(k)).expect("a transfer and a regrasp");
         let last = f.segments[keep - 1].last;
         f.segments.truncate(keep);
         f.waypoints.truncate(last + 1);
