@@ -25,8 +25,7 @@ use crate::config::Configuration;
 use crate::geometry::SurfacePoint;
 use crate::grasp::Contact;
 use crate::kinematics::MAX_FINGERS;
-use crate::math::{Isometry3, Point3, Real, UnitQuaternion, Vector3};
-use nalgebra::Unit;
+use crate::math::{Isometry3, Matrix3, Point3, Real, UnitQuaternion, Vector3};
 
 type Rotation3 = nalgebra::Rotation3<Real>;
 use crate::path::World;
@@ -126,7 +125,7 @@ impl StableGrasps {
 pub struct GraspFirstMap {
     /// The stable contact sets.
     pub library: StableGrasps,
-    occupied: Vec<Vec<u32>>,
+    corners: Vec<Vec<Point3>>,
     /// Each finger's reach-sphere centre (its first joint), which contacts must face.
     bases: Vec<Point3>,
 }
@@ -136,42 +135,56 @@ impl GraspFirstMap {
     #[must_use]
     pub fn new(world: &World) -> Self {
         let reach = world.reach_map();
-        let occupied = (0..world.finger_count()).map(|f| reach.full_workspace(f).occupied()).collect();
+        let corners = (0..world.finger_count())
+            .map(|f| {
+                let w = reach.full_workspace(f);
+                w.occupied().into_iter().map(|v| w.voxel_corner(v)).collect()
+            })
+            .collect();
         let bases = world.hand.fingers.iter().map(|f| f.reach_sphere().0).collect();
-        GraspFirstMap { library: StableGrasps::new(world), occupied, bases }
+        GraspFirstMap { library: StableGrasps::new(world), corners, bases }
     }
 
-    /// A random point of finger `f`'s sampled workspace (a voxel, then uniform in it).
-    fn random_tip(&self, world: &World, f: usize, rng: &mut impl Rng) -> Point3 {
-        let voxels = &self.occupied[f];
-        let corner = world.reach_map().full_workspace(f).voxel_corner(voxels[rng.random_range(0..voxels.len())]);
-        corner + Vector3::new(rng.random(), rng.random(), rng.random()) * WORKSPACE_VOXEL
+    /// A random point of finger `f`'s sampled workspace: a voxel, then uniform in it (two
+    /// 64-bit draws; the placement search makes millions).
+    fn random_tip(&self, f: usize, rng: &mut impl Rng) -> Point3 {
+        let corners = &self.corners[f];
+        let (r, jitter) = (rng.next_u64(), rng.next_u64());
+        let corner = corners[below(r as u32, corners.len())];
+        let unit = |k: u32| ((jitter >> (21 * k)) & 0x1f_ffff) as Real / (1u64 << 21) as Real;
+        corner + Vector3::new(unit(0), unit(1), unit(2)) * WORKSPACE_VOXEL
     }
 
     /// An object pose and contacts (one per finger, in finger order) at which every
     /// fingertip centre may be reachable and every contact faces its finger, or `None`
     /// after [`POSITION_TRIES`] tries (or when the library is empty).
     ///
-    /// A stable set from the library; then, per try, two fingers `a`, `b` and two of the
-    /// set's contacts are aligned as in two-point registration: `a`'s fingertip centre at a
-    /// random point of its workspace, the direction to `b`'s at a random point of `b`'s
-    /// workspace, the pair's distance kept, a random spin about that direction; the other
-    /// fingers then take the other contacts where they can. A uniform rotation instead (one
-    /// anchor, 64 tries per rotation) found a placement in 1 try of 6600 on the sphere.
+    /// A stable set from the library; then, per try, three fingers and three of the set's
+    /// contacts are registered ([`register`]): the first fingertip centre at a random point
+    /// of its workspace, the direction to the second at a random point of the second's (the
+    /// pair's distance kept), the spin about it bringing the third nearest a random point of
+    /// the third's; the other fingers then take the other contacts where they can. A uniform
+    /// rotation instead (one anchor, 64 tries per rotation) found a placement in 1 try of
+    /// 6600 on the sphere; two-point registration with a random spin, 1 in 2200. Needs three
+    /// fingers or more.
     pub fn draw(&self, world: &World, rng: &mut impl Rng, out: &mut Vec<SurfacePoint>) -> Option<Isometry3> {
         let n = world.finger_count();
-        if n < 2 || self.library.is_empty() || self.occupied.iter().any(Vec::is_empty) {
+        if n < 3 || self.library.is_empty() || self.corners.iter().any(Vec::is_empty) {
             return None;
         }
         let set = self.library.set(rng.random_range(0..self.library.len()));
         let mut assignment = [usize::MAX; MAX_FINGERS];
         for _ in 0..POSITION_TRIES {
-            let fingers = distinct::<3>(n, rng);
-            let contacts = distinct::<3>(n, rng);
-            let tips = fingers.map(|f| self.random_tip(world, f, rng));
+            let (fingers, contacts) = (three_distinct(n, rng), three_distinct(n, rng));
             let local = std::array::from_fn::<_, 3, _>(|k| tip_centre(&set[contacts[k]], world.hand.fingers[fingers[k]].tip_radius));
-            let Some(quaternion) = register(&local, &tips) else { continue };
-            let rotation = quaternion.to_rotation_matrix();
+            let tips = fingers.map(|f| self.random_tip(f, rng));
+            // The second fingertip lands at the pair's distance along the drawn direction:
+            // test its workspace before the rotation is computed.
+            let Some(u) = (tips[1] - tips[0]).try_normalize(1e-12) else { continue };
+            if !world.reach_map().full_workspace(fingers[1]).contains(&(tips[0] + u * (local[1] - local[0]).norm())) {
+                continue;
+            }
+            let Some(rotation) = register(&local, &tips) else { continue };
             let position = tips[0].coords - rotation * local[0].coords;
             let placement = Placement { map: self, world, rotation: &rotation, position: &position, set };
             if !placement.faces(fingers[0], contacts[0]) || !(1..3).all(|k| placement.takes(fingers[k], contacts[k])) {
@@ -184,38 +197,44 @@ impl GraspFirstMap {
             if placement.assign(&mut assignment[..n], rng) {
                 out.clear();
                 out.extend(assignment[..n].iter().map(|&c| set[c]));
-                return Some(Isometry3::from_parts(position.into(), quaternion));
+                return Some(Isometry3::from_parts(position.into(), UnitQuaternion::from_rotation_matrix(&rotation)));
             }
         }
         None
     }
 }
 
-/// `K` distinct indices below `n` (all of them, then repeats, when `n < K`).
-fn distinct<const K: usize>(n: usize, rng: &mut impl Rng) -> [usize; K] {
-    let mut out = [0; K];
-    for k in 0..K {
-        out[k] = loop {
-            let i = rng.random_range(0..n);
-            if k >= n || !out[..k].contains(&i) {
-                break i;
-            }
-        };
-    }
-    out
+/// `x` scaled into `0..n` (multiply-shift: unbiased to within `n / 2^32`).
+fn below(x: u32, n: usize) -> usize {
+    ((u64::from(x) * n as u64) >> 32) as usize
+}
+
+/// Three distinct indices below `n >= 3`, uniformly, from one 64-bit and one 32-bit draw.
+fn three_distinct(n: usize, rng: &mut impl Rng) -> [usize; 3] {
+    let r = rng.next_u64();
+    let a = below(r as u32, n);
+    let mut b = below((r >> 32) as u32, n - 1);
+    b += usize::from(b >= a);
+    let mut c = below(rng.next_u32(), n - 2);
+    let (lo, hi) = (a.min(b), a.max(b));
+    c += usize::from(c >= lo);
+    c += usize::from(c >= hi);
+    [a, b, c]
 }
 
 /// The rotation taking the object-frame points `local` to fit the world points `world`
 /// (three-point registration, anchored at the first): the first-to-second direction
-/// exactly, then the spin about it that brings the third point nearest its target.
-fn register(local: &[Point3; 3], world: &[Point3; 3]) -> Option<UnitQuaternion> {
-    let u = (world[1] - world[0]).try_normalize(1e-12)?;
-    let align = UnitQuaternion::rotation_between(&(local[1] - local[0]), &u)?;
-    let flat = |v: Vector3| v - u * u.dot(&v);
-    let from = flat(align * (local[2] - local[0]));
-    let to = flat(world[2] - world[0]);
-    let angle = u.dot(&from.cross(&to)).atan2(from.dot(&to));
-    Some(UnitQuaternion::from_axis_angle(&Unit::new_unchecked(u), angle) * align)
+/// exactly, then the spin about it that brings the third point nearest its target. Built
+/// as the map between the two triads (first-to-second direction, the third point's part
+/// across it, their cross product): no trigonometry. `None` when a triple is collinear.
+fn register(local: &[Point3; 3], world: &[Point3; 3]) -> Option<Rotation3> {
+    let triad = |p: &[Point3; 3]| -> Option<Matrix3> {
+        let e1 = (p[1] - p[0]).try_normalize(1e-12)?;
+        let third = p[2] - p[0];
+        let e2 = (third - e1 * e1.dot(&third)).try_normalize(1e-12)?;
+        Some(Matrix3::from_columns(&[e1, e2, e1.cross(&e2)]))
+    };
+    Some(Rotation3::from_matrix_unchecked(triad(world)? * triad(local)?.transpose()))
 }
 
 /// Object-frame fingertip centre touching `contact`.
@@ -316,13 +335,30 @@ mod tests {
     }
 
     #[test]
+    fn three_distinct_indices_are_distinct_and_cover_every_ordered_triple() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut seen = std::collections::BTreeMap::new();
+        for _ in 0..24_000 {
+            let t = three_distinct(4, &mut rng);
+            assert!(t[0] != t[1] && t[1] != t[2] && t[0] != t[2] && t.iter().all(|&i| i < 4), "{t:?}");
+            *seen.entry(t).or_insert(0) += 1;
+        }
+        // 24 ordered triples, each about 1000 times.
+        assert_eq!(seen.len(), 24);
+        assert!(seen.values().all(|&k| (850..1150).contains(&k)), "{seen:?}");
+    }
+
+    #[test]
     fn registration_recovers_a_rigid_rotation_of_three_points() {
         let local = [Point3::new(0.01, 0.02, -0.03), Point3::new(-0.04, 0.0, 0.01), Point3::new(0.02, -0.05, 0.02)];
         let truth = UnitQuaternion::from_euler_angles(0.3, -1.1, 2.0);
         let shift = Vector3::new(0.1, -0.2, 0.05);
         let world_points = local.map(|p| truth * p + shift);
-        let found = register(&local, &world_points).expect("non-degenerate");
+        let found = UnitQuaternion::from_rotation_matrix(&register(&local, &world_points).expect("non-degenerate"));
         assert!(found.angle_to(&truth) < 1e-9, "{}", found.angle_to(&truth));
+        // Collinear points fix no rotation.
+        let line = [Point3::origin(), Point3::new(1.0, 0.0, 0.0), Point3::new(2.0, 0.0, 0.0)];
+        assert!(register(&line, &world_points).is_none());
     }
 
     #[test]

@@ -197,7 +197,8 @@ impl<'w> GraspGenerator<'w> {
                 return q.map(|config| Sample { config, path_at: Some(at) });
             }
         }
-        if self.sampler == Sampler::GraspFirst {
+        // Grasp-first registers three fingertips (`grasp_first`): with fewer fingers, pose first.
+        if self.sampler == Sampler::GraspFirst && self.world.finger_count() >= 3 {
             return self.attempt_grasp_first(rng, scratch).map(|config| Sample { config, path_at: None });
         }
         let Some(position) = self.zone.sample_position(rng) else {
