@@ -9,6 +9,7 @@ use dexcore::grasp::{Contact, GraspAnalyzer};
 use dexcore::manipulation::{solve, GraspGenerator, SolveOptions};
 use dexcore::math::{Point3, Real, Vector3};
 use dexcore::path::{check_motion, PathKind, Resolution, Scratch, World};
+use dexcore::scene::Sampler;
 use dexcore::Scene;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -114,6 +115,17 @@ fn planner(c: &mut Criterion) {
             }
         })
     });
+    for sampler in [Sampler::PoseFirst, Sampler::GraspFirst] {
+        let mut g = GraspGenerator::new(&world);
+        g.set_sampler(sampler);
+        c.bench_function(&format!("planner/one valid random GS_n configuration, {}", sampler.name()), |bench| {
+            bench.iter(|| loop {
+                if let Some(q) = g.attempt(&mut rng, &mut scratch) {
+                    break q;
+                }
+            })
+        });
+    }
     let sphere = scene(|t| t);
     let mut group = c.benchmark_group("solve");
     group.sample_size(10);
