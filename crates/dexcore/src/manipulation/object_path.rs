@@ -22,7 +22,7 @@ use crate::path::motion::{pose_steps, sample_until_blocked};
 use crate::path::{PathKind, Resolution, Scratch, World};
 use crate::planner::rrt_connect::rrt_connect;
 use crate::planner::shortcut::{path_length, shortcut};
-use crate::planner::{Budget, MotionProblem, PlannerStatus};
+use crate::planner::{bisection_order, Budget, MotionProblem, PlannerStatus};
 
 /// RRT iterations of one object path (the bulb's take 30 to 330).
 pub const OBJECT_PATH_ITERATIONS: usize = 2000;
@@ -63,6 +63,8 @@ pub struct FreeObject<'a> {
     avoid: &'a [Isometry3],
     /// Per finger, the surface samples it must reach ([`ReachMap::thresholds`](super::reach::ReachMap::thresholds)).
     reach: Vec<usize>,
+    /// Per finger, the surface-sample leaf where its last reach test found its samples.
+    first_leaf: Vec<usize>,
 }
 
 impl<'a> FreeObject<'a> {
@@ -71,7 +73,8 @@ impl<'a> FreeObject<'a> {
     #[must_use]
     pub fn new(world: &'a World, zone: &'a PoseZone, avoid: &'a [Isometry3], resolution: Resolution, start: &Isometry3, goal: &Isometry3) -> Self {
         let reach = world.reach_map().thresholds(world, start, goal);
-        FreeObject { world, zone, resolution, avoid, reach }
+        let first_leaf = vec![0; reach.len()];
+        FreeObject { world, zone, resolution, avoid, reach, first_leaf }
     }
 }
 
@@ -93,7 +96,7 @@ impl MotionProblem for FreeObject<'_> {
         self.zone.contains(&s.translation.vector.into())
             && self.avoid.iter().all(|a| self.world.metric.distance(a, s) >= AVOID_RADIUS)
             && self.world.checker.check_object_with(s, OBJECT_PATH_CLEARANCE).is_none()
-            && self.world.reach_map().reachable(self.world, s, &self.reach)
+            && self.world.reach_map().reachable_from(self.world, s, &self.reach, &mut self.first_leaf)
     }
 
     fn last_valid(&mut self, from: &Isometry3, to: &Isometry3) -> (Isometry3, bool) {
@@ -107,6 +110,14 @@ impl MotionProblem for FreeObject<'_> {
             last = p;
         }
         (*to, true)
+    }
+
+    /// The same samples as [`Self::last_valid`], in bisection order: the same answer
+    /// (validity is a pure function of the pose), and a shortcut across an obstacle or out
+    /// of reach fails at one of its first samples instead of after walking up to it.
+    fn check_motion(&mut self, from: &Isometry3, to: &Isometry3) -> bool {
+        let n = (pose_steps(self.world, from, to, &self.resolution).ceil() as usize).max(1);
+        bisection_order(n).into_iter().all(|i| self.is_valid(&interpolate_pose(from, to, i as Real / n as Real)))
     }
 }
 

@@ -353,6 +353,16 @@ impl ReachMap {
     /// to `enough`.
     #[must_use]
     pub fn reachable_samples(&self, world: &World, pose: &Isometry3, f: usize, enough: usize) -> usize {
+        self.reachable_samples_from(world, pose, f, enough, &mut 0)
+    }
+
+    /// [`Self::reachable_samples`], scanning the leaves from leaf `*first` on (wrapping
+    /// round), and leaving in `*first` the leaf where the count was reached or last grew. The
+    /// count up to `enough` does not depend on the order; started where the last scan of a
+    /// nearby pose found its samples (the steps of an object path's local paths are 1 mm
+    /// apart), a reachable finger usually has them in its first leaves instead of after a
+    /// fifth of them.
+    pub fn reachable_samples_from(&self, world: &World, pose: &Isometry3, f: usize, enough: usize, first: &mut usize) -> usize {
         let finger = &world.hand.fingers[f];
         let (centre, reach) = finger.reach_sphere();
         let local_centre = pose.inverse_transform_point(&centre);
@@ -361,11 +371,18 @@ impl ReachMap {
         // The rotation as a matrix: a third of the flops of a quaternion per sample.
         let (rotation, translation) = (pose.rotation.to_rotation_matrix(), pose.translation.vector);
         let workspace = &self.workspaces[f];
+        let leaves = &self.leaves[f];
+        let start = if *first < leaves.len() { *first } else { 0 };
         let mut count = 0;
-        // The count (up to `enough`) does not depend on the order of the samples; a leaf
-        // none of whose fingertip centres can be in the workspace is skipped whole.
-        for leaf in &self.leaves[f] {
-            if !leaf.may_face(&local_centre) || !workspace.may_hold_ball(&(rotation * leaf.tip_centre + translation), leaf.tip_radius) {
+        for l in (start..leaves.len()).chain(0..start) {
+            let leaf = &leaves[l];
+            // A leaf none of whose samples is within reach of the finger, faces it, or puts
+            // a fingertip centre in its workspace is skipped whole, cheapest test first.
+            let far = reach + r + leaf.point_radius;
+            if (local_centre - leaf.point_centre).norm_squared() > far * far
+                || !leaf.may_face(&local_centre)
+                || !workspace.may_hold_ball(&(rotation * leaf.tip_centre + translation), leaf.tip_radius)
+            {
                 continue;
             }
             for s in &self.samples[leaf.samples.clone()] {
@@ -375,6 +392,7 @@ impl ReachMap {
                 }
                 if workspace.contains(&(rotation * tip_over(s, r) + translation)) {
                     count += 1;
+                    *first = l;
                     if count >= enough {
                         return count;
                     }
@@ -388,7 +406,13 @@ impl ReachMap {
     /// at `pose`.
     #[must_use]
     pub fn reachable(&self, world: &World, pose: &Isometry3, min: &[usize]) -> bool {
-        min.iter().enumerate().all(|(f, &m)| m == 0 || self.reachable_samples(world, pose, f, m) >= m)
+        self.reachable_from(world, pose, min, &mut vec![0; min.len()])
+    }
+
+    /// [`Self::reachable`], each finger's scan starting at its leaf in `first` (see
+    /// [`Self::reachable_samples_from`]).
+    pub fn reachable_from(&self, world: &World, pose: &Isometry3, min: &[usize], first: &mut [usize]) -> bool {
+        min.iter().zip(first.iter_mut()).enumerate().all(|(f, (&m, l))| m == 0 || self.reachable_samples_from(world, pose, f, m, l) >= m)
     }
 
     /// Per finger, the samples a pose must let it touch to be as reachable as `start` and

@@ -55,6 +55,30 @@ pub trait MotionProblem {
     }
 }
 
+/// The samples `1..=n` of a local path in bisection order: `n`, then the midpoint of every
+/// interval left, level by level. Whether every sample is valid does not depend on the order,
+/// and a blocked path is usually blocked over a stretch, which the coarse samples find first
+/// (a failed shortcut of an object path then costs a few samples instead of half of them).
+#[must_use]
+pub fn bisection_order(n: usize) -> Vec<usize> {
+    let mut out = Vec::with_capacity(n);
+    if n == 0 {
+        return out;
+    }
+    out.push(n);
+    let mut intervals = std::collections::VecDeque::from([(0, n)]);
+    while let Some((lo, hi)) = intervals.pop_front() {
+        if hi - lo < 2 {
+            continue;
+        }
+        let mid = lo + (hi - lo) / 2;
+        out.push(mid);
+        intervals.push_back((lo, mid));
+        intervals.push_back((mid, hi));
+    }
+    out
+}
+
 /// When a planner must stop: an iteration budget and a wall-clock deadline.
 ///
 /// The deadline only ever aborts; it never changes a decision, so a run that finishes in time
@@ -72,5 +96,23 @@ impl Budget {
     #[must_use]
     pub fn expired(&self) -> bool {
         self.deadline.is_some_and(|d| std::time::Instant::now() >= d)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bisection_order_visits_every_sample_once() {
+        for n in 0..40 {
+            let mut order = bisection_order(n);
+            if n > 0 {
+                assert_eq!(order[0], n);
+            }
+            order.sort_unstable();
+            assert_eq!(order, (1..=n).collect::<Vec<_>>());
+        }
+        assert_eq!(bisection_order(8), vec![8, 4, 2, 6, 1, 3, 5, 7]);
     }
 }
