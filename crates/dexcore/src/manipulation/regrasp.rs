@@ -47,6 +47,9 @@ impl<'a> FreeFinger<'a> {
     pub fn new(world: &'a World, scratch: &'a mut Scratch, base: Configuration, finger: usize, resolution: Resolution) -> Self {
         let dof = world.hand.fingers[finger].dof();
         let holding = base.holding();
+        // The other fingers stand still: their links are placed once, here, and each query
+        // places only the free finger's ([`World::finger_link_poses`]).
+        world.link_poses(&base.joints, &mut scratch.link_poses);
         FreeFinger { world, scratch, base, finger, dof, resolution, holding }
     }
 
@@ -75,7 +78,7 @@ impl<'a> FreeFinger<'a> {
             return false;
         }
         self.set(q);
-        self.world.link_poses(&self.base.joints, &mut self.scratch.link_poses);
+        self.world.finger_link_poses(&self.base.joints, self.finger, &mut self.scratch.link_poses);
         self.world.checker.check_finger(self.finger, &self.base.object_pose, &self.scratch.link_poses, &self.holding).is_none()
     }
 }
@@ -180,6 +183,7 @@ fn lift_in_joint_space(world: &World, scratch: &mut Scratch, config: &Configurat
         let mut current = config.clone();
         current.contacts[finger] = None;
         let holding = current.holding();
+        world.link_poses(&current.joints, &mut scratch.link_poses);
         let mut q = q0.clone();
         let step = 0.5 * res.joint;
         let (mut tip, mut travelled) = (tip0, 0.0);
@@ -211,11 +215,13 @@ fn lift_in_joint_space(world: &World, scratch: &mut Scratch, config: &Configurat
 /// others' contacts and joints unchanged, their grasp checked stable by
 /// [`prepare_regrasp`]), is valid: as [`World::check_hand`] with sub-grasps, but only what
 /// the moving finger changes (its joint limits and its links' collisions) is tested.
+/// `scratch.link_poses` must hold the other fingers' links at `config` (the caller places
+/// every link once, [`World::link_poses`]); only the moving finger's are placed here.
 fn lifted_valid(world: &World, scratch: &mut Scratch, config: &Configuration, finger: usize, holding: &[bool]) -> bool {
     if !world.hand.fingers[finger].within_limits(world.finger_joints(&config.joints, finger), 1e-9) {
         return false;
     }
-    world.link_poses(&config.joints, &mut scratch.link_poses);
+    world.finger_link_poses(&config.joints, finger, &mut scratch.link_poses);
     world.checker.check_finger(finger, &config.object_pose, &scratch.link_poses, holding).is_none()
 }
 
@@ -244,6 +250,7 @@ fn back_off_along(world: &World, scratch: &mut Scratch, config: &Configuration, 
     let mut current = config.clone();
     current.contacts[finger] = None;
     let holding = current.holding();
+    world.link_poses(&current.joints, &mut scratch.link_poses);
     for i in 1..=steps {
         // The tip centre at contact + tip_radius * normal + d * direction.
         let d = distance * i as Real / steps as Real;

@@ -210,6 +210,16 @@ impl World {
         }
     }
 
+    /// World poses of finger `finger`'s links only, written into their slots of `out` (which
+    /// already holds every link's pose, as [`Self::link_poses`] writes them): when one finger
+    /// moves and the others stand still, as in a regrasp's free motion and back-offs, where
+    /// the others' forward kinematics were three quarters of the work.
+    pub fn finger_link_poses(&self, joints: &[Real], finger: usize, out: &mut [Isometry3]) {
+        let o = self.link_offsets[finger];
+        let f = &self.hand.fingers[finger];
+        f.forward(self.finger_joints(joints, finger), &mut out[o..o + f.links.len()]);
+    }
+
     /// Whether the grasp of `config` is stable enough: with every finger holding, each
     /// (n-1)-finger sub-grasp is force closure (thesis 3.2.2, so any finger may lift);
     /// otherwise the held grasp itself is force closure. Uses the planning model.
