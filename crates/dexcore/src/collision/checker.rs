@@ -15,7 +15,7 @@ use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::query;
 use parry3d_f64::shape::{Capsule, Shape, SharedShape};
 
-use super::body::BodyShape;
+use super::body::{BodyShape, ShapeKind};
 use super::segment::segment_segment_distance_squared;
 use crate::kinematics::Hand;
 use crate::math::{Isometry3, Point3, Real};
@@ -28,6 +28,9 @@ pub const TIP_PENETRATION: Real = 5e-5;
 /// Slack (m) on the bounding balls of two links before they settle the pair, far above the
 /// rounding of their centres.
 const LINK_BALL_SLACK: Real = 1e-9;
+/// Slack (m) on the closed-form cylinder bounds, far above the rounding of the segment
+/// distance and far below any clearance the planner asks for.
+const CYLINDER_BOUND_SLACK: Real = 1e-9;
 /// Largest number of links the stack buffers hold (hand files are checked against it).
 pub const MAX_LINKS: usize = 64;
 
@@ -78,6 +81,44 @@ struct Placed {
     radius: Real,
     /// The shape's box in its own frame (`pose`).
     aabb: Aabb,
+    /// For a cylinder, the capsules bounding it (see [`CylinderBounds`]).
+    cylinder: Option<CylinderBounds>,
+}
+
+/// A cylinder of radius `radius` between the world points `a` and `b` lies inside the
+/// capsule of that radius about its axis `a`-`b`, and holds the capsule of that radius about
+/// the axis shortened by the radius at both ends (`inner`, when the cylinder is longer than
+/// wide): a link capsule farther from the outer axis than the two radii misses it, one nearer
+/// the inner axis meets it, in closed form. GJK against the sphere_obstacle task's pillar
+/// was 36% of its seed 0's instructions; the band between the two, near the end caps, is
+/// left to GJK.
+#[derive(Clone, Copy)]
+struct CylinderBounds {
+    a: Point3,
+    b: Point3,
+    radius: Real,
+    inner: Option<(Point3, Point3)>,
+}
+
+impl CylinderBounds {
+    fn new(body: &BodyShape, pose: &Isometry3) -> Option<Self> {
+        let ShapeKind::Cylinder { radius, half_height } = body.kind else { return None };
+        let end = |z: Real| pose * Point3::new(0.0, 0.0, z);
+        let inner = (half_height > radius).then(|| (end(radius - half_height), end(half_height - radius)));
+        Some(CylinderBounds { a: end(-half_height), b: end(half_height), radius, inner })
+    }
+
+    /// Whether the capsule (segment `p`-`q`, radius `r`) misses the cylinder (`Some(false)`),
+    /// meets it (`Some(true)`), or lies in the band the bounds leave undecided (`None`).
+    /// [`CYLINDER_BOUND_SLACK`] keeps rounding on the side of asking GJK.
+    fn meets(&self, p: &Point3, q: &Point3, r: Real) -> Option<bool> {
+        let reach = self.radius + r;
+        if segment_segment_distance_squared(p, q, &self.a, &self.b) > (reach + CYLINDER_BOUND_SLACK).powi(2) {
+            return Some(false);
+        }
+        let (ia, ib) = self.inner?;
+        (segment_segment_distance_squared(p, q, &ia, &ib) < (reach - CYLINDER_BOUND_SLACK).powi(2)).then_some(true)
+    }
 }
 
 impl Placed {
@@ -88,6 +129,7 @@ impl Placed {
             centre: pose * body.bounding_centre(),
             radius: body.bounding_radius,
             aabb: body.shape.compute_local_aabb(),
+            cylinder: CylinderBounds::new(body, &pose),
         }
     }
 
@@ -362,7 +404,9 @@ impl CollisionChecker {
         for (i, obstacle) in self.obstacles.iter().enumerate() {
             if !spheres_apart(&centre, radius, &obstacle.centre, obstacle.radius)
                 && !obstacle.box_clear_of(&capsule.a, &capsule.b, capsule.radius)
-                && query::intersection_test(pose, &link.inflated, &obstacle.pose, &*obstacle.shape).unwrap_or(true)
+                && obstacle.cylinder.and_then(|c| c.meets(&capsule.a, &capsule.b, capsule.radius)).unwrap_or_else(|| {
+                    query::intersection_test(pose, &link.inflated, &obstacle.pose, &*obstacle.shape).unwrap_or(true)
+                })
             {
                 return Some(Collision { a: body, b: Body::Obstacle(i) });
             }
@@ -591,6 +635,37 @@ mod tests {
             }
         }
         assert!(cleared > 1000 && touching > 300, "{cleared} cleared, {touching} touching");
+    }
+
+    #[test]
+    fn the_cylinder_bounds_agree_with_gjk_wherever_they_decide() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13);
+        let kinds = [
+            ShapeKind::Cylinder { radius: 0.0025, half_height: 0.07 },
+            ShapeKind::Cylinder { radius: 0.02, half_height: 0.03 },
+            ShapeKind::Cylinder { radius: 0.05, half_height: 0.005 },
+        ];
+        let (mut missed, mut met, mut undecided) = (0, 0, 0);
+        for kind in kinds {
+            let body = BodyShape::new(kind, 1e-4).unwrap();
+            let pose = Isometry3::from_parts(crate::math::Vector3::new(0.01, -0.02, 0.03).into(), crate::manipulation::grasp_generation::random_rotation(&mut rng));
+            let placed = Placed::new(&body, pose);
+            let bounds = placed.cylinder.expect("a cylinder has bounds");
+            for _ in 0..4000 {
+                let point = |rng: &mut rand_chacha::ChaCha8Rng| pose * Point3::new(rng.random_range(-0.06..0.06), rng.random_range(-0.06..0.06), rng.random_range(-0.09..0.09));
+                let (a, b, r) = (point(&mut rng), point(&mut rng), rng.random_range(0.001..0.02));
+                let hit = query::intersection_test(&Isometry3::identity(), &Capsule::new(a, b, r), &placed.pose, &*placed.shape).unwrap();
+                match bounds.meets(&a, &b, r) {
+                    Some(m) => {
+                        assert_eq!(m, hit, "a {a:?} b {b:?} r {r}");
+                        if m { met += 1 } else { missed += 1 }
+                    }
+                    None => undecided += 1,
+                }
+            }
+        }
+        assert!(missed > 1000 && met > 1000 && undecided < 4000, "{missed} missed, {met} met, {undecided} undecided");
     }
 
     #[test]
