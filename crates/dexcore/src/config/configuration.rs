@@ -39,7 +39,11 @@ pub fn joint_distance(a: &[Real], b: &[Real]) -> Real {
     a.iter()
         .zip(b)
         .map(|(x, y)| {
-            let d = (x - y).abs() % std::f64::consts::TAU;
+            // Joint ranges are narrower than a turn: skip the remainder (a libm call, 7% of
+            // sphere_obstacle seed 0 through the regrasp RRTs' nearest-neighbour searches)
+            // when it would return `d` itself, as it does exactly for d < 2 pi.
+            let d = (x - y).abs();
+            let d = if d < std::f64::consts::TAU { d } else { d % std::f64::consts::TAU };
             d.min(std::f64::consts::TAU - d)
         })
         .sum()
