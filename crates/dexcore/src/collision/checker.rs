@@ -33,6 +33,9 @@ const LINK_BALL_SLACK: Real = 1e-9;
 const CYLINDER_BOUND_SLACK: Real = 1e-9;
 /// Largest number of links the stack buffers hold (hand files are checked against it).
 pub const MAX_LINKS: usize = 64;
+/// Hands of at most this many links place their world capsules in a stack buffer (the
+/// thesis hand has 12).
+const STACK_LINKS: usize = 16;
 
 /// A body of the scene, as named in collision reports.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -339,7 +342,7 @@ impl CollisionChecker {
         None
     }
 
-    fn world_capsules(&self, link_poses: &[Isometry3], out: &mut [WorldCapsule; MAX_LINKS]) {
+    fn world_capsules(&self, link_poses: &[Isometry3], out: &mut [WorldCapsule]) {
         for (k, link) in self.links.iter().enumerate() {
             let seg = &link.inflated.segment;
             out[k] = WorldCapsule::new(link_poses[k] * seg.a, link_poses[k] * seg.b, link.inflated.radius);
@@ -354,8 +357,27 @@ impl CollisionChecker {
         only_finger: Option<usize>,
     ) -> Option<Collision> {
         debug_assert_eq!(link_poses.len(), self.links.len());
-        let mut world = [WorldCapsule::default(); MAX_LINKS];
-        self.world_capsules(link_poses, &mut world);
+        // Filling a buffer of MAX_LINKS capsules was 6% of sphere_obstacle seed 0 (a
+        // regrasp's every step): a small hand's fit on the stack, a large one's on the heap.
+        let n = self.links.len();
+        if n <= STACK_LINKS {
+            let mut world = [WorldCapsule::default(); STACK_LINKS];
+            self.check_links_in(&mut world[..n], object_pose, link_poses, holding, only_finger)
+        } else {
+            self.check_links_in(&mut vec![WorldCapsule::default(); n], object_pose, link_poses, holding, only_finger)
+        }
+    }
+
+    /// [`Self::check_links`] with `world` (one entry per link) to place the capsules in.
+    fn check_links_in(
+        &self,
+        world: &mut [WorldCapsule],
+        object_pose: &Isometry3,
+        link_poses: &[Isometry3],
+        holding: &[bool],
+        only_finger: Option<usize>,
+    ) -> Option<Collision> {
+        self.world_capsules(link_poses, world);
         for k in 0..self.links.len() {
             let finger = self.finger_of[k];
             if only_finger.is_some_and(|f| f != finger) {
@@ -364,7 +386,7 @@ impl CollisionChecker {
             if let Some(c) = self.check_link_against_statics(k, &world[k], link_poses, object_pose, holding) {
                 return Some(c);
             }
-            if let Some(c) = self.check_link_against_links(k, &world, only_finger) {
+            if let Some(c) = self.check_link_against_links(k, world, only_finger) {
                 return Some(c);
             }
         }
@@ -448,7 +470,7 @@ impl CollisionChecker {
     fn check_link_against_links(
         &self,
         k: usize,
-        world: &[WorldCapsule; MAX_LINKS],
+        world: &[WorldCapsule],
         only_finger: Option<usize>,
     ) -> Option<Collision> {
         let finger = self.finger_of[k];
@@ -503,7 +525,7 @@ impl CollisionChecker {
                 update(query::distance(pose, &link.exact, &o.pose, &*o.shape));
             }
         }
-        let mut world = [WorldCapsule::default(); MAX_LINKS];
+        let mut world = vec![WorldCapsule::default(); self.links.len()];
         self.world_capsules(link_poses, &mut world);
         for k in 0..self.links.len() {
             for j in k + 1..self.links.len() {
