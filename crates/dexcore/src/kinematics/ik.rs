@@ -35,6 +35,13 @@ pub enum IkSolver {
 }
 
 impl IkSolver {
+    /// Whether the solver is closed form: its solution for a target does not depend on the
+    /// joints it starts from.
+    #[must_use]
+    pub fn is_closed_form(&self) -> bool {
+        matches!(self, IkSolver::AbductionFlexionFlexion { .. })
+    }
+
     /// Solves `finger`'s IK for tip centre `target`; see [`Finger::inverse`].
     pub fn solve(finger: &Finger, target: &Point3, q: &mut [Real]) -> bool {
         if !target.coords.iter().all(|v| v.is_finite()) {

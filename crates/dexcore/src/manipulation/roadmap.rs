@@ -30,7 +30,7 @@ use super::solution::Segment;
 use super::transfer_regrasp::LocalPlanner;
 use crate::config::{interpolate_pose, Configuration};
 use crate::math::Real;
-use crate::path::{check_motion, Motion, PathKind, Resolution, Scratch, World};
+use crate::path::{check_motion, gsn_path_is_valid, Motion, PathKind, Resolution, Scratch, World};
 use crate::planner::graph::Graph;
 use crate::planner::nearest::NearestNeighbors;
 use crate::scene::AlphaSchedule;
@@ -183,7 +183,7 @@ impl<'w> Roadmap<'w> {
     fn sees(&self, q: &Configuration, i: usize, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> Option<Edge> {
         match self.method {
             Method::Gsn => {
-                matches!(check_motion(self.world, scratch, q, &self.nodes[i], PathKind::Gsn, &self.graph_resolution), Motion::Valid).then_some(Edge::Gsn)
+                gsn_path_is_valid(self.world, scratch, q, &self.nodes[i], &self.graph_resolution).then_some(Edge::Gsn)
             }
             // q becomes the node of highest index: the edge's motion runs from i to q.
             Method::Classical => self.local.connect(scratch, &self.nodes[i], q, rng).map(Edge::Manipulation),

@@ -18,7 +18,7 @@ use super::solution::{ObjectPathStats, Segment, SegmentKind, Solution, SolveStat
 use super::transfer_regrasp::LocalPlanner;
 use crate::config::Configuration;
 use crate::math::{Isometry3, Real};
-use crate::path::{check_motion, Motion, PathKind, Resolution, Scratch, World};
+use crate::path::{gsn_path_is_valid, Resolution, Scratch, World};
 use crate::planner::Budget;
 use crate::scene::{AlphaSchedule, Endpoint, EndpointContacts, Guide, Scene};
 
@@ -371,7 +371,7 @@ fn shortcut_nodes(roadmap: &Roadmap, run: &mut Vec<Configuration>, edges: &mut V
         let direct = metric.distance(&run[i].object_pose, &run[j].object_pose);
         let along: Real = run[i..=j].windows(2).map(|w| metric.distance(&w[0].object_pose, &w[1].object_pose)).sum();
         if direct < along
-            && matches!(check_motion(roadmap.world, scratch, &run[i], &run[j], PathKind::Gsn, &roadmap.graph_resolution), Motion::Valid)
+            && gsn_path_is_valid(roadmap.world, scratch, &run[i], &run[j], &roadmap.graph_resolution)
         {
             run.drain(i + 1..j);
             edges.splice(i..j, [None]);

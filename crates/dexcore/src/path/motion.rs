@@ -5,6 +5,7 @@ use super::interpolate::{configuration_at, PathKind};
 use super::world::{Invalid, Scratch, World};
 use crate::config::{interpolate_pose, pose::rotation_angle, Configuration};
 use crate::math::{Isometry3, Real};
+use crate::planner::bisection_order;
 
 /// Largest steps between checked samples. The defaults are half the continuity limits of the
 /// trajectory format (2 mm, 0.02 rad), so checked samples can be written as waypoints.
@@ -79,6 +80,39 @@ pub fn steps(world: &World, a: &Configuration, b: &Configuration, kind: PathKind
 #[must_use]
 pub fn check_motion(world: &World, scratch: &mut Scratch, a: &Configuration, b: &Configuration, kind: PathKind, res: &Resolution) -> Motion {
     walk(world, scratch, a, b, kind, res, |_| ())
+}
+
+/// Samples of a GS_n path, in bisection order, whose holding fingers [`gsn_path_is_valid`]
+/// places by IK before walking it. Over sphere seeds 0-3, 735 of 964 GS_n visibility checks
+/// were blocked by a finger out of reach, mostly after walking a fifth or more of the path
+/// with every check (stability, collision) at each sample. Measured (callgrind,
+/// `dex bench sphere --runs 4`, 4.53 G without): 2, 4, 6, 16, 48 and all samples 4.00,
+/// 3.95, 3.96, 3.99, 4.03, 4.03 G.
+pub const REACH_PRESCREEN_SAMPLES: usize = 4;
+
+/// Whether the GS_n path from `a` to `b` is valid at resolution `res`: as
+/// [`check_motion`] returning [`Motion::Valid`], with the same answer, only sooner when some
+/// holding finger cannot reach its contact. The walk places every sample's fingers by IK;
+/// where each finger's IK is closed form its answer depends on the sample alone (not on the
+/// previous sample's joints), so a sample out of reach found first, at a few samples in
+/// bisection order, already blocks the walk.
+#[must_use]
+pub fn gsn_path_is_valid(world: &World, scratch: &mut Scratch, a: &Configuration, b: &Configuration, res: &Resolution) -> bool {
+    reach_prescreen(world, a, b, res) && matches!(check_motion(world, scratch, a, b, PathKind::Gsn, res), Motion::Valid)
+}
+
+/// False when some of [`REACH_PRESCREEN_SAMPLES`] samples of the GS_n path, at the walk's
+/// own parameters, has a holding finger without an IK solution (always true for a hand with
+/// a numerical IK, whose solutions depend on where they start).
+fn reach_prescreen(world: &World, a: &Configuration, b: &Configuration, res: &Resolution) -> bool {
+    if !world.hand.fingers.iter().all(|f| f.ik.is_closed_form()) {
+        return true;
+    }
+    let n = steps(world, a, b, PathKind::Gsn, res);
+    bisection_order(n).into_iter().filter(|&i| i < n).take(REACH_PRESCREEN_SAMPLES).all(|i| {
+        let mut q = configuration_at(&world.surface, a, b, PathKind::Gsn, i as Real / n as Real);
+        world.place_holding_fingers(&mut q).is_ok()
+    })
 }
 
 /// The samples of a valid path at resolution `res`, `a` first and `b` last, with their
