@@ -11,7 +11,7 @@ use crate::math::{Real, Vector3};
 use crate::path::{Resolution, Scratch, World};
 use crate::planner::rrt_connect::rrt_connect;
 use crate::planner::shortcut::shortcut;
-use crate::planner::{Budget, MotionProblem, PlannerStatus};
+use crate::planner::{bisection_order, Budget, MotionProblem, PlannerStatus};
 
 /// Distances (m) the fingertip backs off along the contact normal before and after the free
 /// motion, tried in order: far enough to clear the surface, short enough to stay reachable.
@@ -117,6 +117,22 @@ impl MotionProblem for FreeFinger<'_> {
             last = q;
         }
         (*to, true)
+    }
+
+    /// The samples of [`Self::last_valid`] in bisection order: the same answer (a sample's
+    /// validity depends on it alone), sooner when the motion is blocked, as the RRT's direct
+    /// start-goal test and the shortcuts often are.
+    fn check_motion(&mut self, from: &FingerJoints, to: &FingerJoints) -> bool {
+        let largest = (0..self.dof).map(|i| (to[i] - from[i]).abs()).fold(0.0, Real::max);
+        let n = ((largest / self.resolution.joint).ceil() as usize).max(1);
+        bisection_order(n).into_iter().all(|i| {
+            let s = i as Real / n as Real;
+            let mut q = [0.0; MAX_DOF];
+            for k in 0..self.dof {
+                q[k] = from[k] + (to[k] - from[k]) * s;
+            }
+            self.valid(&q)
+        })
     }
 }
 
