@@ -252,21 +252,30 @@ struct Placement<'a> {
 }
 
 impl Placement<'_> {
-    /// Whether contact `c` faces finger `f` (its outward normal points toward the finger's
-    /// base, as in the pose-first sampler) and puts the fingertip centre in its workspace.
+    /// Contact `c` in the world: point and outward normal.
+    fn placed(&self, c: usize) -> (Vector3, Vector3) {
+        (self.rotation * self.set[c].point.coords + self.position, self.rotation * self.set[c].normal)
+    }
+
+    /// Whether contact `c` faces finger `f` (within [`FACING_SLACK`]) and puts its
+    /// fingertip centre in the finger's workspace.
     fn takes(&self, f: usize, c: usize) -> bool {
-        let finger = &self.world.hand.fingers[f];
-        let point = self.rotation * self.set[c].point + self.position;
-        let normal = self.rotation * self.set[c].normal;
-        let tip = Point3::from(point.coords + normal * finger.tip_radius);
-        self.faces(f, c) && self.world.reach_map().full_workspace(f).contains(&tip)
+        let (point, normal) = self.placed(c);
+        let tip = Point3::from(point + normal * self.world.hand.fingers[f].tip_radius);
+        self.facing(f, &point, &normal) && self.world.reach_map().full_workspace(f).contains(&tip)
     }
 
     /// Whether contact `c` faces finger `f`, within [`FACING_SLACK`].
     fn faces(&self, f: usize, c: usize) -> bool {
-        let point = self.rotation * self.set[c].point + self.position;
-        let normal = self.rotation * self.set[c].normal;
-        (self.map.bases[f] - point).dot(&normal) > -FACING_SLACK * (self.map.bases[f] - point).norm()
+        let (point, normal) = self.placed(c);
+        self.facing(f, &point, &normal)
+    }
+
+    /// Whether a world contact's outward normal turns toward finger `f`'s base, within
+    /// [`FACING_SLACK`].
+    fn facing(&self, f: usize, point: &Vector3, normal: &Vector3) -> bool {
+        let to_base = self.map.bases[f].coords - point;
+        to_base.dot(normal) > -FACING_SLACK * to_base.norm()
     }
 
     /// Completes `assignment` (contact per finger, `usize::MAX` where unassigned) so every
