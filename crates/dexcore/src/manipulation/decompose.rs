@@ -3,14 +3,21 @@
 //! until the poses are closer than epsilon (then fail), or until a finger has twice in a
 //! row no clearance to regrasp near the same start (beyond the thesis: halving again keeps
 //! that start). Deterministic for a given path.
+//!
+//! Beyond the thesis, a finger gait is tried first ([`gait`]): transfer as far as the grasp
+//! allows, regrasp only the finger that blocked, onto a contact of the GS_n path ahead, and
+//! go on. Algorithm 5 regrasps every finger at every piece (its pieces end on the GS_n path,
+//! whose contacts all slide), which the thesis names as regrasping more than needed (5.3);
+//! the gait regrasps a finger when it runs out of room. Algorithm 5 remains the fallback.
 
 use rand_chacha::ChaCha8Rng;
 
 use super::solution::Segment;
 use super::transfer_regrasp::{Blocked, LocalPlanner};
+use crate::collision::Body;
 use crate::config::Configuration;
 use crate::math::Real;
-use crate::path::{interpolate::configuration_at, PathKind, Scratch};
+use crate::path::{interpolate::configuration_at, Invalid, PathKind, Scratch};
 
 /// GS_n distance (`gsn_distance`) below which Algorithm 5 stops splitting.
 pub const DECOMPOSITION_EPSILON: Real = 2e-3;
@@ -24,9 +31,169 @@ pub const REGRASPS_PER_EDGE: usize = 400;
 /// Decomposes the GS_n path from `a` to `b` into segments, or `None`.
 pub fn decompose(local: &LocalPlanner, scratch: &mut Scratch, a: &Configuration, b: &Configuration, rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
     let saved = local.regrasp_budget.replace(REGRASPS_PER_EDGE);
-    let result = split(local, scratch, a, b, rng, 0, None);
+    let result = match gait(local, scratch, a, b, rng) {
+        Ok(segments) => Some(segments),
+        // Algorithm 5 from where the gait stopped (a valid configuration whose every
+        // sub-grasp is stable), else from the start.
+        Err((mut segments, reached)) => {
+            if let Some(rest) = split(local, scratch, &reached, b, rng, 0, None) {
+                segments.extend(rest);
+                Some(segments)
+            } else if segments.is_empty() {
+                None
+            } else {
+                split(local, scratch, a, b, rng, 0, None)
+            }
+        }
+    };
     local.regrasp_budget.set(saved);
     result
+}
+
+/// Regrasps a gait may make per finger on one GS_n edge before Algorithm 5 takes over.
+const GAIT_REGRASPS_PER_FINGER: usize = 6;
+/// Where a regrasped finger lands: on the GS_n path's contact at these fractions of the way
+/// from the current pose to the edge's end, tried in order (farthest first, so that the
+/// transfers that follow carry it as far as possible).
+const GAIT_LOOKAHEAD: [Real; 4] = [1.0, 0.5, 0.25, 0.0];
+
+/// The finger gait along the GS_n path from `a` to `b`: transfers toward `b`'s pose, each
+/// as far as the grasp allows, and between them a regrasp of the finger that blocked;
+/// at `b`'s pose, regrasps onto `b`'s grasp. On failure (a block that is not a finger's,
+/// such as the object's own collision or a jump, or a finger that cannot be moved out of
+/// the way), the segments made and the configuration they reach.
+#[allow(clippy::result_large_err)] // returned once per GS_n edge
+fn gait(local: &LocalPlanner, scratch: &mut Scratch, a: &Configuration, b: &Configuration, rng: &mut ChaCha8Rng) -> Result<Vec<Segment>, (Vec<Segment>, Configuration)> {
+    let regrasp_limit = GAIT_REGRASPS_PER_FINGER * local.world.finger_count();
+    let mut segments: Vec<Segment> = Vec::new();
+    let mut current = a.clone();
+    // The path parameter of `current`'s pose: a transfer toward `b`'s pose retraces the
+    // GS_n path's poses (the same interpolation), so fractions compose.
+    let mut at: Real = 0.0;
+    let mut regrasps = 0;
+    let mut stalled_on = None;
+    loop {
+        if local.deadline.is_some_and(|d| std::time::Instant::now() >= d) || regrasps == regrasp_limit {
+            return Err((segments, current));
+        }
+        let (transfer, fraction, blocked) = local.transfer_as_far(scratch, &current, b);
+        let moved = transfer.is_some();
+        if let Some(t) = transfer {
+            current = t.configurations.last().expect("a transfer has samples").clone();
+            segments.push(t);
+        }
+        let from = at;
+        at += (1.0 - at) * fraction;
+        let Some(reason) = blocked else {
+            return match arrive(local, scratch, &mut segments, &current, b, moved, rng) {
+                Some(last) => {
+                    segments.extend(last);
+                    Ok(segments)
+                }
+                None => Err((segments, current)),
+            };
+        };
+        let Some(finger) = blocking_finger(&reason) else { return Err((segments, current)) };
+        // The finger just regrasped blocks again before the object moved: its new contact
+        // did not help, and the next would be chosen the same way.
+        if !moved && stalled_on == Some(finger) {
+            return Err((segments, current));
+        }
+        stalled_on = Some(finger);
+        regrasps += 1;
+        // At the block the finger is at the edge of its room, where backing off may be out
+        // of reach too: failing there, it regrasps halfway back along the transfer.
+        let retreats: &[Real] = if moved { &[1.0, 0.5] } else { &[1.0] };
+        let mut regrasped = None;
+        for &back in retreats {
+            let (station, s) = if back == 1.0 {
+                (current.clone(), at)
+            } else {
+                let t = segments.last().expect("moved");
+                (t.configurations[((t.configurations.len() - 1) as Real * back) as usize].clone(), from + (at - from) * back)
+            };
+            if let Some(r) = regrasp_ahead(local, scratch, a, b, &station, finger, s, rng) {
+                if back < 1.0 {
+                    let t = segments.last_mut().expect("moved");
+                    t.configurations.truncate(((t.configurations.len() - 1) as Real * back) as usize + 1);
+                    if t.configurations.len() < 2 {
+                        segments.pop();
+                    }
+                    at = s;
+                }
+                regrasped = Some(r);
+                break;
+            }
+        }
+        let Some(regrasp) = regrasped else { return Err((segments, current)) };
+        current = regrasp.configurations.last().expect("a regrasp has samples").clone();
+        segments.push(regrasp);
+    }
+}
+
+/// The end of a gait, at `b`'s pose in `current`: regrasps onto `b`'s grasp there, else
+/// (when the last transfer `moved` the object) halfway back along that transfer, cut there,
+/// followed by a transfer with `b`'s grasp, as in the thesis's regrasp-transfer sequence.
+fn arrive(local: &LocalPlanner, scratch: &mut Scratch, segments: &mut Vec<Segment>, current: &Configuration, b: &Configuration, moved: bool, rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
+    if let Ok(last) = local.regrasps_or_blocker(scratch, current, b, rng) {
+        return Some(last);
+    }
+    if !moved {
+        return None;
+    }
+    let transfer = segments.last().expect("moved");
+    let half = (transfer.configurations.len() - 1) / 2;
+    let station = transfer.configurations[half].clone();
+    let mut regrasped = b.clone();
+    regrasped.object_pose = station.object_pose;
+    let world = local.world;
+    world.place_holding_fingers(&mut regrasped).ok()?;
+    world.check_hand(&regrasped, scratch, true).ok()?;
+    let mut last = local.regrasps_or_blocker(scratch, &station, &regrasped, rng).ok()?;
+    let start = last.last().and_then(|s| s.configurations.last()).unwrap_or(&station).clone();
+    last.push(local.transfer(scratch, &start, b)?);
+    let transfer = segments.last_mut().expect("moved");
+    transfer.configurations.truncate(half + 1);
+    if transfer.configurations.len() < 2 {
+        segments.pop();
+    }
+    Some(last)
+}
+
+/// The finger to move out of the way of a transfer blocked by `reason`, if any.
+fn blocking_finger(reason: &Invalid) -> Option<usize> {
+    match reason {
+        Invalid::Unreachable { finger } | Invalid::JointLimit { finger } => Some(*finger),
+        Invalid::Collision(c) => [c.a, c.b].into_iter().find_map(|body| match body {
+            Body::Link { finger, .. } => Some(finger),
+            _ => None,
+        }),
+        Invalid::Unstable | Invalid::Discontinuous => None,
+    }
+}
+
+/// Regrasps `finger` of `current` (its pose at parameter `at` of the GS_n path from `a` to
+/// `b`) onto the path's contact ahead ([`GAIT_LOOKAHEAD`]), onto a grasp whose every
+/// sub-grasp is stable so that any finger may lift next.
+#[allow(clippy::too_many_arguments)]
+fn regrasp_ahead(local: &LocalPlanner, scratch: &mut Scratch, a: &Configuration, b: &Configuration, current: &Configuration, finger: usize, at: Real, rng: &mut ChaCha8Rng) -> Option<Segment> {
+    let world = local.world;
+    for ahead in GAIT_LOOKAHEAD {
+        let s = at + (1.0 - at) * ahead;
+        let Some(target) = configuration_at(&world.surface, a, b, PathKind::Gsn, s).contacts[finger] else { continue };
+        if current.contacts[finger].is_some_and(|c| (c.point - target.point).norm() < 1e-9) {
+            continue;
+        }
+        let mut station = current.clone();
+        station.contacts[finger] = Some(target);
+        if world.place_holding_fingers(&mut station).is_err() || world.check_hand(&station, scratch, true).is_err() {
+            continue;
+        }
+        if let Ok(segment) = local.regrasp_one(scratch, current, finger, &target, rng) {
+            return Some(segment);
+        }
+    }
+    None
 }
 
 /// Algorithm 5 on the piece from `a` to `b`. `stuck` is the finger that had no clearance in
@@ -71,3 +238,79 @@ fn gsn_distance(local: &LocalPlanner, a: &Configuration, b: &Configuration) -> R
     world.metric.distance(&a.object_pose, &b.object_pose) + slide / world.surface.characteristic_length()
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::manipulation::solution::SegmentKind;
+    use crate::manipulation::GraspGenerator;
+    use crate::math::{rotation_from_rpy, Isometry3};
+    use crate::path::{Resolution, World};
+    use crate::scene::Scene;
+    use rand::SeedableRng;
+
+    fn sphere() -> (Scene, World) {
+        let scene = Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml")).unwrap();
+        let world = World::new(&scene);
+        (scene, world)
+    }
+
+    /// Each segment starts where the one before ended, from `a` to `b`; transfers keep the
+    /// grasp and regrasps the pose.
+    fn assert_chain(segments: &[Segment], a: &Configuration, b: &Configuration) {
+        let mut at = a.clone();
+        for s in segments {
+            let (first, last) = (&s.configurations[0], s.configurations.last().unwrap());
+            assert_eq!(first.contacts, at.contacts);
+            assert!((first.object_pose.translation.vector - at.object_pose.translation.vector).norm() < 1e-12);
+            match s.kind {
+                SegmentKind::Transfer => assert_eq!(last.contacts, first.contacts),
+                SegmentKind::Regrasp { .. } => assert_eq!(last.object_pose, first.object_pose),
+            }
+            at = last.clone();
+        }
+        assert_eq!(at.contacts, b.contacts);
+        assert!(at.object_pose.rotation.angle_to(&b.object_pose.rotation) < 1e-9);
+    }
+
+    fn regrasps(segments: &[Segment]) -> usize {
+        segments.iter().filter(|s| matches!(s.kind, SegmentKind::Regrasp { .. })).count()
+    }
+
+    #[test]
+    fn the_gait_regrasps_less_than_algorithm_5_on_the_same_gsn_paths() {
+        let (scene, world) = sphere();
+        let mut scratch = Scratch::default();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut generator = GraspGenerator::new(&world);
+        let start = scene.start.object_pose;
+        let turned = Isometry3::from_parts(start.translation, rotation_from_rpy([0.8, 0.0, 0.0]) * start.rotation);
+        let local = LocalPlanner::new(&world, Resolution::default(), None);
+        let (mut by_gait, mut by_halving, mut pairs) = (0, 0, 0);
+        while pairs < 6 {
+            let Some(a) = generator.attempt_at(&start, &mut rng, &mut scratch) else { continue };
+            let Some(b) = generator.attempt_at(&turned, &mut rng, &mut scratch) else { continue };
+            local.regrasp_budget.set(REGRASPS_PER_EDGE);
+            let Ok(gaited) = gait(&local, &mut scratch, &a, &b, &mut rng) else { continue };
+            local.regrasp_budget.set(REGRASPS_PER_EDGE);
+            let Some(halved) = split(&local, &mut scratch, &a, &b, &mut rng, 0, None) else { continue };
+            assert_chain(&gaited, &a, &b);
+            assert_chain(&halved, &a, &b);
+            by_gait += regrasps(&gaited);
+            by_halving += regrasps(&halved);
+            pairs += 1;
+        }
+        // Measured: 28 regrasps against 212 over these six paths.
+        assert!(3 * by_gait < by_halving, "gait {by_gait} regrasps, Algorithm 5 {by_halving}");
+    }
+
+    #[test]
+    fn a_transfer_blocked_by_a_link_names_its_finger_and_the_object_s_own_block_none() {
+        use crate::collision::Collision;
+        let link = Body::Link { finger: 2, link: 1 };
+        assert_eq!(blocking_finger(&Invalid::Collision(Collision { a: Body::Obstacle(0), b: link })), Some(2));
+        assert_eq!(blocking_finger(&Invalid::Unreachable { finger: 3 }), Some(3));
+        assert_eq!(blocking_finger(&Invalid::Collision(Collision { a: Body::Object, b: Body::Obstacle(0) })), None);
+        assert_eq!(blocking_finger(&Invalid::Discontinuous), None);
+    }
+}

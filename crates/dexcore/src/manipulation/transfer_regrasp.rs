@@ -10,7 +10,9 @@ use super::regrasp::{finish_regrasp, prepare_regrasp, RegraspFailure};
 use super::solution::{Segment, SegmentKind};
 use crate::config::Configuration;
 use crate::geometry::SurfacePoint;
-use crate::path::{motion::sample_motion, PathKind, Resolution, Scratch, World};
+use crate::math::Real;
+use crate::path::motion::{sample_motion, sample_until_blocked_by};
+use crate::path::{Invalid, PathKind, Resolution, Scratch, World};
 
 /// Regrasp orders tried before giving up (of at most n! orders).
 const MAX_ORDERS: usize = 6;
@@ -71,6 +73,27 @@ impl<'a> LocalPlanner<'a> {
         Some(Segment { kind: SegmentKind::Transfer, configurations })
     }
 
+    /// A transfer from `a` toward the pose of `pose_of` keeping `a`'s grasp, as far as it
+    /// goes: the segment (`None` when not even the first step is valid), the fraction of
+    /// the way it covers, and why it stopped (`None` when it arrived).
+    pub fn transfer_as_far(&self, scratch: &mut Scratch, a: &Configuration, pose_of: &Configuration) -> (Option<Segment>, Real, Option<Invalid>) {
+        let mut target = a.clone();
+        target.object_pose = pose_of.object_pose;
+        let (configurations, fraction, blocked) = sample_until_blocked_by(self.world, scratch, a, &target, PathKind::Transfer, &self.resolution);
+        let segment = (configurations.len() > 1).then_some(Segment { kind: SegmentKind::Transfer, configurations });
+        (segment, fraction, blocked)
+    }
+
+    /// One regrasp of `finger` from `from` onto `to_contact`, the others holding.
+    pub fn regrasp_one(&self, scratch: &mut Scratch, from: &Configuration, finger: usize, to_contact: &SurfacePoint, rng: &mut ChaCha8Rng) -> Result<Segment, RegraspFailure> {
+        if !self.spend_regrasp() {
+            return Err(RegraspFailure::NoPath);
+        }
+        let prepared = prepare_regrasp(self.world, scratch, from, finger, to_contact, &self.resolution)?;
+        let r = finish_regrasp(self.world, scratch, prepared, &self.resolution, rng, self.deadline)?;
+        Ok(Segment { kind: SegmentKind::Regrasp { finger }, configurations: r.configurations })
+    }
+
     /// Regrasps at `from`'s pose, finger by finger, until the grasp is `to`'s; every
     /// intermediate grasp is a valid GS_n configuration so the next finger may lift.
     pub fn regrasps(&self, scratch: &mut Scratch, from: &Configuration, to: &Configuration, rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
@@ -78,7 +101,7 @@ impl<'a> LocalPlanner<'a> {
     }
 
     /// [`Self::regrasps`], or why not.
-    fn regrasps_or_blocker(&self, scratch: &mut Scratch, from: &Configuration, to: &Configuration, rng: &mut ChaCha8Rng) -> Result<Vec<Segment>, Blocked> {
+    pub fn regrasps_or_blocker(&self, scratch: &mut Scratch, from: &Configuration, to: &Configuration, rng: &mut ChaCha8Rng) -> Result<Vec<Segment>, Blocked> {
         let moving: Vec<usize> = (0..self.world.finger_count()).filter(|&f| !same_contact(&from.contacts[f], &to.contacts[f])).collect();
         if moving.is_empty() {
             return Ok(Vec::new());

@@ -131,12 +131,19 @@ pub fn sample_motion(world: &World, scratch: &mut Scratch, a: &Configuration, b:
 /// it goes.
 #[must_use]
 pub fn sample_until_blocked(world: &World, scratch: &mut Scratch, a: &Configuration, b: &Configuration, kind: PathKind, res: &Resolution) -> (Vec<Configuration>, Real) {
-    let mut out = vec![a.clone()];
-    let fraction = match walk(world, scratch, a, b, kind, res, |c| out.push(c.clone())) {
-        Motion::Valid => 1.0,
-        Motion::Blocked { fraction, .. } => fraction,
-    };
+    let (out, fraction, _) = sample_until_blocked_by(world, scratch, a, b, kind, res);
     (out, fraction)
+}
+
+/// [`sample_until_blocked`], and why the sample after the last valid one is invalid (`None`
+/// when `b` is reached).
+#[must_use]
+pub fn sample_until_blocked_by(world: &World, scratch: &mut Scratch, a: &Configuration, b: &Configuration, kind: PathKind, res: &Resolution) -> (Vec<Configuration>, Real, Option<Invalid>) {
+    let mut out = vec![a.clone()];
+    match walk(world, scratch, a, b, kind, res, |c| out.push(c.clone())) {
+        Motion::Valid => (out, 1.0, None),
+        Motion::Blocked { fraction, reason, .. } => (out, fraction, reason),
+    }
 }
 
 /// Halvings of one step allowed when the joints move faster than the resolution.
