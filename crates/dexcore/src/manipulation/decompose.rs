@@ -14,10 +14,9 @@ use rand_chacha::ChaCha8Rng;
 
 use super::solution::Segment;
 use super::transfer_regrasp::{Blocked, LocalPlanner};
-use crate::collision::Body;
 use crate::config::Configuration;
 use crate::math::Real;
-use crate::path::{interpolate::configuration_at, Invalid, PathKind, Scratch};
+use crate::path::{interpolate::configuration_at, PathKind, Scratch};
 
 /// GS_n distance (`gsn_distance`) below which Algorithm 5 stops splitting.
 pub const DECOMPOSITION_EPSILON: Real = 2e-3;
@@ -93,7 +92,7 @@ fn gait(local: &LocalPlanner, scratch: &mut Scratch, a: &Configuration, b: &Conf
                 None => Err((segments, current)),
             };
         };
-        let Some(finger) = blocking_finger(&reason) else { return Err((segments, current)) };
+        let Some(finger) = reason.finger() else { return Err((segments, current)) };
         // The finger just regrasped blocks again before the object moved: its new contact
         // did not help, and the next would be chosen the same way.
         if !moved && stalled_on == Some(finger) {
@@ -158,18 +157,6 @@ fn arrive(local: &LocalPlanner, scratch: &mut Scratch, segments: &mut Vec<Segmen
         segments.pop();
     }
     Some(last)
-}
-
-/// The finger to move out of the way of a transfer blocked by `reason`, if any.
-fn blocking_finger(reason: &Invalid) -> Option<usize> {
-    match reason {
-        Invalid::Unreachable { finger } | Invalid::JointLimit { finger } => Some(*finger),
-        Invalid::Collision(c) => [c.a, c.b].into_iter().find_map(|body| match body {
-            Body::Link { finger, .. } => Some(finger),
-            _ => None,
-        }),
-        Invalid::Unstable | Invalid::Discontinuous => None,
-    }
 }
 
 /// Regrasps `finger` of `current` (its pose at parameter `at` of the GS_n path from `a` to
@@ -245,7 +232,7 @@ mod tests {
     use crate::manipulation::solution::SegmentKind;
     use crate::manipulation::GraspGenerator;
     use crate::math::{rotation_from_rpy, Isometry3};
-    use crate::path::{Resolution, World};
+    use crate::path::{Invalid, Resolution, World};
     use crate::scene::Scene;
     use rand::SeedableRng;
 
@@ -306,11 +293,11 @@ mod tests {
 
     #[test]
     fn a_transfer_blocked_by_a_link_names_its_finger_and_the_object_s_own_block_none() {
-        use crate::collision::Collision;
+        use crate::collision::{Body, Collision};
         let link = Body::Link { finger: 2, link: 1 };
-        assert_eq!(blocking_finger(&Invalid::Collision(Collision { a: Body::Obstacle(0), b: link })), Some(2));
-        assert_eq!(blocking_finger(&Invalid::Unreachable { finger: 3 }), Some(3));
-        assert_eq!(blocking_finger(&Invalid::Collision(Collision { a: Body::Object, b: Body::Obstacle(0) })), None);
-        assert_eq!(blocking_finger(&Invalid::Discontinuous), None);
+        assert_eq!(Invalid::Collision(Collision { a: Body::Obstacle(0), b: link }).finger(), Some(2));
+        assert_eq!(Invalid::Unreachable { finger: 3 }.finger(), Some(3));
+        assert_eq!(Invalid::Collision(Collision { a: Body::Object, b: Body::Obstacle(0) }).finger(), None);
+        assert_eq!(Invalid::Discontinuous.finger(), None);
     }
 }

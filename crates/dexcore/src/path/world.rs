@@ -1,6 +1,6 @@
 //! The static problem and the validity of one configuration.
 
-use crate::collision::{Collision, CollisionChecker};
+use crate::collision::{Body, Collision, CollisionChecker};
 use crate::config::{Configuration, PoseMetric};
 use crate::geometry::{Surface, SurfacePoint};
 use crate::grasp::{Contact, ContactModel, GraspAnalyzer};
@@ -35,6 +35,23 @@ pub enum Invalid {
     Unstable,
     /// Between two samples the IK solution or a projected contact jumped.
     Discontinuous,
+}
+
+impl Invalid {
+    /// The finger to move out of the way when a transfer meets this, if any: the finger out
+    /// of reach or at its limits, or the first finger whose link collides; `None` for the
+    /// object's own collision, a lost grasp or a jump.
+    #[must_use]
+    pub fn finger(&self) -> Option<usize> {
+        match self {
+            Invalid::Unreachable { finger } | Invalid::JointLimit { finger } => Some(*finger),
+            Invalid::Collision(c) => [c.a, c.b].into_iter().find_map(|body| match body {
+                Body::Link { finger, .. } => Some(finger),
+                _ => None,
+            }),
+            Invalid::Unstable | Invalid::Discontinuous => None,
+        }
+    }
 }
 
 impl std::fmt::Display for Invalid {
