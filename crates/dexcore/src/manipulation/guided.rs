@@ -25,8 +25,9 @@ use super::grasp_generation::GraspGenerator;
 use super::object_path::{plan_object_path, transfer_along, ObjectPath, AVOID_RADIUS, OBJECT_PATH_ITERATIONS};
 use super::roadmap::{Edge, Roadmap, GENERATION_ATTEMPTS};
 use super::solution::{Segment, SegmentKind};
+use crate::config::Configuration;
 use crate::math::Real;
-use crate::path::Scratch;
+use crate::path::{check_motion, Motion, PathKind, Scratch};
 use crate::planner::Budget;
 
 /// Shortest transfer along the path (pose metric) worth a node of its own.
@@ -38,6 +39,13 @@ pub const REPLAN_ATTEMPTS: u64 = 15_000;
 pub const MAX_REPLANS: usize = 6;
 /// Edge weight added per transfer along the path, as for the merges' manipulation edges.
 const TRANSFER_EDGE_COST: Real = 0.1;
+/// Regrasps of one finger gait along the path ([`Roadmap::transfer_along`]).
+pub const PATH_GAIT_REGRASPS: usize = 8;
+/// How far along the path (arc length, pose metric) a regrasped finger's new contact is
+/// aimed ahead, tried in order.
+const PATH_GAIT_LOOKAHEAD: [Real; 3] = [0.4, 0.2, 0.1];
+/// The step past a stopped transfer tested to find the finger that blocks it.
+const NEXT_STEP: Real = 0.01;
 
 /// The roadmap's state of guidance.
 #[derive(Clone, Debug, Default)]
@@ -139,13 +147,29 @@ impl Roadmap<'_> {
 
     /// Transfers node `n`, at arc length `from` on `path`, along it toward `to` as far as
     /// its grasp holds, and adds where it stops as a node, joined to `n` by that transfer
-    /// and by GS_n paths to the other components it sees.
+    /// and by GS_n paths to the other components it sees; then, where a finger blocked,
+    /// regrasps that finger upstream and transfers on (a finger gait along the path, up to
+    /// [`PATH_GAIT_REGRASPS`] regrasps).
     pub fn transfer_along(&mut self, path: &ObjectPath, n: usize, from: Real, to: Real, rng: &mut ChaCha8Rng, scratch: &mut Scratch) {
+        let (mut n, mut from) = (n, from);
+        for regrasps in 0..=PATH_GAIT_REGRASPS {
+            let Some(carried) = self.transfer_once(path, n, from, to, rng, scratch) else { return };
+            if regrasps == PATH_GAIT_REGRASPS || carried.reached == to {
+                return;
+            }
+            let Some((r, at)) = self.regrasp_upstream(path, n, &carried, to, rng, scratch) else { return };
+            (n, from) = (r, at);
+        }
+    }
+
+    /// One transfer of [`Self::transfer_along`], or `None` when it is too short to be worth
+    /// a node.
+    fn transfer_once(&mut self, path: &ObjectPath, n: usize, from: Real, to: Real, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> Option<Carried> {
         let q = self.nodes[n].clone();
         let (configurations, reached) = transfer_along(self.world, scratch, path, &q, from, to, &self.local.resolution);
-        let Some(tip) = configurations.last().cloned() else { return };
+        let tip = configurations.last().cloned()?;
         if self.pose_distance(&q, &tip) < MIN_PATH_TRANSFER {
-            return;
+            return None;
         }
         self.guidance.transfers += 1;
         let seen = self.visible_components(&tip, Some(self.graph.component(n)), rng, scratch);
@@ -153,7 +177,125 @@ impl Roadmap<'_> {
         self.guidance.path_at[t] = Some(reached);
         let w = self.pose_distance(&q, &self.nodes[t]) + TRANSFER_EDGE_COST;
         // `t` is the newer node: the motion runs from the lower index to the higher.
-        self.graph.add_edge(n, t, w, Edge::Manipulation(vec![Segment { kind: SegmentKind::Transfer, configurations }]));
+        let edge = self.graph.add_edge(n, t, w, Edge::Manipulation(vec![Segment { kind: SegmentKind::Transfer, configurations }]));
         self.connect_seen(t, seen);
+        Some(Carried { tip: t, edge, from, reached })
+    }
+
+    /// Where a transfer along `path` toward `to` stopped, the finger that blocks the next
+    /// step regrasps onto the object point that will be where it is now once the object
+    /// has moved [`PATH_GAIT_LOOKAHEAD`] farther (upstream, so that the transfers that
+    /// follow carry it back across its room): at the tip, else, where the finger is too
+    /// near the edge of its room to back off, halfway along the transfer from `n`. The
+    /// landed node and its arc length.
+    fn regrasp_upstream(&mut self, path: &ObjectPath, n: usize, carried: &Carried, to: Real, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> Option<(usize, Real)> {
+        let tip = self.nodes[carried.tip].clone();
+        let towards = if to > carried.reached { 1.0 } else { -1.0 };
+        let mut next = tip.clone();
+        next.object_pose = path.at((carried.reached + towards * NEXT_STEP).clamp(0.0, path.length()));
+        let finger = match check_motion(self.world, scratch, &tip, &next, PathKind::Transfer, &self.local.resolution) {
+            Motion::Blocked { reason: Some(reason), .. } => reason.finger()?,
+            _ => return None,
+        };
+        if let Some(regrasp) = self.regrasp_at(path, &tip, carried.reached, towards, finger, rng, scratch) {
+            return Some((self.add_regrasp(carried.tip, regrasp, carried.reached), carried.reached));
+        }
+        // The halfway sample's arc length, taken as half the transfer's (its samples are
+        // nearly evenly spaced): the guide is a hint, so this needs no more precision.
+        let at = 0.5 * (carried.from + carried.reached);
+        let (_, _, _, Edge::Manipulation(segments)) = self.graph.edge(carried.edge) else { return None };
+        let samples = &segments[0].configurations;
+        let to_halfway = samples[..=samples.len() / 2].to_vec();
+        let halfway = to_halfway.last().cloned()?;
+        let regrasp = self.regrasp_at(path, &halfway, at, towards, finger, rng, scratch)?;
+        let w = self.pose_distance(&self.nodes[n], &halfway) + TRANSFER_EDGE_COST;
+        let h = self.add_node(halfway);
+        self.guidance.path_at[h] = Some(at);
+        self.graph.add_edge(n, h, w, Edge::Manipulation(vec![Segment { kind: SegmentKind::Transfer, configurations: to_halfway }]));
+        Some((self.add_regrasp(h, regrasp, at), at))
+    }
+
+    /// `finger` of `held` (arc length `at`) regrasped upstream.
+    #[allow(clippy::too_many_arguments)]
+    fn regrasp_at(&self, path: &ObjectPath, held: &Configuration, at: Real, towards: Real, finger: usize, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> Option<Segment> {
+        let point = held.object_pose * held.contacts[finger]?.point;
+        PATH_GAIT_LOOKAHEAD.iter().find_map(|ahead| {
+            let later = path.at((at + towards * ahead).clamp(0.0, path.length()));
+            let target = self.world.surface.project(&later.inverse_transform_point(&point));
+            let mut station = held.clone();
+            station.contacts[finger] = Some(target);
+            if self.world.place_holding_fingers(&mut station).is_err() || self.world.check_hand(&station, scratch, true).is_err() {
+                return None;
+            }
+            self.local.regrasp_one(scratch, held, finger, &target, rng).ok()
+        })
+    }
+
+    /// Adds the node where `regrasp` from node `t` lands, at arc length `at`, joined to `t`.
+    fn add_regrasp(&mut self, t: usize, regrasp: Segment, at: Real) -> usize {
+        let landed = regrasp.configurations.last().cloned().expect("a regrasp has samples");
+        let r = self.add_node(landed);
+        self.guidance.path_at[r] = Some(at);
+        let edge = Edge::Manipulation(vec![regrasp]);
+        let w = self.edge_weight(t, r, &edge);
+        self.graph.add_edge(t, r, w, edge);
+        r
+    }
+}
+
+/// A transfer along the path made by [`Roadmap::transfer_along`].
+struct Carried {
+    /// The node where it stopped.
+    tip: usize,
+    /// Its graph edge.
+    edge: usize,
+    /// Its start and end arc lengths.
+    from: Real,
+    reached: Real,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::manipulation::solve::endpoint_configuration;
+    use crate::manipulation::transfer_regrasp::LocalPlanner;
+    use crate::manipulation::Method;
+    use crate::path::{Resolution, World};
+    use crate::scene::Scene;
+
+    #[test]
+    fn the_gait_along_the_path_carries_the_start_farther_than_one_transfer_by_single_finger_regrasps() {
+        let scene = Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml")).unwrap();
+        let world = World::new(&scene);
+        let mut scratch = Scratch::default();
+        let mut generator = GraspGenerator::new(&world);
+        let start = endpoint_configuration(&world, &scene.start, &mut generator, &mut scratch, 0, 1).unwrap();
+        let goal = endpoint_configuration(&world, &scene.goal, &mut generator, &mut scratch, 0, 2).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let budget = Budget { iterations: OBJECT_PATH_ITERATIONS, deadline: None };
+        let path = plan_object_path(&world, generator.zone(), &[], &start.object_pose, &goal.object_pose, &budget, &mut rng).path.unwrap();
+        let res = Resolution::default();
+        let (_, one_transfer) = transfer_along(&world, &mut scratch, &path, &start, 0.0, path.length(), &res);
+
+        let mut roadmap = Roadmap::new(&world, LocalPlanner::new(&world, res, None), Method::Gsn, start, goal);
+        roadmap.transfer_along(&path, 0, 0.0, path.length(), &mut rng, &mut scratch);
+        let carried = (0..roadmap.nodes.len())
+            .filter(|&i| roadmap.graph.connected(0, i))
+            .filter_map(|i| roadmap.guidance.path_at[i])
+            .fold(0.0, Real::max);
+        assert!(carried > 2.0 * one_transfer, "carried to {carried}, one transfer to {one_transfer} of {}", path.length());
+
+        let mut regrasps = 0;
+        for e in 0..roadmap.graph.edge_count() {
+            let (_, _, _, edge) = roadmap.graph.edge(e);
+            let Edge::Manipulation(segments) = edge else { continue };
+            for s in segments.iter().filter(|s| matches!(s.kind, SegmentKind::Regrasp { .. })) {
+                let (first, last) = (&s.configurations[0], s.configurations.last().unwrap());
+                assert_eq!(first.object_pose, last.object_pose);
+                assert_eq!(first.contacts.iter().zip(&last.contacts).filter(|(a, b)| a != b).count(), 1);
+                regrasps += 1;
+            }
+        }
+        assert!(regrasps >= 2, "{regrasps} regrasps");
     }
 }

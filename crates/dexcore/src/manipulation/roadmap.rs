@@ -332,7 +332,7 @@ impl<'w> Roadmap<'w> {
 
     /// Graph weight of an edge: the object's pose distance, plus a penalty per segment of a
     /// decomposed motion so that the search prefers fewer regrasps.
-    fn edge_weight(&self, a: usize, b: usize, edge: &Edge) -> Real {
+    pub(super) fn edge_weight(&self, a: usize, b: usize, edge: &Edge) -> Real {
         let segments = match edge {
             Edge::Gsn => 0,
             Edge::Manipulation(s) => s.len(),
