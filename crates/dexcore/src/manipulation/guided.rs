@@ -11,6 +11,8 @@
 //!   ways by a transfer (2.2.2) as far as its grasp holds, and a node is added where it
 //!   stops. A narrow passage is crossed by such transfers, where a straight GS_n path between
 //!   two random grasps almost never stays inside it.
+//! - Where such a transfer stops because a finger runs out of room, that finger regrasps
+//!   upstream and the transfer goes on: a finger gait along the path, each regrasp an edge.
 //! - When the gap has not shrunk over [`REPLAN_ATTEMPTS`] guided attempts (the path passes
 //!   where the hand can hardly hold the object), a new path is planned away from the gap's
 //!   stretch; the graph stays.
