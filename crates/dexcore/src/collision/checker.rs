@@ -15,7 +15,10 @@ use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::query;
 use parry3d_f64::shape::{Capsule, Shape, SharedShape};
 
+use std::sync::Arc;
+
 use super::body::{BodyShape, ShapeKind};
+use super::mesh_mesh::{MeshObstacle, MeshTree};
 use super::segment::segment_segment_distance_squared;
 use crate::kinematics::Hand;
 use crate::math::{Isometry3, Point3, Real};
@@ -86,6 +89,9 @@ struct Placed {
     aabb: Aabb,
     /// For a cylinder, the capsules bounding it (see [`CylinderBounds`]).
     cylinder: Option<CylinderBounds>,
+    /// For a triangle mesh, its tree and distance bounds (the object's mesh is tested
+    /// against them).
+    mesh: Option<Arc<MeshObstacle>>,
 }
 
 /// A cylinder of radius `radius` between the world points `a` and `b` lies inside the
@@ -133,6 +139,7 @@ impl Placed {
             radius: body.bounding_radius,
             aabb: body.shape.compute_local_aabb(),
             cylinder: CylinderBounds::new(body, &pose),
+            mesh: body.shape.as_trimesh().map(|m| Arc::new(MeshObstacle::new(m))),
         }
     }
 
@@ -189,6 +196,8 @@ pub struct CollisionChecker {
     object: SharedShape,
     /// The object's triangle mesh, when it is one (the fast capsule test needs it).
     object_mesh: Option<super::capsule_mesh::CapsuleMeshTester>,
+    /// The object's ball tree, when it is a triangle mesh (for mesh obstacles).
+    object_tree: Option<Arc<MeshTree>>,
     object_centre: Point3,
     object_radius: Real,
     /// Radius of a ball about `object_centre` inside the object (0 if the centre is outside).
@@ -246,6 +255,7 @@ impl CollisionChecker {
             finger_of,
             index_in_finger,
             object_mesh: object.as_trimesh().cloned().map(super::capsule_mesh::CapsuleMeshTester::new),
+            object_tree: object.as_trimesh().map(|m| Arc::new(MeshTree::new(m))),
             object,
             object_centre,
             object_radius,
@@ -335,11 +345,20 @@ impl CollisionChecker {
             if self.object_inner_radius > 0.0 && query::intersection_test(&ball, &inner, &placed.pose, &*placed.shape).unwrap_or(false) {
                 return Some(Collision { a: Body::Object, b: body });
             }
-            if intersects_with_margin(object_pose, &*self.object, &placed.pose, &*placed.shape, margin) {
+            if self.object_within(object_pose, placed, margin) {
                 return Some(Collision { a: Body::Object, b: body });
             }
         }
         None
+    }
+
+    /// Whether the object at `pose` comes within `margin` of `placed`: two meshes through
+    /// the object's tree and the obstacle's distance bounds, else parry's query.
+    fn object_within(&self, pose: &Isometry3, placed: &Placed, margin: Real) -> bool {
+        match (&self.object_tree, &placed.mesh) {
+            (Some(object), Some(mesh)) => super::mesh_mesh::meshes_within(pose, object, &placed.pose, mesh, margin),
+            _ => intersects_with_margin(pose, &*self.object, &placed.pose, &*placed.shape, margin),
+        }
     }
 
     fn world_capsules(&self, link_poses: &[Isometry3], out: &mut [WorldCapsule]) {
@@ -544,9 +563,6 @@ impl CollisionChecker {
 
 /// Whether two shapes come closer than `margin`.
 fn intersects_with_margin(p1: &Isometry3, s1: &dyn Shape, p2: &Isometry3, s2: &dyn Shape, margin: Real) -> bool {
-    if let (Some(m1), Some(m2)) = (s1.as_trimesh(), s2.as_trimesh()) {
-        return super::mesh_mesh::meshes_within(p1, m1, p2, m2, margin);
-    }
     match query::closest_points(p1, s1, p2, s2, margin) {
         Ok(query::ClosestPoints::Disjoint) => false,
         Ok(_) => true,
