@@ -255,7 +255,7 @@ impl CollisionChecker {
             finger_of,
             index_in_finger,
             object_mesh: object.as_trimesh().cloned().map(super::capsule_mesh::CapsuleMeshTester::new),
-            object_tree: object.as_trimesh().map(|m| Arc::new(MeshTree::new(m))),
+            object_tree: None,
             object,
             object_centre,
             object_radius,
@@ -263,6 +263,17 @@ impl CollisionChecker {
             object_ball: None,
             obstacles: obstacles.iter().map(|(b, p)| Placed::new(b, *p)).collect(),
         }
+        .with_object_tree()
+    }
+
+    /// Builds the object's ball tree when the object and some static body are meshes (it
+    /// costs a few tens of millions of instructions, for nothing otherwise).
+    fn with_object_tree(mut self) -> Self {
+        let meshes = std::iter::once(&self.palm).chain(&self.obstacles).any(|p| p.mesh.is_some());
+        if meshes {
+            self.object_tree = self.object.as_trimesh().map(|m| Arc::new(MeshTree::new(m)));
+        }
+        self
     }
 
     /// Tests the links that do not hold the object against the exact ball of `radius` about
