@@ -44,6 +44,9 @@ pub const DEPTH_FRACTION: Real = 0.12;
 pub struct Workspace {
     lower: Point3,
     dims: [usize; 3],
+    /// `dims` as floats, for the range tests of the look-ups (a conversion each was a tenth
+    /// of the object path's reach test).
+    extent: [Real; 3],
     cells: Vec<bool>,
     /// Set voxels in each box from the grid's corner (a summed-volume table, one more
     /// entry per axis), built by [`Workspace::with_counts`]: whether a box of voxels holds
@@ -65,7 +68,8 @@ impl Workspace {
         lower -= Vector3::repeat(2.0 * WORKSPACE_VOXEL);
         upper += Vector3::repeat(2.0 * WORKSPACE_VOXEL);
         let dims: [usize; 3] = std::array::from_fn(|k| ((upper[k] - lower[k]) / WORKSPACE_VOXEL).ceil() as usize + 1);
-        let mut w = Workspace { lower, dims, cells: vec![false; dims[0] * dims[1] * dims[2]], counts: Vec::new() };
+        let extent = dims.map(|d| d as Real);
+        let mut w = Workspace { lower, dims, extent, cells: vec![false; dims[0] * dims[1] * dims[2]], counts: Vec::new() };
         for p in tips {
             let Some(c) = w.cell(p) else { continue };
             for di in 0..3 {
@@ -170,11 +174,12 @@ impl Workspace {
         for k in 0..3 {
             let x0 = (centre[k] - radius - self.lower[k]) * (1.0 / WORKSPACE_VOXEL);
             let x1 = (centre[k] + radius - self.lower[k]) * (1.0 / WORKSPACE_VOXEL);
-            if !(x1 >= 0.0 && x0 < self.dims[k] as Real) {
+            if !(x1 >= 0.0 && x0 < self.extent[k]) {
                 return !(x0 <= x1); // NaN: let the exact test decide
             }
-            lo[k] = x0.max(0.0) as usize;
-            hi[k] = (x1 as usize).min(self.dims[k] - 1) + 1;
+            // In range of u32 here (x0 below the extent, x1 clamped): a cheaper conversion.
+            lo[k] = x0.max(0.0) as u32 as usize;
+            hi[k] = x1.min(self.extent[k] - 1.0) as u32 as usize + 1;
         }
         let [_, n1, n2] = self.dims.map(|d| d + 1);
         let c = |i: usize, j: usize, k: usize| i64::from(self.counts[(i * n1 + j) * n2 + k]);
@@ -190,10 +195,10 @@ impl Workspace {
         let mut c = [0usize; 3];
         for k in 0..3 {
             let x = (p[k] - self.lower[k]) * (1.0 / WORKSPACE_VOXEL);
-            if !(x >= 0.0 && x < self.dims[k] as Real) {
+            if !(x >= 0.0 && x < self.extent[k]) {
                 return None;
             }
-            c[k] = x as usize;
+            c[k] = x as u32 as usize;
         }
         Some(c)
     }
@@ -280,6 +285,8 @@ pub struct ReachMap {
     full: Vec<Workspace>,
     /// Per finger, the leaves.
     leaves: Vec<Vec<Leaf>>,
+    /// Per finger, its reach sphere, computed once (it was a twentieth of a reach test).
+    spheres: Vec<(Point3, Real)>,
 }
 
 /// Orders `samples` so that each run of [`LEAF_SAMPLES`] lies in one cell of a median
@@ -322,7 +329,8 @@ impl ReachMap {
         let mut runs = Vec::new();
         group(&mut samples, 0, &mut runs);
         let leaves = world.hand.fingers.iter().map(|f| runs.iter().map(|run| Self::leaf(&samples, run, f.tip_radius)).collect()).collect();
-        ReachMap { samples, workspaces, full, leaves }
+        let spheres = world.hand.fingers.iter().map(crate::kinematics::Finger::reach_sphere).collect();
+        ReachMap { samples, workspaces, full, leaves, spheres }
     }
 
     /// Finger `f`'s fingertip workspace as sampled (dilated, not eroded).
@@ -363,10 +371,9 @@ impl ReachMap {
     /// apart), a reachable finger usually has them in its first leaves instead of after a
     /// fifth of them.
     pub fn reachable_samples_from(&self, world: &World, pose: &Isometry3, f: usize, enough: usize, first: &mut usize) -> usize {
-        let finger = &world.hand.fingers[f];
-        let (centre, reach) = finger.reach_sphere();
+        let (centre, reach) = self.spheres[f];
         let local_centre = pose.inverse_transform_point(&centre);
-        let r = finger.tip_radius;
+        let r = world.hand.fingers[f].tip_radius;
         let limit = (reach + r) * (reach + r);
         // The rotation as a matrix: a third of the flops of a quaternion per sample.
         let (rotation, translation) = (pose.rotation.to_rotation_matrix(), pose.translation.vector);
