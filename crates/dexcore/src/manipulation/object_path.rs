@@ -65,6 +65,8 @@ pub struct FreeObject<'a> {
     reach: Vec<usize>,
     /// Per finger, the surface-sample leaf where its last reach test found its samples.
     first_leaf: Vec<usize>,
+    /// The finger whose reach test failed last.
+    suspect: Option<usize>,
 }
 
 impl<'a> FreeObject<'a> {
@@ -74,9 +76,30 @@ impl<'a> FreeObject<'a> {
     pub fn new(world: &'a World, zone: &'a PoseZone, avoid: &'a [Isometry3], resolution: Resolution, start: &Isometry3, goal: &Isometry3) -> Self {
         let reach = world.reach_map().thresholds(world, start, goal);
         let first_leaf = vec![0; reach.len()];
-        FreeObject { world, zone, resolution, avoid, reach, first_leaf }
+        FreeObject { world, zone, resolution, avoid, reach, first_leaf, suspect: None }
     }
 
+    /// Whether finger `f` reaches the object at `pose` as deep as asked (`reach[f]` samples).
+    fn finger_reaches(&mut self, pose: &Isometry3, f: usize) -> bool {
+        let m = self.reach[f];
+        m == 0 || self.world.reach_map().reachable_samples_from(self.world, pose, f, m, &mut self.first_leaf[f]) >= m
+    }
+
+    /// [`MotionProblem::is_valid`], leaving out the reach test of finger `known` (already
+    /// passed), and remembering the finger whose reach fails.
+    fn valid_but(&mut self, s: &Isometry3, known: Option<usize>) -> bool {
+        // Cheapest first: the reach test scans the surface samples.
+        self.zone.contains(&s.translation.vector.into())
+            && self.avoid.iter().all(|a| self.world.metric.distance(a, s) >= AVOID_RADIUS)
+            && self.world.checker.check_object_with(s, OBJECT_PATH_CLEARANCE).is_none()
+            && (0..self.reach.len()).all(|f| {
+                let reaches = Some(f) == known || self.finger_reaches(s, f);
+                if !reaches {
+                    self.suspect = Some(f);
+                }
+                reaches
+            })
+    }
 }
 
 impl MotionProblem for FreeObject<'_> {
@@ -93,11 +116,7 @@ impl MotionProblem for FreeObject<'_> {
     }
 
     fn is_valid(&mut self, s: &Isometry3) -> bool {
-        // Cheapest first: the reach test scans the surface samples.
-        self.zone.contains(&s.translation.vector.into())
-            && self.avoid.iter().all(|a| self.world.metric.distance(a, s) >= AVOID_RADIUS)
-            && self.world.checker.check_object_with(s, OBJECT_PATH_CLEARANCE).is_none()
-            && self.world.reach_map().reachable_from(self.world, s, &self.reach, &mut self.first_leaf)
+        self.valid_but(s, None)
     }
 
     fn last_valid(&mut self, from: &Isometry3, to: &Isometry3) -> (Isometry3, bool) {
@@ -119,10 +138,22 @@ impl MotionProblem for FreeObject<'_> {
     /// `to` is a waypoint of the path being shortened, valid but for rounding, and most
     /// shortcuts fail (about 93% of sphere_obstacle's): tested first, it was a wasted test
     /// in each.
+    ///
+    /// The answer is every test at every sample, in any order: the reach of the finger that
+    /// failed last is first tested alone at every sample, as shortcuts mostly fail out of
+    /// one finger's reach (on sphere_obstacle, 98% of the failed samples), and the rest of
+    /// the tests only where it holds throughout.
     fn check_motion(&mut self, from: &Isometry3, to: &Isometry3) -> bool {
         let n = (pose_steps(self.world, from, to, &self.resolution).ceil() as usize).max(1);
         let order = bisection_order(n);
-        order[1..].iter().chain(&order[..1]).all(|&i| self.is_valid(&interpolate_pose(from, to, i as Real / n as Real)))
+        let samples = || order[1..].iter().chain(&order[..1]).map(|&i| interpolate_pose(from, to, i as Real / n as Real));
+        let known = self.suspect;
+        if let Some(f) = known {
+            if !samples().all(|p| self.finger_reaches(&p, f)) {
+                return false;
+            }
+        }
+        samples().all(|p| self.valid_but(&p, known))
     }
 }
 
