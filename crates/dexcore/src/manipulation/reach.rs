@@ -33,6 +33,12 @@ pub const REACHABLE_SAMPLES: usize = 8;
 pub const WORKSPACE_SAMPLES: usize = 12_000;
 /// Side of a workspace voxel (m).
 pub const WORKSPACE_VOXEL: Real = 0.003;
+/// Largest Chebyshev distance (voxels) the workspaces record: balls of radius up to 7
+/// voxels (21 mm, more than the leaves' fingertip balls) are told apart from the set as
+/// well as with no cap, and building the distances stays a few passes near the set.
+const DISTANCE_CAP: u8 = 8;
+/// Slack (m) of [`Workspace::may_hold_ball`], far above the rounding of voxel indices.
+const BALL_SLACK: Real = 1e-9;
 /// How deep inside its workspace (a fraction of the finger's reach) a fingertip must be to
 /// count. Measured on the pencil, seeds 0-7 (`dex bench pencil --runs 8`), as voxels of 3 mm
 /// for the thesis hand (reach 0.11 m): 0 voxels, 6 of 8 solved; 4 (0.11), 8 of 8, mean
@@ -48,10 +54,9 @@ pub struct Workspace {
     /// of the object path's reach test).
     extent: [Real; 3],
     cells: Vec<bool>,
-    /// Set voxels in each box from the grid's corner (a summed-volume table, one more
-    /// entry per axis), built by [`Workspace::with_counts`]: whether a box of voxels holds
-    /// any is eight look-ups.
-    counts: Vec<u32>,
+    /// Per voxel, the Chebyshev distance in voxels to the nearest set voxel (capped),
+    /// built by [`Workspace::with_distances`].
+    distance: Vec<u8>,
 }
 
 impl Workspace {
@@ -69,7 +74,7 @@ impl Workspace {
         upper += Vector3::repeat(2.0 * WORKSPACE_VOXEL);
         let dims: [usize; 3] = std::array::from_fn(|k| ((upper[k] - lower[k]) / WORKSPACE_VOXEL).ceil() as usize + 1);
         let extent = dims.map(|d| d as Real);
-        let mut w = Workspace { lower, dims, extent, cells: vec![false; dims[0] * dims[1] * dims[2]], counts: Vec::new() };
+        let mut w = Workspace { lower, dims, extent, cells: vec![false; dims[0] * dims[1] * dims[2]], distance: Vec::new() };
         for p in tips {
             let Some(c) = w.cell(p) else { continue };
             for di in 0..3 {
@@ -141,54 +146,56 @@ impl Workspace {
         (c[0] * self.dims[1] + c[1]) * self.dims[2] + c[2]
     }
 
-    /// The workspace with its summed-volume table, for [`Workspace::may_hold_ball`].
+    /// The workspace with, per voxel, the Chebyshev distance in voxels to its nearest set
+    /// voxel, up to [`DISTANCE_CAP`] (beyond it, the cap), for [`Workspace::may_hold_ball`]:
+    /// a breadth-first search from every set voxel over the 26 neighbours.
     #[must_use]
-    pub fn with_counts(mut self) -> Self {
-        let [n0, n1, n2] = self.dims.map(|d| d + 1);
-        let mut counts = vec![0u32; n0 * n1 * n2];
-        let at = |i: usize, j: usize, k: usize| (i * n1 + j) * n2 + k;
-        for i in 1..n0 {
-            for j in 1..n1 {
-                for k in 1..n2 {
-                    let cell = u32::from(self.cells[self.index([i - 1, j - 1, k - 1])]);
-                    counts[at(i, j, k)] = cell + counts[at(i - 1, j, k)] + counts[at(i, j - 1, k)] + counts[at(i, j, k - 1)]
-                        - counts[at(i - 1, j - 1, k)]
-                        - counts[at(i - 1, j, k - 1)]
-                        - counts[at(i, j - 1, k - 1)]
-                        + counts[at(i - 1, j - 1, k - 1)];
+    pub fn with_distances(mut self) -> Self {
+        let mut distance = vec![DISTANCE_CAP; self.cells.len()];
+        let mut frontier: Vec<usize> = (0..self.cells.len()).filter(|&i| self.cells[i]).collect();
+        frontier.iter().for_each(|&i| distance[i] = 0);
+        let [d0, d1, d2] = self.dims;
+        for d in 1..DISTANCE_CAP {
+            let mut next = Vec::new();
+            for &i in &frontier {
+                let (a, b, c) = (i / (d1 * d2), (i / d2) % d1, i % d2);
+                for na in a.saturating_sub(1)..(a + 2).min(d0) {
+                    for nb in b.saturating_sub(1)..(b + 2).min(d1) {
+                        for nc in c.saturating_sub(1)..(c + 2).min(d2) {
+                            let n = self.index([na, nb, nc]);
+                            if distance[n] > d {
+                                distance[n] = d;
+                                next.push(n);
+                            }
+                        }
+                    }
                 }
             }
+            frontier = next;
         }
-        self.counts = counts;
+        self.distance = distance;
         self
     }
 
     /// Whether some point within `radius` of `centre` (palm frame) may be in the set:
-    /// false only when no set voxel meets the ball's box (voxel indices computed as
-    /// [`Workspace::contains`] computes them, so no point it would find is missed).
-    /// Needs [`Workspace::with_counts`].
+    /// false only when it is not (voxel indices as [`Workspace::contains`] computes them, up
+    /// to [`BALL_SLACK`]). The centre is first moved to the nearest point of the grid's box,
+    /// which brings it no nearer any voxel (projecting onto a convex set shortens
+    /// distances); in a voxel `k` voxels (Chebyshev) from the nearest set one, it is at
+    /// least `k - 1` voxel sides from every point of the set along some axis. One look-up:
+    /// the summed-volume box count it replaces was a fifth of the object path's reach test.
+    /// Needs [`Workspace::with_distances`].
     #[must_use]
     pub fn may_hold_ball(&self, centre: &Point3, radius: Real) -> bool {
-        let mut lo = [0usize; 3];
-        let mut hi = [0usize; 3];
+        let mut index = 0;
         for k in 0..3 {
-            let x0 = (centre[k] - radius - self.lower[k]) * (1.0 / WORKSPACE_VOXEL);
-            let x1 = (centre[k] + radius - self.lower[k]) * (1.0 / WORKSPACE_VOXEL);
-            if !(x1 >= 0.0 && x0 < self.extent[k]) {
-                return !(x0 <= x1); // NaN: let the exact test decide
+            let x = (centre[k] - self.lower[k]) * (1.0 / WORKSPACE_VOXEL);
+            if x.is_nan() {
+                return true; // let the exact test decide
             }
-            // In range of u32 here (x0 below the extent, x1 clamped): a cheaper conversion.
-            lo[k] = x0.max(0.0) as u32 as usize;
-            hi[k] = x1.min(self.extent[k] - 1.0) as u32 as usize + 1;
+            index = index * self.dims[k] + x.clamp(0.0, self.extent[k] - 1.0) as u32 as usize;
         }
-        let [_, n1, n2] = self.dims.map(|d| d + 1);
-        let c = |i: usize, j: usize, k: usize| i64::from(self.counts[(i * n1 + j) * n2 + k]);
-        let inside = c(hi[0], hi[1], hi[2]) - c(lo[0], hi[1], hi[2]) - c(hi[0], lo[1], hi[2]) - c(hi[0], hi[1], lo[2])
-            + c(lo[0], lo[1], hi[2])
-            + c(lo[0], hi[1], lo[2])
-            + c(hi[0], lo[1], lo[2])
-            - c(lo[0], lo[1], lo[2]);
-        inside > 0
+        (Real::from(self.distance[index]) - 1.0) * WORKSPACE_VOXEL <= radius + BALL_SLACK
     }
 
     fn cell(&self, p: &Point3) -> Option<[usize; 3]> {
@@ -324,7 +331,7 @@ impl ReachMap {
         let workspaces = full
             .iter()
             .zip(&world.hand.fingers)
-            .map(|(w, f)| w.eroded((DEPTH_FRACTION * f.reach_sphere().1 / WORKSPACE_VOXEL).ceil() as usize).with_counts())
+            .map(|(w, f)| w.eroded((DEPTH_FRACTION * f.reach_sphere().1 / WORKSPACE_VOXEL).ceil() as usize).with_distances())
             .collect();
         let mut runs = Vec::new();
         group(&mut samples, 0, &mut runs);
@@ -491,6 +498,44 @@ mod tests {
             }
             e
         }
+    }
+
+    #[test]
+    fn a_ball_meeting_a_set_voxel_is_never_ruled_out() {
+        // Balls about a real finger's eroded workspace, inside its grid and beyond: whenever
+        // one meets the box of a set voxel, the distance look-up must let it through.
+        use rand::Rng;
+        let scene = crate::scene::Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml")).expect("bundled scene");
+        let w = Workspace::of_finger(&scene.hand.fingers[0]).eroded(4).with_distances();
+        let set: Vec<Point3> = w.occupied().into_iter().map(|i| w.voxel_corner(i)).collect();
+        assert!(!set.is_empty());
+        let (lo, hi) = (w.lower, w.lower + Vector3::from(w.extent) * WORKSPACE_VOXEL);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
+        let (mut met, mut ruled_out, mut let_through) = (0, 0, 0);
+        for i in 0..3000 {
+            // Every other centre within 15 mm of a set voxel, where the answer is close.
+            let centre = if i % 2 == 0 {
+                Point3::from(Vector3::from_fn(|k, _| rng.random_range(lo[k] - 0.02..hi[k] + 0.02)))
+            } else {
+                set[rng.random_range(0..set.len())] + Vector3::from_fn(|_, _| rng.random_range(-0.015..0.015))
+            };
+            let radius = rng.random_range(0.0..0.025);
+            let meets = set.iter().any(|corner| {
+                let nearest = Point3::from(Vector3::from_fn(|k, _| centre[k].clamp(corner[k], corner[k] + WORKSPACE_VOXEL)));
+                (nearest - centre).norm() <= radius
+            });
+            let may = w.may_hold_ball(&centre, radius);
+            if meets {
+                met += 1;
+                assert!(may, "centre {centre:?} radius {radius}");
+            } else if may {
+                let_through += 1;
+            } else {
+                ruled_out += 1;
+            }
+        }
+        assert!(met > 300 && ruled_out > 1000, "{met} meeting, {ruled_out} ruled out, {let_through} let through");
+        assert!(w.may_hold_ball(&Point3::new(Real::NAN, 0.0, 0.0), 0.0));
     }
 
     #[test]
