@@ -86,6 +86,9 @@ struct Placed {
     aabb: Aabb,
     /// For a cylinder, the capsules bounding it (see [`CylinderBounds`]).
     cylinder: Option<CylinderBounds>,
+    /// The longest side of `aabb` (tight for every body shape): two points of the shape
+    /// are this far apart, so it fits in no ball of a smaller diameter.
+    span: Real,
 }
 
 /// A cylinder of radius `radius` between the world points `a` and `b` lies inside the
@@ -133,6 +136,7 @@ impl Placed {
             radius: body.bounding_radius,
             aabb: body.shape.compute_local_aabb(),
             cylinder: CylinderBounds::new(body, &pose),
+            span: body.shape.compute_local_aabb().extents().max(),
         }
     }
 
@@ -330,10 +334,21 @@ impl CollisionChecker {
             if query::distance(&ball, &bound, &placed.pose, &*placed.shape).is_ok_and(|d| d > margin) {
                 continue;
             }
-            // A ball inside the object that meets the shape is a collision for sure.
+            // A ball inside the object that meets the shape is a collision for sure; one that
+            // only comes within the margin of a shape too long to fit inside the object is
+            // too: the shortest segment between them leaves the object, so its surface is
+            // nearer still. The mesh test was 11% of the object path planned alone, past the
+            // pillar of sphere_obstacle; it is left the band between the two balls.
             let inner = parry3d_f64::shape::Ball::new(self.object_inner_radius);
-            if self.object_inner_radius > 0.0 && query::intersection_test(&ball, &inner, &placed.pose, &*placed.shape).unwrap_or(false) {
-                return Some(Collision { a: Body::Object, b: body });
+            if self.object_inner_radius > 0.0 {
+                let meets = if placed.span > 2.0 * self.object_radius {
+                    query::distance(&ball, &inner, &placed.pose, &*placed.shape).is_ok_and(|d| d <= margin)
+                } else {
+                    query::intersection_test(&ball, &inner, &placed.pose, &*placed.shape).unwrap_or(false)
+                };
+                if meets {
+                    return Some(Collision { a: Body::Object, b: body });
+                }
             }
             if intersects_with_margin(object_pose, &*self.object, &placed.pose, &*placed.shape, margin) {
                 return Some(Collision { a: Body::Object, b: body });
@@ -629,6 +644,33 @@ mod tests {
             if exact { hits += 1 } else { misses += 1 }
         }
         assert!(hits > 50 && misses > 50, "{hits} hits, {misses} misses");
+    }
+
+    #[test]
+    fn the_object_check_with_a_margin_agrees_with_the_mesh_test_beside_a_pillar() {
+        // The sphere of sphere_obstacle (a tessellation) with its centre 25-31 mm from the
+        // pillar's axis, within and around the margin of the object path: the inner-ball
+        // shortcut must give the mesh test's answer.
+        use rand::{Rng, SeedableRng};
+        let scene = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere_obstacle.toml")).expect("bundled scene");
+        let w = crate::path::World::new(&scene);
+        let c = &w.checker;
+        let pillar = &c.obstacles[0];
+        assert!(pillar.span > 2.0 * c.object_radius && c.object_inner_radius > 0.0);
+        let axis = Point3::new(0.021920310216782973, 0.021920310216782973, 0.07);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(14);
+        let (mut hits, mut misses) = (0, 0);
+        for i in 0..3000 {
+            let margin = if i % 2 == 0 { 2.5e-4 } else { CLEARANCE_MARGIN };
+            let (angle, d, z) = (rng.random_range(0.0..std::f64::consts::TAU), rng.random_range(0.025..0.031), rng.random_range(0.03..0.11));
+            let centre = axis + crate::math::Vector3::new(d * angle.cos(), d * angle.sin(), z - axis.z);
+            let pose = Isometry3::from_parts(centre.coords.into(), crate::manipulation::grasp_generation::random_rotation(&mut rng));
+            let statics = std::iter::once(&c.palm).chain(&c.obstacles);
+            let exact = statics.into_iter().any(|p| intersects_with_margin(&pose, &*c.object, &p.pose, &*p.shape, margin));
+            assert_eq!(c.check_object_with(&pose, margin).is_some(), exact, "pose {pose:?} margin {margin}");
+            if exact { hits += 1 } else { misses += 1 }
+        }
+        assert!(hits > 500 && misses > 500, "{hits} hits, {misses} misses");
     }
 
     #[test]
