@@ -66,15 +66,21 @@ pub fn bisection_order(n: usize) -> Vec<usize> {
         return out;
     }
     out.push(n);
-    let mut intervals = std::collections::VecDeque::from([(0, n)]);
-    while let Some((lo, hi)) = intervals.pop_front() {
-        if hi - lo < 2 {
-            continue;
+    // Level by level: each level's intervals halved into the next's (a double-ended queue
+    // was a third of the order's cost). Intervals of one sample or none end.
+    let mut level = vec![(0, n)];
+    let mut next = Vec::with_capacity(n);
+    while !level.is_empty() {
+        for &(lo, hi) in &level {
+            if hi - lo >= 2 {
+                let mid = lo + (hi - lo) / 2;
+                out.push(mid);
+                next.push((lo, mid));
+                next.push((mid, hi));
+            }
         }
-        let mid = lo + (hi - lo) / 2;
-        out.push(mid);
-        intervals.push_back((lo, mid));
-        intervals.push_back((mid, hi));
+        std::mem::swap(&mut level, &mut next);
+        next.clear();
     }
     out
 }
@@ -114,5 +120,18 @@ mod tests {
             assert_eq!(order, (1..=n).collect::<Vec<_>>());
         }
         assert_eq!(bisection_order(8), vec![8, 4, 2, 6, 1, 3, 5, 7]);
+        // The queue it was written as first, interval by interval.
+        for n in 1..300 {
+            let mut queue = std::collections::VecDeque::from([(0, n)]);
+            let mut expected = vec![n];
+            while let Some((lo, hi)) = queue.pop_front() {
+                if hi - lo >= 2 {
+                    let mid = lo + (hi - lo) / 2;
+                    expected.push(mid);
+                    queue.extend([(lo, mid), (mid, hi)]);
+                }
+            }
+            assert_eq!(bisection_order(n), expected, "n = {n}");
+        }
     }
 }
