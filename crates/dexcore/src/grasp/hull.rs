@@ -17,7 +17,7 @@
 //! handled by tolerances: a point less than the visibility tolerance beyond a facet plane
 //! does not see it (the surface may then be non-convex by that much, which keeps
 //! `ε >= min c_F`: the ball of that radius still lies inside the closed surface, inside
-//! `P`). If a new facet is ill-conditioned (a sliver, [`PLANE_PIVOT_REL_TOL`]) or the
+//! `P`). If a new facet is flat to rounding (a sliver, [`PLANE_PIVOT_REL_TOL`]) or the
 //! horizon is not a closed manifold, the run restarts with the next, coarser pair of
 //! [`TOLERANCE_LADDER`]; after the last, once on points joggled by [`JOGGLE_REL`],
 //! returning a value lowered by the joggle bound. If everything fails the quality is 0.
@@ -45,8 +45,17 @@ pub const AFFINE_REL_TOL: Real = 1e-10;
 /// visibility tolerance thick, are not rejected as slivers.
 pub const TOLERANCE_LADDER: [(Real, Real); 3] = [(1e-14, 1e-13), (1e-9, 1e-8), (1e-7, 1e-6)];
 /// Facet planes: the smallest elimination pivot must be at least this times the largest
-/// edge coordinate (rejects sliver facets whose plane is ill-defined).
-pub const PLANE_PIVOT_REL_TOL: Real = 1e-10;
+/// edge coordinate. This rejects only facets flat to rounding (exactly coplanar vertices
+/// give pivots of 1e-14 and below, whose plane is noise), left to the coarser ladder rungs.
+/// Thin but genuine facets are kept: near-degenerate grasps (a contact offset within
+/// 1e-5 rad of a cone chord) build ridges 1e-6 thick and facets on them 1e-11 thick,
+/// which no visibility tolerance avoids (the new point is well beyond the facet it sees),
+/// so a stricter bound (it was 1e-10) failed every rung and reported ε = 0 for force
+/// closure grasps. Keeping them is sound: elimination with full pivoting is backward
+/// stable, so the plane passes through the facet's vertices to rounding even when its
+/// normal is ill-conditioned; its offset then still bounds the origin's distance to the
+/// facet from below, and the termination test certifies the result whatever the normal.
+pub const PLANE_PIVOT_REL_TOL: Real = 1e-12;
 /// Last resort: relative joggle of every coordinate, with the last ladder tolerances.
 pub const JOGGLE_REL: Real = 1e-6;
 

@@ -56,11 +56,11 @@ fn hull_only_epsilon(wrenches: &[Wrench]) -> Real {
 #[cfg(test)]
 mod tests {
     use super::super::test_support::{random_grasp, sphere_contact, tetrahedron};
-    use super::super::{primitive_wrenches, wrenches_force_closure};
+    use super::super::{primitive_wrenches, wrenches_force_closure, JOGGLE_REL, TOLERANCE_LADDER};
     use super::*;
-    use crate::math::Vector3;
+    use crate::math::{orthonormal_basis, Vector3};
     use nalgebra::{SMatrix, Vector6};
-    use rand::SeedableRng;
+    use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
     use std::time::Instant;
 
@@ -355,5 +355,184 @@ mod tests {
             .sum();
         let us = start.elapsed().as_secs_f64() * 1e6 / five.len() as Real;
         println!("epsilon_quality, 40 wrenches: {us:.1} µs per grasp ({fc} FC)");
+    }
+
+    /// The error bound [`Hull::epsilon`](super::super::hull::Hull::epsilon) documents for
+    /// its last run: the termination tolerance of the ladder rung that answered, plus the
+    /// joggle bound on the last run.
+    fn hull_error_bound(an: &GraspAnalyzer, w: &[Wrench]) -> Real {
+        let scale = w.iter().map(|v| v.norm()).fold(0.0, Real::max);
+        let rungs = TOLERANCE_LADDER.len();
+        let attempt = (an.hull.stats.attempts as usize).clamp(1, rungs + 1);
+        let termination = TOLERANCE_LADDER[(attempt - 1).min(rungs - 1)].1;
+        let joggle = if attempt > rungs {
+            2.0 * JOGGLE_REL * 6.0
+        } else {
+            0.0
+        };
+        (termination + joggle) * scale
+    }
+
+    /// Contacts from points and outward normals.
+    fn contacts(points: &[[Real; 3]], normals: &[[Real; 3]]) -> Vec<Contact> {
+        let v = |a: &[Real; 3]| Vector3::new(a[0], a[1], a[2]);
+        let c = points.iter().zip(normals);
+        c.map(|(p, n)| Contact::new(Point3::from(v(p)), v(n)))
+            .collect()
+    }
+
+    /// A box grasp from a trajectory (box scene, waypoints 2147-2150) that the verifier
+    /// rejected: two exactly antipodal pairs on the x faces, whose in-face offset is within
+    /// 1.5e-5 rad of a chord of the 8-edge cones (22.5°). Four wrenches then form an almost
+    /// flat skew quadrilateral, the hull builds a ridge 1.5e-6 thick and a facet on it
+    /// 3e-11 thick, which the plane's sliver test rejected on every run: ε was 0 although
+    /// the LP (and every 3-contact subset, ε ≈ 0.057) says force closure.
+    #[test]
+    fn box_grasp_with_a_thin_facet_has_its_true_quality() {
+        let x = 0.025;
+        let (y0, z0) = (0.012_304_622_221_726_93, -0.018_375_521_588_295_82);
+        let (y1, z1) = (-0.005_220_723_436_526_365, -0.011_116_600_999_333_97);
+        let grasp = contacts(
+            &[[x, y0, z0], [-x, y0, z0], [-x, y1, z1], [x, y1, z1]],
+            &[
+                [1.0, 0.0, 0.0],
+                [-1.0, 0.0, 0.0],
+                [-1.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+            ],
+        );
+        let model = ContactModel::point_friction(0.8, 8, 0.043_301_270_189_221_94);
+        let centre = Point3::origin();
+        let mut an = GraspAnalyzer::new();
+        assert!(an.is_force_closure(&model, &centre, &grasp));
+        let mut w = Vec::new();
+        primitive_wrenches(&model, &centre, &grasp, &mut w).unwrap();
+        let bf = brute_force_epsilon(&w).unwrap();
+        let eps = an.epsilon_quality(&model, &centre, &grasp);
+        println!("ε {eps:e}, brute force {bf:e}, {:?}", an.hull.stats);
+        assert!(bf > 0.1, "{bf}");
+        assert!((eps - bf).abs() <= 1e-9 * bf, "ε {eps}, brute force {bf}");
+        assert_eq!(wrenches_epsilon_quality(&w), eps);
+        // A superset of contacts cannot lower the quality.
+        for skip in 0..4 {
+            let three: Vec<Contact> = (0..4).filter(|&i| i != skip).map(|i| grasp[i]).collect();
+            let sub = an.epsilon_quality(&model, &centre, &three);
+            assert!(
+                sub > 0.0 && sub <= eps,
+                "without contact {skip}: {sub} vs {eps}"
+            );
+        }
+    }
+
+    /// Antipodal pairs on a box's faces, the second pair often on the same faces with its
+    /// offset along (exactly, or within 1e-9..1e-3 rad of) a chord direction of the
+    /// friction cones: exact and near symmetries, coplanarities and thin facets. Whenever
+    /// the LP says force closure, ε must be positive and equal to the brute force.
+    #[test]
+    fn antipodal_box_grasps_match_brute_force() {
+        let mut rng = ChaCha8Rng::seed_from_u64(22_5);
+        let mut an = GraspAnalyzer::new();
+        let mut w = Vec::new();
+        let (mut fc, mut not_fc, mut ambiguous, mut restarted) = (0, 0, 0, 0);
+        let mut eight = 0;
+        let cases = if cfg!(debug_assertions) { 60 } else { 300 };
+        for i in 0..cases {
+            let half: [Real; 3] = std::array::from_fn(|_| rng.random_range(0.015..0.05));
+            let torque_scale = Vector3::from(half).norm();
+            // Few 8-edge cases: the brute force enumerates C(32, 6) subsets.
+            let edges = match i % 10 {
+                0 if eight < cases / 30 => 8,
+                1..=4 => 6,
+                _ => 4,
+            };
+            eight += usize::from(edges == 8);
+            let mu = [0.2, 0.4, 0.5, 0.8, 1.0][rng.random_range(0..5)];
+            let model = ContactModel::point_friction(mu, edges, torque_scale);
+            // A point on the face `axis` of sign `sign`, at in-face coordinates `face`.
+            let on_face = |axis: usize, sign: Real, face: [Real; 2]| {
+                let mut p = [0.0; 3];
+                p[axis] = sign * half[axis];
+                p[(axis + 1) % 3] = face[0];
+                p[(axis + 2) % 3] = face[1];
+                let mut n = [0.0; 3];
+                n[axis] = sign;
+                (p, n)
+            };
+            let random_face = |rng: &mut ChaCha8Rng, axis: usize, spread: Real| {
+                let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+                [
+                    rng.random_range(-spread..spread) * half[u],
+                    rng.random_range(-spread..spread) * half[v],
+                ]
+            };
+            let mut points = Vec::new();
+            let mut normals = Vec::new();
+            let mut pair = |axis: usize, face: [Real; 2]| {
+                for sign in [1.0, -1.0] {
+                    let (p, n) = on_face(axis, sign, face);
+                    points.push(p);
+                    normals.push(n);
+                }
+            };
+            let axis = rng.random_range(0..3);
+            let face = random_face(&mut rng, axis, 0.5);
+            pair(axis, face);
+            let other_axis = (axis + rng.random_range(1..3)) % 3;
+            match rng.random_range(0..4) {
+                // A second pair on the same faces, offset along a near-chord direction
+                // (the cone's tangent basis, in-face coordinates).
+                0 | 1 => {
+                    let (t1, t2) = orthonormal_basis(&Vector3::from(on_face(axis, 1.0, face).1));
+                    let k = rng.random_range(0..2 * edges) as Real;
+                    let delta = [0.0, 1e-9, -1e-7, 1e-5, -1e-3, 0.1][rng.random_range(0..6)];
+                    let phi = k * std::f64::consts::PI / edges as Real + delta;
+                    let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+                    let rho = rng.random_range(0.1..0.45) * half[u].min(half[v]);
+                    let d = (t1 * phi.cos() + t2 * phi.sin()) * rho;
+                    pair(axis, [face[0] + d[u], face[1] + d[v]]);
+                }
+                // A second pair on other faces.
+                2 => pair(other_axis, random_face(&mut rng, other_axis, 0.9)),
+                // A third contact alone, on another face.
+                _ => {
+                    let sign = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+                    let (p, n) = on_face(other_axis, sign, random_face(&mut rng, other_axis, 0.9));
+                    points.push(p);
+                    normals.push(n);
+                }
+            }
+            let grasp = contacts(&points, &normals);
+            let centre = Point3::origin();
+            primitive_wrenches(&model, &centre, &grasp, &mut w).unwrap();
+            let bf = brute_force_epsilon(&w).unwrap_or(0.0);
+            let lp = an.is_force_closure(&model, &centre, &grasp);
+            let eps = an.epsilon_quality(&model, &centre, &grasp);
+            restarted += usize::from(an.hull.stats.attempts > 1);
+            if bf.abs() < 1e-9 {
+                ambiguous += 1;
+                assert!(eps <= 1e-9, "grasp {i}: ε {eps}, brute force {bf}");
+                continue;
+            }
+            assert_eq!(lp, bf > 0.0, "grasp {i}: LP {lp}, brute force {bf}");
+            if lp {
+                fc += 1;
+                assert!(
+                    eps > 0.0,
+                    "grasp {i} ({mu}, {edges} edges): force closure, ε 0"
+                );
+                assert!(
+                    (eps - bf).abs() <= hull_error_bound(&an, &w).max(1e-12 * bf),
+                    "grasp {i} ({mu}, {edges} edges): ε {eps}, brute force {bf}, {:?}",
+                    an.hull.stats
+                );
+            } else {
+                not_fc += 1;
+                assert_eq!(eps, 0.0, "grasp {i}");
+            }
+        }
+        println!(
+            "FC {fc}, not FC {not_fc}, ambiguous {ambiguous}, restarted {restarted}, 8 edges {eight}"
+        );
+        assert!(fc > cases / 2, "FC {fc}, not FC {not_fc}");
     }
 }
