@@ -19,8 +19,8 @@
 //! `ε >= min c_F`: the ball of that radius still lies inside the closed surface, inside
 //! `P`). If a new facet is flat to rounding (a sliver, [`PLANE_PIVOT_REL_TOL`]) or the
 //! horizon is not a closed manifold, the run restarts with the next, coarser pair of
-//! [`TOLERANCE_LADDER`]; after the last, once on points joggled by [`JOGGLE_REL`],
-//! returning a value lowered by the joggle bound. If everything fails the quality is 0.
+//! [`TOLERANCE_LADDER`]; after the last, once on points joggled by [`JOGGLE_REL`] (with
+//! the finest tolerances), returning a value lowered by the joggle bound. If everything fails the quality is 0.
 
 use crate::math::{Real, Wrench};
 
@@ -56,7 +56,10 @@ pub const TOLERANCE_LADDER: [(Real, Real); 3] = [(1e-14, 1e-13), (1e-9, 1e-8), (
 /// normal is ill-conditioned; its offset then still bounds the origin's distance to the
 /// facet from below, and the termination test certifies the result whatever the normal.
 pub const PLANE_PIVOT_REL_TOL: Real = 1e-12;
-/// Last resort: relative joggle of every coordinate, with the last ladder tolerances.
+/// Last resort: relative joggle of every coordinate, with the first (finest) ladder
+/// tolerances: joggling removes the exact coplanarities the coarse ones are for, and the
+/// coarse visibility tolerance on joggled near-coplanar points gave non-manifold horizons
+/// (the exactly antipodal box grasp of the quality tests, as the verifier builds it).
 pub const JOGGLE_REL: Real = 1e-6;
 
 /// Why an expansion stopped early.
@@ -160,11 +163,12 @@ impl Hull {
         {
             return 0.0;
         }
-        let last = TOLERANCE_LADDER[TOLERANCE_LADDER.len() - 1];
+        // Joggled points are in general position: the finest tolerances suit them (the
+        // coarse ones, on points moved by more, make non-manifold horizons).
         let ladder = TOLERANCE_LADDER
             .iter()
             .map(|&t| (t, 0.0))
-            .chain([(last, JOGGLE_REL)]);
+            .chain([(TOLERANCE_LADDER[0], JOGGLE_REL)]);
         for (attempt, ((visible, termination), joggle)) in ladder.enumerate() {
             let joggle = joggle * self.scale;
             self.joggle(joggle, attempt as u64);

@@ -535,4 +535,51 @@ mod tests {
         );
         assert!(fc > cases / 2, "FC {fc}, not FC {not_fc}");
     }
+
+    /// The same grasp with its wrenches built as the trajectory verifier builds them
+    /// (`trajectory::verify`: cone angles by `cos`/`sin`, edges normalized, the file's
+    /// centre, 1e-18 off the origin): different rounding, now exactly coplanar facets
+    /// (pivots 1e-17) on the first rung and non-manifold horizons on the coarse ones, so
+    /// only the joggled run answers. It used the coarse tolerances and failed too: ε 0.
+    #[test]
+    fn box_grasp_as_the_verifier_builds_it_has_positive_quality() {
+        let x = 0.025;
+        let (y0, z0) = (0.012_304_622_221_726_93, -0.018_375_521_588_295_82);
+        let (y1, z1) = (-0.005_220_723_436_526_365, -0.011_116_600_999_333_97);
+        let points = [[x, y0, z0], [-x, y0, z0], [-x, y1, z1], [x, y1, z1]];
+        let normals = [
+            [1.0, 0.0, 0.0],
+            [-1.0, 0.0, 0.0],
+            [-1.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+        ];
+        let centre = Point3::new(
+            9.198_248_411_589_749e-19,
+            1.210_992_416_777_643_3e-18,
+            1.105_113_298_370_854_8e-18,
+        );
+        let (mu, edges, torque_scale) = (0.8, 8, 0.043_301_270_189_221_94);
+        let mut w = Vec::new();
+        for c in contacts(&points, &normals) {
+            let n = c.normal.normalize();
+            let r = c.point - centre;
+            let (t1, t2) = orthonormal_basis(&n);
+            for j in 0..edges {
+                let a = std::f64::consts::TAU * Real::from(j) / Real::from(edges);
+                let s = (-n + (t1 * a.cos() + t2 * a.sin()) * mu).normalize();
+                let torque = r.cross(&s) / torque_scale;
+                w.push(Wrench::new(s.x, s.y, s.z, torque.x, torque.y, torque.z));
+            }
+        }
+        assert!(wrenches_force_closure(&w));
+        let mut an = GraspAnalyzer::new();
+        let eps = an.wrenches_epsilon_quality(&w);
+        let bf = brute_force_epsilon(&w).unwrap();
+        println!("ε {eps:e}, brute force {bf:e}, {:?}", an.hull.stats);
+        assert!(eps > 0.0 && eps <= bf, "ε {eps}, brute force {bf}");
+        assert!(
+            bf - eps <= hull_error_bound(&an, &w),
+            "ε {eps}, brute force {bf}"
+        );
+    }
 }
