@@ -430,7 +430,7 @@ mod tests {
     /// the LP says force closure, ε must be positive and equal to the brute force.
     #[test]
     fn antipodal_box_grasps_match_brute_force() {
-        let mut rng = ChaCha8Rng::seed_from_u64(22_5);
+        let mut rng = ChaCha8Rng::seed_from_u64(225);
         let mut an = GraspAnalyzer::new();
         let mut w = Vec::new();
         let (mut fc, mut not_fc, mut ambiguous, mut restarted) = (0, 0, 0, 0);
