@@ -171,12 +171,7 @@ fn regrasp_ahead(local: &LocalPlanner, scratch: &mut Scratch, a: &Configuration,
         if current.contacts[finger].is_some_and(|c| (c.point - target.point).norm() < 1e-9) {
             continue;
         }
-        let mut station = current.clone();
-        station.contacts[finger] = Some(target);
-        if world.place_holding_fingers(&mut station).is_err() || world.check_hand(&station, scratch, true).is_err() {
-            continue;
-        }
-        if let Ok(segment) = local.regrasp_one(scratch, current, finger, &target, rng) {
+        if let Some(segment) = local.regrasp_onto_stable(scratch, current, finger, &target, rng) {
             return Some(segment);
         }
     }

@@ -224,12 +224,7 @@ impl Roadmap<'_> {
         PATH_GAIT_LOOKAHEAD.iter().find_map(|ahead| {
             let later = path.at((at + towards * ahead).clamp(0.0, path.length()));
             let target = self.world.surface.project(&later.inverse_transform_point(&point));
-            let mut station = held.clone();
-            station.contacts[finger] = Some(target);
-            if self.world.place_holding_fingers(&mut station).is_err() || self.world.check_hand(&station, scratch, true).is_err() {
-                return None;
-            }
-            self.local.regrasp_one(scratch, held, finger, &target, rng).ok()
+            self.local.regrasp_onto_stable(scratch, held, finger, &target, rng)
         })
     }
 

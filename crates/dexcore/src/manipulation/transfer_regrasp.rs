@@ -94,6 +94,18 @@ impl<'a> LocalPlanner<'a> {
         Ok(Segment { kind: SegmentKind::Regrasp { finger }, configurations: r.configurations })
     }
 
+    /// [`Self::regrasp_one`] onto a grasp whose every sub-grasp is stable, so that any
+    /// finger may lift next (the finger gaits' regrasps); `None` when that grasp is not valid
+    /// at `from`'s pose or the regrasp fails.
+    pub fn regrasp_onto_stable(&self, scratch: &mut Scratch, from: &Configuration, finger: usize, to_contact: &SurfacePoint, rng: &mut ChaCha8Rng) -> Option<Segment> {
+        let mut station = from.clone();
+        station.contacts[finger] = Some(*to_contact);
+        if self.world.place_holding_fingers(&mut station).is_err() || self.world.check_hand(&station, scratch, true).is_err() {
+            return None;
+        }
+        self.regrasp_one(scratch, from, finger, to_contact, rng).ok()
+    }
+
     /// Regrasps at `from`'s pose, finger by finger, until the grasp is `to`'s; every
     /// intermediate grasp is a valid GS_n configuration so the next finger may lift.
     pub fn regrasps(&self, scratch: &mut Scratch, from: &Configuration, to: &Configuration, rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
