@@ -213,10 +213,12 @@ impl Roadmap<'_> {
         // nearly evenly spaced): the guide is a hint, so this needs no more precision.
         let at = 0.5 * (carried.from + carried.reached);
         let (_, _, _, Edge::Manipulation(segments)) = self.graph.edge(carried.edge) else { return None };
-        let samples = &segments[0].configurations;
-        let to_halfway = samples[..=samples.len() / 2].to_vec();
-        let halfway = to_halfway.last().cloned()?;
+        let half = segments[0].configurations.len() / 2;
+        let halfway = segments[0].configurations[half].clone();
         let regrasp = self.regrasp_at(path, &halfway, at, towards, finger, rng, scratch)?;
+        // The transfer's first half is copied only once the regrasp from its end is found.
+        let (_, _, _, Edge::Manipulation(segments)) = self.graph.edge(carried.edge) else { return None };
+        let to_halfway = segments[0].configurations[..=half].to_vec();
         let w = self.pose_distance(&self.nodes[n], &halfway) + TRANSFER_EDGE_COST;
         let h = self.add_node(halfway);
         self.guidance.path_at[h] = Some(at);
