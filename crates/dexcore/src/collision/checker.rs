@@ -21,7 +21,7 @@ use super::body::{BodyShape, ShapeKind};
 use super::mesh_mesh::{MeshObstacle, MeshTree};
 use super::segment::segment_segment_distance_squared;
 use crate::kinematics::Hand;
-use crate::math::{Isometry3, Point3, Real};
+use crate::math::{Isometry3, Point3, Real, Vector3};
 
 /// Free space every non-contact pair keeps (metres).
 pub const CLEARANCE_MARGIN: Real = 1e-4;
@@ -206,6 +206,9 @@ pub struct CollisionChecker {
     object_radius: Real,
     /// Radius of a ball about `object_centre` inside the object (0 if the centre is outside).
     object_inner_radius: Real,
+    /// Balls inside the object (object frame), largest first, when some static body is a
+    /// triangle mesh: see [`CollisionChecker::object_surely_meets_mesh`].
+    object_inner_balls: Vec<(Point3, Real)>,
     /// The exact ball about the object frame's origin whose tessellation the object mesh is,
     /// when the object is a sphere: see [`CollisionChecker::use_exact_ball`].
     object_ball: Option<Real>,
@@ -220,6 +223,62 @@ fn inner_radius(shape: &dyn Shape, centre: &Point3) -> Real {
     } else {
         0.0
     }
+}
+
+/// Most balls inside the object that [`CollisionChecker::object_surely_meets_mesh`] tries.
+const INNER_BALLS: usize = 4;
+/// Candidate centres per side of the object's box for those balls.
+const INNER_BALL_GRID: usize = 10;
+
+/// Up to [`INNER_BALLS`] balls inside `shape` (its frame), largest first: about `centroid`
+/// (given with its radius) and the points of a grid over the shape's box, the largest ball
+/// inside about each, then greedily the largest whose centre lies outside those kept, down
+/// to a quarter of the first's radius (a light bulb: its globe's, then its cap's).
+fn inner_balls(shape: &dyn Shape, centroid: (Point3, Real)) -> Vec<(Point3, Real)> {
+    let aabb = shape.compute_local_aabb();
+    let step = aabb.extents() / INNER_BALL_GRID as Real;
+    let mut candidates = vec![centroid];
+    for i in 0..INNER_BALL_GRID {
+        for j in 0..INNER_BALL_GRID {
+            for k in 0..INNER_BALL_GRID {
+                let p = aabb.mins + Vector3::new(i as Real + 0.5, j as Real + 0.5, k as Real + 0.5).component_mul(&step);
+                candidates.push((p, inner_radius(shape, &p)));
+            }
+        }
+    }
+    // A stable sort: equal radii keep the grid's order, so the choice is deterministic.
+    candidates.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let mut kept: Vec<(Point3, Real)> = Vec::new();
+    for (centre, radius) in candidates {
+        if kept.len() == INNER_BALLS || radius <= 0.0 || kept.first().is_some_and(|first| radius < 0.25 * first.1) {
+            break;
+        }
+        if kept.iter().all(|(c, r)| (centre - c).norm() > *r) {
+            kept.push(grown(shape, (centre, radius), step.min()));
+        }
+    }
+    kept
+}
+
+/// The ball `start` moved, by a pattern search from steps of `step` down to a sixteenth
+/// of it, to where the largest ball inside `shape` about its centre is larger (a grid point
+/// misses the bulb's globe centre by a few millimetres).
+fn grown(shape: &dyn Shape, start: (Point3, Real), step: Real) -> (Point3, Real) {
+    let (mut best, mut h) = (start, 0.5 * step);
+    for _ in 0..5 {
+        for axis in 0..3 {
+            for sign in [-1.0, 1.0] {
+                let mut centre = best.0;
+                centre[axis] += sign * h;
+                let radius = inner_radius(shape, &centre);
+                if radius > best.1 {
+                    best = (centre, radius);
+                }
+            }
+        }
+        h *= 0.5;
+    }
+    best
 }
 
 fn spheres_apart(c1: &Point3, r1: Real, c2: &Point3, r2: Real) -> bool {
@@ -264,6 +323,7 @@ impl CollisionChecker {
             object_centre,
             object_radius,
             object_inner_radius,
+            object_inner_balls: Vec::new(),
             object_ball: None,
             obstacles: obstacles.iter().map(|(b, p)| Placed::new(b, *p)).collect(),
         }
@@ -276,6 +336,7 @@ impl CollisionChecker {
         let meshes = std::iter::once(&self.palm).chain(&self.obstacles).any(|p| p.mesh.is_some());
         if meshes {
             self.object_tree = self.object.as_trimesh().map(|m| Arc::new(MeshTree::new(m)));
+            self.object_inner_balls = inner_balls(&*self.object, (self.object_centre, self.object_inner_radius));
         }
         self
     }
@@ -355,6 +416,9 @@ impl CollisionChecker {
             if query::distance(&ball, &bound, &placed.pose, &*placed.shape).is_ok_and(|d| d > margin) {
                 continue;
             }
+            if self.surely_meets(placed, &|p: &Point3| object_pose * p) {
+                return Some(Collision { a: Body::Object, b: body });
+            }
             // A ball inside the object that meets the shape is a collision for sure; one that
             // only comes within the margin of a shape too long to fit inside the object is
             // too: the shortest segment between them leaves the object, so its surface is
@@ -376,6 +440,28 @@ impl CollisionChecker {
             }
         }
         None
+    }
+
+    /// Whether the object, placed by `place` (object-frame points to world ones), surely
+    /// meets a triangle-mesh static body: the body's surface passes through one of the
+    /// object's inner balls, by the body's distance bounds, so either the two surfaces
+    /// cross or the body's surface lies inside the object.
+    /// [`CollisionChecker::check_object`] then reports a collision (it makes this test
+    /// too); `false` says nothing. A few operations per ball: the grasp-first placement
+    /// search asks it of every candidate pose.
+    #[must_use]
+    pub fn object_surely_meets_mesh(&self, place: impl Fn(&Point3) -> Point3) -> bool {
+        std::iter::once(&self.palm).chain(&self.obstacles).any(|body| self.surely_meets(body, &place))
+    }
+
+    /// Whether `body`, a triangle mesh, surely passes through one of the object's inner
+    /// balls, `place` mapping object-frame points to the world.
+    fn surely_meets(&self, body: &Placed, place: &impl Fn(&Point3) -> Point3) -> bool {
+        body.mesh.as_ref().is_some_and(|mesh| {
+            self.object_inner_balls
+                .iter()
+                .any(|(centre, radius)| mesh.bounds.surely_within(&body.pose.inverse_transform_point(&place(centre)), *radius))
+        })
     }
 
     /// Whether the object at `pose` comes within `margin` of `placed`: two meshes through
@@ -671,6 +757,36 @@ mod tests {
             if exact { hits += 1 } else { misses += 1 }
         }
         assert!(hits > 50 && misses > 50, "{hits} hits, {misses} misses");
+    }
+
+    #[test]
+    fn the_bulb_is_surely_in_the_socket_only_where_the_mesh_test_says_so() {
+        // Bulb poses about the socket's rim and bore: where the inner balls' bounds say the
+        // socket's surface passes through the bulb, the surface test agrees, and the whole
+        // object check gives the surface test's answer everywhere.
+        use rand::{Rng, SeedableRng};
+        let scene = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/bulb.toml")).expect("bundled scene");
+        let w = crate::path::World::new(&scene);
+        let c = &w.checker;
+        // The globe's ball (30 mm), then the cap's (12 mm).
+        let balls = &c.object_inner_balls;
+        assert!(balls.len() >= 2 && balls[0].1 > 0.029 && balls[1].1 > 0.011, "{balls:?}");
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(15);
+        let (mut sure, mut hits, mut misses) = (0, 0, 0);
+        for _ in 0..1500 {
+            let t = crate::math::Vector3::new(rng.random_range(-0.04..0.04), rng.random_range(-0.04..0.04), rng.random_range(0.06..0.15));
+            let pose = Isometry3::from_parts(t.into(), crate::manipulation::grasp_generation::random_rotation(&mut rng));
+            let statics = std::iter::once(&c.palm).chain(&c.obstacles);
+            let exact = statics.into_iter().any(|p| c.object_within(&pose, p, CLEARANCE_MARGIN));
+            if c.object_surely_meets_mesh(|p| pose * p) {
+                assert!(exact, "surely in the socket, yet clear: pose {pose:?}");
+                sure += 1;
+            }
+            assert_eq!(c.check_object(&pose).is_some(), exact, "pose {pose:?}");
+            if exact { hits += 1 } else { misses += 1 }
+        }
+        // Measured: the bounds decide 805 of the 868 collisions (632 misses).
+        assert!(4 * sure > 3 * hits && misses > 300, "{sure} sure of {hits} hits, {misses} misses");
     }
 
     #[test]

@@ -225,6 +225,35 @@ impl DistanceBounds {
         let from_centre = (local - Vector3::new(c[0] as Real + 0.5, c[1] as Real + 0.5, c[2] as Real + 0.5)) * self.cell;
         Real::from(self.bounds[self.index(c)]) - from_centre.norm()
     }
+
+    /// Whether the surface surely passes within `r` of `p` (the mesh's frame), by
+    /// [`DistanceBounds::upper_at`]; a point farther than `r` from the mesh's box is
+    /// answered first, from the box.
+    #[must_use]
+    pub fn surely_within(&self, p: &Point3, r: Real) -> bool {
+        let beyond_box = (self.mins - p.coords).sup(&(p.coords - self.maxs)).sup(&Vector3::zeros());
+        beyond_box.norm_squared() < r * r && self.upper_at(p) < r
+    }
+
+    /// An upper bound on the distance from `p` (the mesh's frame) to the mesh's surface
+    /// (infinite for a mesh without triangles): the surface passes within half a diagonal of the nearest
+    /// seed cell's centre, which lies the stored bound plus half a diagonal from the cell's.
+    #[must_use]
+    pub fn upper_at(&self, p: &Point3) -> Real {
+        if self.bounds.is_empty() {
+            return Real::INFINITY;
+        }
+        // Beyond the grid, the bound at the nearest grid point plus the way there.
+        let local = (p.coords - self.origin) / self.cell;
+        let clamped = Vector3::from_fn(|k, _| local[k].clamp(0.0, self.dims[k] as Real - 1e-9));
+        let outside = (clamped - local).norm() * self.cell;
+        let local = clamped;
+        let c = [0, 1, 2].map(|k| local[k] as usize);
+        let from_centre = (local - Vector3::new(c[0] as Real + 0.5, c[1] as Real + 0.5, c[2] as Real + 0.5)) * self.cell;
+        // The stored bound was rounded down to an f32, and the seeds' reach has 1e-9 of slack.
+        let stored = Real::from(self.bounds[self.index(c)]) * (1.0 + 1e-6);
+        stored + 3f64.sqrt() * self.cell * (1.0 + 1e-6) + from_centre.norm() + outside
+    }
 }
 
 /// The largest `f32` not above `x >= 0`.
@@ -508,6 +537,28 @@ mod tests {
         }
         // At most two cell diagonals below.
         assert!(worst < 2.0 * 3f64.sqrt() * bounds.cell, "bounds as much as {worst} m below the distance (cells of {} m)", bounds.cell);
+    }
+
+    #[test]
+    fn the_upper_bounds_are_never_below_the_distance_to_the_surface() {
+        // Points about the socket, in and beyond the grid: the upper bound is at least the
+        // exact distance, and near the surface within a few cells of it (else it would
+        // prove no collision).
+        let socket = bundled_mesh("socket");
+        let bounds = DistanceBounds::new(&socket);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(10);
+        let mut worst: Real = 0.0;
+        for _ in 0..20_000 {
+            let p = Point3::new(rng.random_range(-0.08..0.08), rng.random_range(-0.08..0.08), rng.random_range(-0.07..0.11));
+            let exact = (socket.project_local_point(&p, false).point - p).norm();
+            let upper = bounds.upper_at(&p);
+            assert!(upper >= exact, "upper bound {upper} below the distance {exact} at {p}");
+            assert!(!bounds.surely_within(&p, exact * 0.999), "surely within less than the distance at {p}");
+            if exact < PAD_CELLS as Real * bounds.cell {
+                worst = worst.max(upper - exact);
+            }
+        }
+        assert!(worst < 3.0 * 3f64.sqrt() * bounds.cell, "upper bounds as much as {worst} m above the distance (cells of {} m)", bounds.cell);
     }
 
     #[test]

@@ -18,8 +18,8 @@
 //! Poses are thereby drawn where the hand can hold the object, not uniformly in the zone;
 //! the roadmap only ever keeps such poses anyway.
 
-use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::config::Configuration;
 use crate::geometry::SurfacePoint;
@@ -48,8 +48,10 @@ const LIBRARY_TEST_LIMIT: usize = 200_000;
 /// most). A fingertip reaches round onto a surface tilted away from its base; beyond that
 /// the links cross the object.
 pub const FACING_SLACK: Real = 0.3;
-/// Anchor voxels tried per attempt for a position where every finger takes a contact.
+/// Anchor pairs tried per attempt for a pose where every finger takes a contact.
 pub const POSITION_TRIES: usize = 64;
+/// Spins about an anchor pair's axis tried for the other fingers.
+pub const SPIN_STEPS: usize = 8;
 
 /// Contact sets (object frame) whose every (n-1)-finger sub-grasp is force closure under the
 /// planning model: what [`World::is_stable`] asks of a grasp by all n fingers.
@@ -145,6 +147,13 @@ impl GraspFirstMap {
         GraspFirstMap { library: StableGrasps::new(world), corners, bases }
     }
 
+    /// Whether a world contact's outward normal turns toward finger `f`'s base, within
+    /// [`FACING_SLACK`].
+    fn facing(&self, f: usize, point: &Vector3, normal: &Vector3) -> bool {
+        let to_base = self.bases[f].coords - point;
+        to_base.dot(normal) > -FACING_SLACK * to_base.norm()
+    }
+
     /// A random point of finger `f`'s sampled workspace: a voxel, then uniform in it (two
     /// 64-bit draws; the placement search makes millions).
     fn random_tip(&self, f: usize, rng: &mut impl Rng) -> Point3 {
@@ -157,84 +166,90 @@ impl GraspFirstMap {
 
     /// An object pose and contacts (one per finger, in finger order) at which every
     /// fingertip centre may be reachable and every contact faces its finger, or `None`
-    /// after [`POSITION_TRIES`] tries (or when the library is empty).
+    /// after [`POSITION_TRIES`] anchor pairs (or when the library is empty).
     ///
-    /// A stable set from the library; then, per try, three fingers and three of the set's
-    /// contacts are registered ([`register`]): the first fingertip centre at a random point
-    /// of its workspace, the direction to the second at a random point of the second's (the
-    /// pair's distance kept), the spin about it bringing the third nearest a random point of
-    /// the third's; the other fingers then take the other contacts where they can. A uniform
-    /// rotation instead (one anchor, 64 tries per rotation) found a placement in 1 try of
-    /// 6600 on the sphere; two-point registration with a random spin, 1 in 2200. Needs three
-    /// fingers or more.
+    /// A stable set from the library; then, per try, two fingers take two of the set's
+    /// contacts: the first fingertip centre at a random point of its workspace, the second
+    /// along the direction to a random point of the second's, at the pair's distance. That
+    /// fixes the object up to a spin about the pair's axis; [`SPIN_STEPS`] spins, evenly
+    /// spaced from a random one, are tried until the other fingers take the other contacts.
+    /// Earlier searches, per valid bulb configuration (callgrind): three-point registration
+    /// (the third fingertip brought nearest a random point of its workspace, one spin per
+    /// anchor pair) 3.1 M instructions; a uniform rotation (one anchor, 64 tries per
+    /// rotation) found a placement in 1 try of 6600 on the sphere. Needs three fingers or
+    /// more.
     pub fn draw(&self, world: &World, rng: &mut impl Rng, out: &mut Vec<SurfacePoint>) -> Option<Isometry3> {
         let n = world.finger_count();
         if n < 3 || self.library.is_empty() || self.corners.iter().any(Vec::is_empty) {
             return None;
         }
         let set = self.library.set(rng.random_range(0..self.library.len()));
+        // Thousands of draws per valid bulb configuration: a small fast stream seeded by one
+        // draw of the caller's keeps them deterministic at a fraction of ChaCha's cost.
+        let rng = &mut Xoshiro256PlusPlus::seed_from_u64(rng.next_u64());
         let mut assignment = [usize::MAX; MAX_FINGERS];
+        let (step_sin, step_cos) = (std::f64::consts::TAU / SPIN_STEPS as Real).sin_cos();
         for _ in 0..POSITION_TRIES {
-            let (fingers, contacts) = (three_distinct(n, rng), three_distinct(n, rng));
-            let local = std::array::from_fn::<_, 3, _>(|k| tip_centre(&set[contacts[k]], world.hand.fingers[fingers[k]].tip_radius));
-            let tips = fingers.map(|f| self.random_tip(f, rng));
-            // The second fingertip lands at the pair's distance along the drawn direction:
-            // test its workspace before the rotation is computed.
-            let Some(u) = (tips[1] - tips[0]).try_normalize(1e-12) else { continue };
-            if !world.reach_map().full_workspace(fingers[1]).contains(&(tips[0] + u * (local[1] - local[0]).norm())) {
+            let (fingers, contacts) = (two_distinct(n, rng), two_distinct(n, rng));
+            let local = [0, 1].map(|k| tip_centre(&set[contacts[k]], world.hand.fingers[fingers[k]].tip_radius));
+            let first = self.random_tip(fingers[0], rng);
+            let toward = self.random_tip(fingers[1], rng);
+            let (Some(u), Some(axis)) = ((toward - first).try_normalize(1e-12), (local[1] - local[0]).try_normalize(1e-12)) else { continue };
+            if !world.reach_map().full_workspace(fingers[1]).contains(&(first + u * (local[1] - local[0]).norm())) {
                 continue;
             }
-            let Some(rotation) = register(&local, &tips) else { continue };
-            let position = tips[0].coords - rotation * local[0].coords;
-            let placement = Placement { map: self, world, rotation: &rotation, position: &position, set };
-            if !placement.faces(fingers[0], contacts[0]) || !(1..3).all(|k| placement.takes(fingers[k], contacts[k])) {
-                continue;
-            }
-            assignment[..n].fill(usize::MAX);
-            for k in 0..3 {
-                assignment[fingers[k]] = contacts[k];
-            }
-            if placement.assign(&mut assignment[..n], rng) {
-                out.clear();
-                out.extend(assignment[..n].iter().map(|&c| set[c]));
-                return Some(Isometry3::from_parts(position.into(), UnitQuaternion::from_rotation_matrix(&rotation)));
+            // Object frame (axis, l2, l3) onto world frame (u, a, b), b turning with the spin.
+            let (l2, l3) = crate::math::orthonormal_basis(&axis);
+            let local_frame = Matrix3::from_rows(&[axis.transpose(), l2.transpose(), l3.transpose()]);
+            // The two contacts in that frame, points from the first fingertip centre: each
+            // spin tests their facing with a few products, the rotation built only after.
+            let framed = [0, 1].map(|k| (local_frame * (set[contacts[k]].point - local[0]), local_frame * set[contacts[k]].normal));
+            let (w2, w3) = crate::math::orthonormal_basis(&u);
+            let (sin, cos) = (rng.random::<Real>() * std::f64::consts::TAU).sin_cos();
+            let (mut a, mut b) = (w2 * cos + w3 * sin, w3 * cos - w2 * sin);
+            for _ in 0..SPIN_STEPS {
+                let (spun_a, spun_b) = (a, b);
+                (a, b) = (a * step_cos + b * step_sin, b * step_cos - a * step_sin);
+                let world_of = |v: &Vector3| u * v.x + spun_a * v.y + spun_b * v.z;
+                if !(0..2).all(|k| self.facing(fingers[k], &(first.coords + world_of(&framed[k].0)), &world_of(&framed[k].1))) {
+                    continue;
+                }
+                let rotation = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[u, spun_a, spun_b]) * local_frame);
+                let position = first.coords - rotation * local[0].coords;
+                let placement = Placement { map: self, world, rotation: &rotation, position: &position, set };
+                assignment[..n].fill(usize::MAX);
+                assignment[fingers[0]] = contacts[0];
+                assignment[fingers[1]] = contacts[1];
+                if !placement.assign(&mut assignment[..n], (1 << contacts[0]) | (1 << contacts[1]), rng) {
+                    continue;
+                }
+                // Most bulb placements put the bulb through the socket: the search goes on
+                // past those it can tell cheaply (the full object test would reject them).
+                if !world.checker.object_surely_meets_mesh(|p| Point3::from(rotation * p.coords + position)) {
+                    out.clear();
+                    out.extend(assignment[..n].iter().map(|&c| set[c]));
+                    return Some(Isometry3::from_parts(position.into(), UnitQuaternion::from_rotation_matrix(&rotation)));
+                }
             }
         }
         None
     }
 }
 
+// `Placement::assign` marks used contacts in a `u32`.
+const _: () = assert!(MAX_FINGERS <= 32);
+
 /// `x` scaled into `0..n` (multiply-shift: unbiased to within `n / 2^32`).
 fn below(x: u32, n: usize) -> usize {
     ((u64::from(x) * n as u64) >> 32) as usize
 }
 
-/// Three distinct indices below `n >= 3`, uniformly, from one 64-bit and one 32-bit draw.
-fn three_distinct(n: usize, rng: &mut impl Rng) -> [usize; 3] {
+/// Two distinct indices below `n >= 2`, uniformly, from one 64-bit draw.
+fn two_distinct(n: usize, rng: &mut impl Rng) -> [usize; 2] {
     let r = rng.next_u64();
     let a = below(r as u32, n);
-    let mut b = below((r >> 32) as u32, n - 1);
-    b += usize::from(b >= a);
-    let mut c = below(rng.next_u32(), n - 2);
-    let (lo, hi) = (a.min(b), a.max(b));
-    c += usize::from(c >= lo);
-    c += usize::from(c >= hi);
-    [a, b, c]
-}
-
-/// The rotation taking the object-frame points `local` to fit the world points `world`
-/// (three-point registration, anchored at the first): the first-to-second direction
-/// exactly, then the spin about it that brings the third point nearest its target. Built
-/// as the map between the two triads (first-to-second direction, the third point's part
-/// across it, their cross product): no trigonometry. `None` when a triple is collinear.
-fn register(local: &[Point3; 3], world: &[Point3; 3]) -> Option<Rotation3> {
-    let triad = |p: &[Point3; 3]| -> Option<Matrix3> {
-        let e1 = (p[1] - p[0]).try_normalize(1e-12)?;
-        let third = p[2] - p[0];
-        let e2 = (third - e1 * e1.dot(&third)).try_normalize(1e-12)?;
-        Some(Matrix3::from_columns(&[e1, e2, e1.cross(&e2)]))
-    };
-    Some(Rotation3::from_matrix_unchecked(triad(world)? * triad(local)?.transpose()))
+    let b = below((r >> 32) as u32, n - 1);
+    [a, b + usize::from(b >= a)]
 }
 
 /// Object-frame fingertip centre touching `contact`.
@@ -262,35 +277,22 @@ impl Placement<'_> {
     fn takes(&self, f: usize, c: usize) -> bool {
         let (point, normal) = self.placed(c);
         let tip = Point3::from(point + normal * self.world.hand.fingers[f].tip_radius);
-        self.facing(f, &point, &normal) && self.world.reach_map().full_workspace(f).contains(&tip)
+        self.map.facing(f, &point, &normal) && self.world.reach_map().full_workspace(f).contains(&tip)
     }
 
-    /// Whether contact `c` faces finger `f`, within [`FACING_SLACK`].
-    fn faces(&self, f: usize, c: usize) -> bool {
-        let (point, normal) = self.placed(c);
-        self.facing(f, &point, &normal)
-    }
-
-    /// Whether a world contact's outward normal turns toward finger `f`'s base, within
-    /// [`FACING_SLACK`].
-    fn facing(&self, f: usize, point: &Vector3, normal: &Vector3) -> bool {
-        let to_base = self.map.bases[f].coords - point;
-        to_base.dot(normal) > -FACING_SLACK * to_base.norm()
-    }
-
-    /// Completes `assignment` (contact per finger, `usize::MAX` where unassigned) so every
-    /// finger takes a distinct contact, trying contacts in random order (backtracking).
-    fn assign(&self, assignment: &mut [usize], rng: &mut impl Rng) -> bool {
+    /// Completes `assignment` (contact per finger, `usize::MAX` where unassigned; `used`
+    /// has bit `c` set for each assigned contact `c`) so every finger takes a distinct
+    /// contact, trying contacts from a random one on (backtracking).
+    fn assign(&self, assignment: &mut [usize], used: u32, rng: &mut impl Rng) -> bool {
         let Some(f) = assignment.iter().position(|&c| c == usize::MAX) else { return true };
-        let mut order: [usize; MAX_FINGERS] = std::array::from_fn(|i| i);
-        let order = &mut order[..assignment.len()];
-        order.shuffle(rng);
-        for &c in order.iter() {
-            if assignment.contains(&c) || !self.takes(f, c) {
+        let n = assignment.len();
+        let start = below(rng.next_u32(), n);
+        for c in (start..n).chain(0..start) {
+            if used & (1 << c) != 0 || !self.takes(f, c) {
                 continue;
             }
             assignment[f] = c;
-            if self.assign(assignment, rng) {
+            if self.assign(assignment, used | (1 << c), rng) {
                 return true;
             }
             assignment[f] = usize::MAX;
@@ -344,30 +346,47 @@ mod tests {
     }
 
     #[test]
-    fn three_distinct_indices_are_distinct_and_cover_every_ordered_triple() {
+    fn two_distinct_indices_are_distinct_and_cover_every_ordered_pair() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         let mut seen = std::collections::BTreeMap::new();
-        for _ in 0..24_000 {
-            let t = three_distinct(4, &mut rng);
-            assert!(t[0] != t[1] && t[1] != t[2] && t[0] != t[2] && t.iter().all(|&i| i < 4), "{t:?}");
+        for _ in 0..12_000 {
+            let t = two_distinct(4, &mut rng);
+            assert!(t[0] != t[1] && t.iter().all(|&i| i < 4), "{t:?}");
             *seen.entry(t).or_insert(0) += 1;
         }
-        // 24 ordered triples, each about 1000 times.
-        assert_eq!(seen.len(), 24);
+        // 12 ordered pairs, each about 1000 times.
+        assert_eq!(seen.len(), 12);
         assert!(seen.values().all(|&k| (850..1150).contains(&k)), "{seen:?}");
     }
 
     #[test]
-    fn registration_recovers_a_rigid_rotation_of_three_points() {
-        let local = [Point3::new(0.01, 0.02, -0.03), Point3::new(-0.04, 0.0, 0.01), Point3::new(0.02, -0.05, 0.02)];
-        let truth = UnitQuaternion::from_euler_angles(0.3, -1.1, 2.0);
-        let shift = Vector3::new(0.1, -0.2, 0.05);
-        let world_points = local.map(|p| truth * p + shift);
-        let found = UnitQuaternion::from_rotation_matrix(&register(&local, &world_points).expect("non-degenerate"));
-        assert!(found.angle_to(&truth) < 1e-9, "{}", found.angle_to(&truth));
-        // Collinear points fix no rotation.
-        let line = [Point3::origin(), Point3::new(1.0, 0.0, 0.0), Point3::new(2.0, 0.0, 0.0)];
-        assert!(register(&line, &world_points).is_none());
+    fn every_drawn_contact_faces_its_finger_with_the_fingertip_in_its_workspace() {
+        // What `draw` promises, checked from the pose and contacts it returns: the two
+        // anchor fingers' tests run in the spin frame, the others' on the placed set.
+        for name in ["sphere", "bulb"] {
+            let world = world(name);
+            let map = world.grasp_first();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+            let mut out = Vec::new();
+            let mut drawn = 0;
+            for _ in 0..300 {
+                let Some(pose) = map.draw(&world, &mut rng, &mut out) else { continue };
+                drawn += 1;
+                assert!(!world.checker.object_surely_meets_mesh(|p| pose * p), "{name}: a pose through the socket");
+                for (f, contact) in out.iter().enumerate() {
+                    let (point, normal) = ((pose * contact.point).coords, pose * contact.normal);
+                    let tip = Point3::from(point + normal * world.hand.fingers[f].tip_radius);
+                    assert!(map.facing(f, &point, &normal), "{name}: finger {f} faces away from its contact");
+                    assert!(world.reach_map().full_workspace(f).contains(&tip), "{name}: finger {f}'s fingertip out of its workspace");
+                }
+                let mut sorted: Vec<_> = out.iter().map(|c| c.point.coords.as_slice().to_vec()).collect();
+                sorted.sort_by(|a, b| a.partial_cmp(b).unwrap());
+                sorted.dedup();
+                assert_eq!(sorted.len(), world.finger_count(), "{name}: a contact taken twice");
+            }
+            // Measured: most attempts place (sphere 90%, bulb 85%).
+            assert!(drawn > 200, "{name}: {drawn} placements in 300 draws");
+        }
     }
 
     #[test]

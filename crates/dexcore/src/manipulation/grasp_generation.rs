@@ -256,34 +256,36 @@ impl<'w> GraspGenerator<'w> {
             self.stats.out_of_reach += 1;
             return None;
         };
-        if world.checker.check_object(&pose).is_some() {
-            self.stats.object_collision += 1;
-            return None;
-        }
+        // The fingers' IK first: it fails as often as the object test (half the bulb's
+        // placements each) at a quarter of its cost against a mesh.
         let Some(config) = place_all(world, &pose, &self.drawn) else {
             self.stats.no_ik += 1;
             return None;
         };
-        self.finish(config, scratch)
+        if world.checker.check_object(&pose).is_some() {
+            self.stats.object_collision += 1;
+            return None;
+        }
+        // The library's sets are stable with any finger lifted, by `World::is_stable`'s test.
+        debug_assert!(world.is_stable(&config, scratch));
+        self.count(world.check_hand_known_stable(&config, scratch)).then_some(config)
     }
 
     /// The full check of a configuration whose object pose is free: hand collision and
     /// every sub-grasp's stability, counted.
     fn finish(&mut self, config: Configuration, scratch: &mut Scratch) -> Option<Configuration> {
-        match self.world.check_hand(&config, scratch, true) {
-            Ok(()) => {
-                self.stats.successes += 1;
-                Some(config)
-            }
-            Err(Invalid::Unstable) => {
-                self.stats.unstable += 1;
-                None
-            }
-            Err(_) => {
-                self.stats.collision += 1;
-                None
-            }
+        let checked = self.world.check_hand(&config, scratch, true);
+        self.count(checked).then_some(config)
+    }
+
+    /// Counts the full check's outcome; whether it passed.
+    fn count(&mut self, checked: Result<(), Invalid>) -> bool {
+        match checked {
+            Ok(()) => self.stats.successes += 1,
+            Err(Invalid::Unstable) => self.stats.unstable += 1,
+            Err(_) => self.stats.collision += 1,
         }
+        checked.is_ok()
     }
 
     /// Stability repair: while some sub-grasp is not force closure, moves one random finger

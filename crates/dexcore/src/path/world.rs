@@ -287,6 +287,17 @@ impl World {
         self.check_parts(config, scratch, Stability::Test { sub_grasps }, false)
     }
 
+    /// As [`World::check_hand`] for a grasp already known to be stable with any finger
+    /// lifted: the grasp-first sampler's contacts come from a library of such sets, tested
+    /// by the very test [`World::is_stable`] makes (it reads only the object-frame contacts
+    /// and the centroid).
+    ///
+    /// # Errors
+    /// As [`World::check_hand`], never [`Invalid::Unstable`].
+    pub fn check_hand_known_stable(&self, config: &Configuration, scratch: &mut Scratch) -> Result<(), Invalid> {
+        self.check_parts(config, scratch, Stability::Known(true), false)
+    }
+
     fn check_parts(&self, config: &Configuration, scratch: &mut Scratch, stability: Stability, object: bool) -> Result<(), Invalid> {
         for (f, finger) in self.hand.fingers.iter().enumerate() {
             if !finger.within_limits(self.finger_joints(&config.joints, f), 1e-9) {
