@@ -68,6 +68,11 @@ impl StableGrasps {
     /// [`LIBRARY_REPAIRS`] single-contact moves.
     #[must_use]
     pub fn new(world: &World) -> Self {
+        Self::kept(world, |_| true)
+    }
+
+    /// As [`StableGrasps::new`], keeping only the stable sets that `keep` accepts.
+    fn kept(world: &World, mut keep: impl FnMut(&[SurfacePoint]) -> bool) -> Self {
         let n = world.finger_count();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x6a5f_2007);
         let mut analyzer = crate::grasp::GraspAnalyzer::default();
@@ -92,7 +97,9 @@ impl StableGrasps {
                 buffer.clear();
                 buffer.extend(set.iter().map(|c| Contact { point: c.point, normal: c.normal }));
                 if analyzer.all_sub_grasps_force_closure(&world.planning_model, &centre, &buffer) {
-                    contacts.extend_from_slice(&set);
+                    if keep(&set) {
+                        contacts.extend_from_slice(&set);
+                    }
                     continue 'sets;
                 }
                 let k = rng.random_range(0..n);
@@ -144,7 +151,16 @@ impl GraspFirstMap {
             })
             .collect();
         let bases = world.hand.fingers.iter().map(|f| f.reach_sphere().0).collect();
-        GraspFirstMap { library: StableGrasps::new(world), corners, bases }
+        let mut map = GraspFirstMap { library: StableGrasps { fingers: world.finger_count(), contacts: Vec::new() }, corners, bases };
+        // Sets the hand can seldom place waste whole searches: a quarter of the bulb's
+        // attempts found no placement. Keeping a stable set only when one search of its own
+        // places it weights the library by how often its sets can be placed.
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(0x6a5f_2008);
+        let mut out = Vec::new();
+        let searchable = map.searchable(world);
+        let library = StableGrasps::kept(world, |set| !searchable || map.place(world, set, &mut rng, &mut out).is_some());
+        map.library = library;
+        map
     }
 
     /// Whether a world contact's outward normal turns toward finger `f`'s base, within
@@ -179,14 +195,23 @@ impl GraspFirstMap {
     /// rotation) found a placement in 1 try of 6600 on the sphere. Needs three fingers or
     /// more.
     pub fn draw(&self, world: &World, rng: &mut impl Rng, out: &mut Vec<SurfacePoint>) -> Option<Isometry3> {
-        let n = world.finger_count();
-        if n < 3 || self.library.is_empty() || self.corners.iter().any(Vec::is_empty) {
+        if !self.searchable(world) || self.library.is_empty() {
             return None;
         }
         let set = self.library.set(rng.random_range(0..self.library.len()));
         // Thousands of draws per valid bulb configuration: a small fast stream seeded by one
         // draw of the caller's keeps them deterministic at a fraction of ChaCha's cost.
-        let rng = &mut Xoshiro256PlusPlus::seed_from_u64(rng.next_u64());
+        self.place(world, set, &mut Xoshiro256PlusPlus::seed_from_u64(rng.next_u64()), out)
+    }
+
+    /// Whether the search can run: three fingers or more, each with some workspace.
+    fn searchable(&self, world: &World) -> bool {
+        world.finger_count() >= 3 && !self.corners.iter().any(Vec::is_empty)
+    }
+
+    /// The search of [`GraspFirstMap::draw`] for the contact set `set`.
+    fn place(&self, world: &World, set: &[SurfacePoint], rng: &mut impl Rng, out: &mut Vec<SurfacePoint>) -> Option<Isometry3> {
+        let n = world.finger_count();
         let mut assignment = [usize::MAX; MAX_FINGERS];
         let (step_sin, step_cos) = (std::f64::consts::TAU / SPIN_STEPS as Real).sin_cos();
         for _ in 0..POSITION_TRIES {
