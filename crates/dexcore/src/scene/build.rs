@@ -298,6 +298,9 @@ pub struct Scene {
     pub goal: Endpoint,
     /// Planner parameters.
     pub planner: PlannerParams,
+    /// Rolling contacts (`[contact] rolling`, thesis chapter 5): during transfers the
+    /// fingertips roll on the object ([`crate::manipulation::rolling`]).
+    pub rolling: bool,
 }
 
 impl Scene {
@@ -347,10 +350,11 @@ impl Scene {
         let start = endpoint_from_spec(&spec.start, &checks, "start", &object.surface, n, &contact_model)?;
         let goal = endpoint_from_spec(&spec.goal, &checks, "goal", &object.surface, n, &contact_model)?;
         let planner = planner_from_spec(&spec, &checks)?;
+        let rolling = rolling_from_spec(&spec, &checks, &hand)?;
         let name = spec.name.clone().unwrap_or_else(|| {
             file.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
         });
-        Ok(Scene { name, description: spec.description, file: file.to_path_buf(), hand, object, obstacles, contact_model, start, goal, planner })
+        Ok(Scene { name, description: spec.description, file: file.to_path_buf(), hand, object, obstacles, contact_model, start, goal, planner, rolling })
     }
 }
 
@@ -379,6 +383,21 @@ fn describe_shape(spec: &ShapeSpec, triangles: usize) -> String {
         ShapeSpec::Mesh { file, scale } => format!("mesh {file} (scale {scale})"),
     };
     format!("{what}, {triangles} triangles")
+}
+
+/// `[contact] rolling`: a fingertip can roll only if it is a surface, a hemisphere of radius
+/// `tip_radius > 0` (thesis 5.2.1).
+fn rolling_from_spec(spec: &SceneSpec, checks: &Checks, hand: &crate::kinematics::Hand) -> Result<bool> {
+    if !spec.contact.rolling {
+        return Ok(false);
+    }
+    if let Some(f) = hand.fingers.iter().find(|f| !(f.tip_radius > 0.0)) {
+        return Err(checks.invalid(
+            "contact.rolling",
+            format!("rolling contacts need hemispherical fingertips (tip_radius > 0), but finger `{}` of hand `{}` has a sharp tip", f.name, spec.hand),
+        ));
+    }
+    Ok(true)
 }
 
 fn contact_model_from_spec(spec: &SceneSpec, checks: &Checks, torque_scale: Real) -> Result<ContactModel> {
@@ -519,6 +538,43 @@ mod tests {
         for w in bases.windows(2) {
             assert!((w[0].dot(&w[1]) - 0.012 * 0.012).abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn rolling_contacts_are_off_by_default_and_need_hemispherical_tips() {
+        assert!(!load(&sphere_text()).unwrap().rolling);
+        let rolling = sphere_text().replace("cone_edges = 8", "cone_edges = 8\nrolling = true");
+        assert!(load(&rolling).unwrap().rolling);
+        let wrong_type = sphere_text().replace("cone_edges = 8", "cone_edges = 8\nrolling = \"yes\"");
+        let e = load(&wrong_type).unwrap_err().to_string();
+        // Type errors name the file, line and column of the value (line 16: `rolling`).
+        assert!(e.contains("test.toml:16:") && e.contains("expected a boolean"), "{e}");
+        let misspelt = sphere_text().replace("cone_edges = 8", "cone_edges = 8\nroling = true");
+        assert!(load(&misspelt).unwrap_err().to_string().contains("roling"));
+        // A hand whose fingertip is a point cannot roll.
+        let dir = std::env::temp_dir().join(format!("dexcore_rolling_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let hand = r#"
+name = "sharp"
+[palm]
+shape = { type = "cylinder", radius = 0.05, half_height = 0.005 }
+[[finger]]
+name = "round"
+base = { position = [0.02, 0.0, 0.01] }
+kinematics = { kind = "chain", joints = [ { axis = [0.0, 0.0, 1.0], limits = [-1.0, 1.0] } ], links = [ { a = [0.0, 0.0, 0.0], b = [0.05, 0.0, 0.0], radius = 0.005 } ], tip = [0.05, 0.0, 0.0], tip_radius = 0.005 }
+[[finger]]
+name = "needle"
+base = { position = [-0.02, 0.0, 0.01] }
+kinematics = { kind = "chain", joints = [ { axis = [0.0, 0.0, 1.0], limits = [-1.0, 1.0] } ], links = [ { a = [0.0, 0.0, 0.0], b = [0.05, 0.0, 0.0], radius = 0.005 } ], tip = [0.05, 0.0, 0.0], tip_radius = 0.0 }
+"#;
+        std::fs::write(dir.join("sharp.toml"), hand).unwrap();
+        let text = rolling.replace("hand = \"thesis4\"", "hand = \"sharp.toml\"");
+        let e = Scene::from_toml(&text, &dir.join("scene.toml")).unwrap_err().to_string();
+        // The same hand without rolling is a valid scene.
+        let plain = Scene::from_toml(&text.replace("rolling = true", ""), &dir.join("scene.toml")).map(|s| s.rolling);
+        std::fs::remove_dir_all(&dir).ok();
+        assert!(matches!(plain, Ok(false)), "{plain:?}");
+        assert!(e.contains("contact.rolling") && e.contains("`needle`") && e.contains("tip_radius > 0") && e.contains("scene.toml"), "{e}");
     }
 
     #[test]

@@ -106,6 +106,10 @@ pub struct ContactSpec {
     /// Edges of each linearized friction cone.
     #[serde(default = "default_cone_edges")]
     pub cone_edges: usize,
+    /// Rolling contacts (thesis chapter 5): the hemispherical fingertips roll without
+    /// slipping on the object during transfers, so the contact points move on both surfaces.
+    #[serde(default)]
+    pub rolling: bool,
 }
 
 fn default_model() -> String {
