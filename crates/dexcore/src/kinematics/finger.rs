@@ -121,6 +121,12 @@ impl Finger {
         IkSolver::solve(self, target, q)
     }
 
+    /// Solves for joint values putting `tool`, a point of the last link (its frame), at
+    /// `target` (world), from the warm start `q` (see [`super::ik::solve_tool_point`]).
+    pub fn inverse_tool_point(&self, tool: &Point3, target: &Point3, q: &mut [Real]) -> bool {
+        super::ik::solve_tool_point(self, tool, target, q)
+    }
+
     /// Joint values that put the fingertip on an object contact: the tip centre at
     /// `contact + tip_radius * normal` (world frame).
     pub fn inverse_contact(&self, contact: &Point3, normal: &Vector3, q: &mut [Real]) -> bool {

@@ -123,13 +123,50 @@ fn damped_least_squares(finger: &Finger, target: &Point3, q: &mut [Real]) -> boo
     false
 }
 
+/// Damped least squares putting `tool`, a point fixed in the last link's frame, at `target`
+/// (world), from the warm start `q` only: the solution nearest the current posture, for a
+/// motion followed step by step (a rolling fingertip, thesis Algorithm 7 line 3, where the
+/// tool is the fingertip's contact point rather than its centre). `q` is left unchanged on
+/// failure.
+pub fn solve_tool_point(finger: &Finger, tool: &Point3, target: &Point3, q: &mut [Real]) -> bool {
+    let dof = finger.dof();
+    if !target.coords.iter().all(|v| v.is_finite()) || !finger.within_limits(&q[..dof], 1e-12) {
+        return false;
+    }
+    let mut trial = [0.0; MAX_DOF];
+    trial[..dof].copy_from_slice(&q[..dof]);
+    if dls_descend_tool(finger, tool, target, &mut trial[..dof], DampingRule::Adaptive) {
+        q[..dof].copy_from_slice(&trial[..dof]);
+        true
+    } else {
+        false
+    }
+}
+
 /// One damped-least-squares descent with joint clamping; true when the target is reached.
 fn dls_descend(finger: &Finger, target: &Point3, q: &mut [Real]) -> bool {
+    dls_descend_tool(finger, &finger.tip, target, q, DampingRule::Fixed)
+}
+
+/// The damping of a least-squares descent.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum DampingRule {
+    /// [`DLS_DAMPING`] throughout (the fingertip IK of numerical fingers).
+    Fixed,
+    /// [`DLS_DAMPING`] far from the target, down to the error itself near it
+    /// (Levenberg-Marquardt style): a step followed from a nearby posture converges in a few
+    /// iterations even near the straight finger's singularity, where the fixed damping
+    /// took more than 60.
+    Adaptive,
+}
+
+/// [`dls_descend`] for any point `tool` of the last link (its frame).
+fn dls_descend_tool(finger: &Finger, tool: &Point3, target: &Point3, q: &mut [Real], damping: DampingRule) -> bool {
     let dof = finger.dof();
     let mut frames = [crate::math::Isometry3::identity(); MAX_DOF];
     for _ in 0..DLS_ITERATIONS {
         finger.forward(q, &mut frames[..dof]);
-        let tip = frames[dof - 1] * finger.tip;
+        let tip = frames[dof - 1] * tool;
         let error = target - tip;
         if error.norm() < DLS_TOLERANCE {
             return true;
@@ -140,7 +177,11 @@ fn dls_descend(finger: &Finger, target: &Point3, q: &mut [Real]) -> bool {
             let axis = frames[i].rotation * finger.joints[i].axis.into_inner();
             columns[i] = axis.cross(&(tip - Point3::from(frames[i].translation.vector)));
         }
-        let mut jjt = Matrix3::identity() * (DLS_DAMPING * DLS_DAMPING);
+        let lambda = match damping {
+            DampingRule::Fixed => DLS_DAMPING,
+            DampingRule::Adaptive => DLS_DAMPING.min(error.norm()),
+        };
+        let mut jjt = Matrix3::identity() * (lambda * lambda);
         for c in &columns[..dof] {
             jjt += c * c.transpose();
         }
@@ -152,7 +193,7 @@ fn dls_descend(finger: &Finger, target: &Point3, q: &mut [Real]) -> bool {
         }
     }
     finger.forward(q, &mut frames[..dof]);
-    (target - frames[dof - 1] * finger.tip).norm() < DLS_TOLERANCE * 10.0
+    (target - frames[dof - 1] * tool).norm() < DLS_TOLERANCE * 10.0
 }
 
 #[cfg(test)]
@@ -206,6 +247,30 @@ mod tests {
         assert!(!f.inverse(&Point3::new(Real::NAN, 0.0, 0.0), &mut q));
         // Close to the base: only reachable folded past the distal limit.
         assert!(!f.inverse(&(f.base * Point3::new(0.005, 0.0, 0.0)), &mut q));
+    }
+
+    #[test]
+    fn a_tool_point_off_the_tip_centre_is_placed_from_the_warm_start() {
+        let f = thesis_finger(IkSolver::AbductionFlexionFlexion { a0: 0.0, a1: 0.06, a2: 0.05 });
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13);
+        // A point of the fingertip sphere, off its centre.
+        let tool = f.tip + Vector3::new(0.6, 0.0, 0.8) * f.tip_radius;
+        for _ in 0..200 {
+            let q = random_q(&f, &mut rng);
+            let mut near: Vec<Real> = q.iter().zip(&f.joints).map(|(v, j)| (v + 0.01).clamp(j.limits[0], j.limits[1])).collect();
+            let target = f.tip_frame(&q) * tool;
+            assert!(solve_tool_point(&f, &tool, &target, &mut near), "{q:?}");
+            assert!((f.tip_frame(&near) * tool - target).norm() < 1e-8);
+            // From a posture this close, the same branch: the same joints (to 1e-3 rad: near
+            // the straight finger a 1e-9 m residual leaves the joints ill-determined).
+            for k in 0..3 {
+                assert!((near[k] - q[k]).abs() < 1e-3, "{near:?} vs {q:?}");
+            }
+        }
+        let mut q = f.mid_range();
+        let before = q.clone();
+        assert!(!solve_tool_point(&f, &tool, &(f.base * Point3::new(0.5, 0.0, 0.0)), &mut q));
+        assert_eq!(q, before);
     }
 
     #[test]
