@@ -150,7 +150,7 @@ fn arrive(local: &LocalPlanner, scratch: &mut Scratch, segments: &mut Vec<Segmen
     world.check_hand(&regrasped, scratch, true).ok()?;
     let mut last = local.regrasps_or_blocker(scratch, &station, &regrasped, rng).ok()?;
     let start = last.last().and_then(|s| s.configurations.last()).unwrap_or(&station).clone();
-    last.push(local.transfer(scratch, &start, b)?);
+    last.extend(local.transfer_onto(scratch, &start, b, rng)?);
     let transfer = segments.last_mut().expect("moved");
     transfer.configurations.truncate(half + 1);
     if transfer.configurations.len() < 2 {

@@ -8,6 +8,8 @@
 //! - [`transfer_regrasp`]: the elementary transfer-regrasp / regrasp-transfer local methods.
 //! - [`roadmap`]: the manipulation graph, Algorithm 3, with merging (Algorithm 4); also the
 //!   classical baseline of 4.2.1.
+//! - [`rolling`]: rolling contacts (chapter 5): contact kinematics and the transfer local
+//!   method of Algorithm 7.
 //! - [`decompose`]: GS_n paths into transfers and regrasps (Algorithm 5).
 //! - [`solve`](mod@solve): one whole solve and its statistics; [`solution`]: what it returns.
 pub mod decompose;
@@ -19,6 +21,7 @@ pub mod pose_zone;
 pub mod reach;
 pub mod regrasp;
 pub mod roadmap;
+pub mod rolling;
 pub mod solution;
 pub mod solve;
 pub mod transfer_regrasp;

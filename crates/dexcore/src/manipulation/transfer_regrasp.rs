@@ -73,6 +73,20 @@ impl<'a> LocalPlanner<'a> {
         Some(Segment { kind: SegmentKind::Transfer, configurations })
     }
 
+    /// A transfer from `a` to the pose of `b` that ends on `b` itself: with rolling contacts
+    /// (thesis chapter 5) the contacts roll away from `a`'s during the transfer, so the
+    /// fingers are then regrasped onto `b`'s grasp; without rolling the transfer alone.
+    pub fn transfer_onto(&self, scratch: &mut Scratch, a: &Configuration, b: &Configuration, rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
+        let transfer = self.transfer(scratch, a, b)?;
+        if !self.world.rolling {
+            return Some(vec![transfer]);
+        }
+        let reached = transfer.configurations.last()?.clone();
+        let mut segments = vec![transfer];
+        segments.extend(self.regrasps(scratch, &reached, b, rng)?);
+        Some(segments)
+    }
+
     /// A transfer from `a` toward the pose of `pose_of` keeping `a`'s grasp, as far as it
     /// goes: the segment (`None` when not even the first step is valid), the fraction of
     /// the way it covers, and why it stopped (`None` when it arrived).
@@ -193,7 +207,8 @@ impl<'a> LocalPlanner<'a> {
         Ok(segments)
     }
 
-    /// Regrasp at `a`'s pose to `b`'s grasp, then transfer to `b`'s pose.
+    /// Regrasp at `a`'s pose to `b`'s grasp, then transfer to `b`'s pose (with rolling
+    /// contacts, then regrasp again onto `b`'s grasp: [`Self::transfer_onto`]).
     pub fn regrasp_then_transfer(&self, scratch: &mut Scratch, a: &Configuration, b: &Configuration, rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
         let mut regrasped = a.clone();
         regrasped.contacts.clone_from(&b.contacts);
@@ -201,7 +216,7 @@ impl<'a> LocalPlanner<'a> {
         self.world.check_hand(&regrasped, scratch, true).ok()?;
         let mut segments = self.regrasps(scratch, a, &regrasped, rng)?;
         let start = segments.last().map_or_else(|| a.clone(), |s| s.configurations.last().cloned().unwrap_or_else(|| a.clone()));
-        segments.push(self.transfer(scratch, &start, b)?);
+        segments.extend(self.transfer_onto(scratch, &start, b, rng)?);
         Some(segments)
     }
 

@@ -4,6 +4,7 @@
 use super::interpolate::{configuration_at, PathKind};
 use super::world::{Invalid, Scratch, World};
 use crate::config::{interpolate_pose, pose::rotation_angle, Configuration};
+use crate::manipulation::rolling;
 use crate::math::{Isometry3, Real};
 use crate::planner::bisection_order;
 
@@ -191,7 +192,13 @@ impl Walker<'_> {
             // Holding fingers follow by IK, warm-started from the previous sample.
             next.joints.clone_from(&self.previous.joints);
         }
-        if self.kind == PathKind::Gsn {
+        let rolling = self.world.rolling && self.kind == PathKind::Transfer;
+        if rolling {
+            // Thesis Algorithm 7: the contacts roll from the previous sample's; the grasp
+            // changes, so its stability is tested at every sample (5.2.2.2).
+            next = rolling::roll(self.world, &self.previous, &next.object_pose)?;
+            self.world.check(&next, scratch)?;
+        } else if self.kind == PathKind::Gsn {
             self.world.place_and_check(&mut next, scratch)?;
         } else {
             // The contacts are `a`'s at every sample: their stability is tested once.
@@ -199,7 +206,14 @@ impl Walker<'_> {
             self.world.place_and_check_known_stability(&mut next, scratch, stable)?;
         }
         self.object_free_halfway(&next)?;
-        match continuity(&self.previous, &next, self.res) {
+        let continuous = continuity(&self.previous, &next, self.res).and_then(|()| {
+            if rolling && rolling::contact_step(self.world, &self.previous, &next) > rolling::ROLLING_CONTACT_STEP {
+                Err(Invalid::Discontinuous)
+            } else {
+                Ok(())
+            }
+        });
+        match continuous {
             Ok(()) => {
                 visit(&next);
                 self.previous = next;

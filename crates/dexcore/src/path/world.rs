@@ -35,6 +35,12 @@ pub enum Invalid {
     Unstable,
     /// Between two samples the IK solution or a projected contact jumped.
     Discontinuous,
+    /// With rolling contacts, a finger's contact has rolled off its hemispherical fingertip
+    /// (thesis 5.3: the contact reaches the edge of the hemisphere).
+    OffFingertip {
+        /// The finger.
+        finger: usize,
+    },
 }
 
 impl Invalid {
@@ -44,7 +50,7 @@ impl Invalid {
     #[must_use]
     pub fn finger(&self) -> Option<usize> {
         match self {
-            Invalid::Unreachable { finger } | Invalid::JointLimit { finger } => Some(*finger),
+            Invalid::Unreachable { finger } | Invalid::JointLimit { finger } | Invalid::OffFingertip { finger } => Some(*finger),
             Invalid::Collision(c) => [c.a, c.b].into_iter().find_map(|body| match body {
                 Body::Link { finger, .. } => Some(finger),
                 _ => None,
@@ -62,6 +68,7 @@ impl std::fmt::Display for Invalid {
             Invalid::Collision(c) => write!(f, "{} collides with {}", c.a, c.b),
             Invalid::Unstable => write!(f, "grasp is not force closure"),
             Invalid::Discontinuous => write!(f, "the motion jumps between two samples"),
+            Invalid::OffFingertip { finger } => write!(f, "finger {finger}'s contact lies off its hemispherical fingertip"),
         }
     }
 }
@@ -95,6 +102,13 @@ pub struct World {
     pub joint_offsets: Vec<usize>,
     /// First flat link index of each finger.
     pub link_offsets: Vec<usize>,
+    /// Rolling contacts (thesis chapter 5): transfers follow Algorithm 7
+    /// ([`crate::manipulation::rolling`]) and every contact must lie on its fingertip's
+    /// hemisphere.
+    pub rolling: bool,
+    /// The object's exact sphere radius when it is a sphere (about the object frame's
+    /// origin): rolling contacts are found on it rather than on its tessellation.
+    pub exact_ball: Option<Real>,
     /// The zone of object positions for grasp generation, built on first use and shared by
     /// every solve in this world (its construction costs about 0.2 s).
     pose_zone: std::sync::OnceLock<PoseZone>,
@@ -140,6 +154,8 @@ impl World {
             planning_model,
             joint_offsets,
             link_offsets,
+            rolling: scene.rolling,
+            exact_ball: scene.object.exact_ball,
             pose_zone: std::sync::OnceLock::new(),
             reach_map: std::sync::OnceLock::new(),
             grasp_first: std::sync::OnceLock::new(),
@@ -302,6 +318,16 @@ impl World {
             return Err(Invalid::Unstable);
         }
         self.link_poses(&config.joints, &mut scratch.link_poses);
+        if self.rolling {
+            for (f, c) in config.contacts.iter().enumerate() {
+                let Some(c) = c else { continue };
+                let tip_pose = &scratch.link_poses[self.link_offsets[f] + self.hand.fingers[f].tip_link()];
+                let on_tip = tip_pose.inverse_transform_point(&(config.object_pose * c.point));
+                if !crate::manipulation::rolling::on_hemisphere(&self.hand.fingers[f], &on_tip) {
+                    return Err(Invalid::OffFingertip { finger: f });
+                }
+            }
+        }
         let holding = holding_mask(config);
         let holding = &holding[..config.contacts.len()];
         let collision = if object {
