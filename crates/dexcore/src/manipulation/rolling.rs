@@ -243,7 +243,7 @@ mod tests {
             for k in 1..=60 {
                 let to = turned(&start, Vector3::new(1.0, 0.3, 0.0), 0.004 * k as Real);
                 let Ok(next) = roll(&world, &q, &to) else { break };
-                for f in 0..world.finger_count() {
+                for (f, travelled) in travelled.iter_mut().enumerate() {
                     let (ca, cb) = (q.contacts[f].unwrap(), next.contacts[f].unwrap());
                     let r_d = world.hand.fingers[f].tip_radius;
                     // Touching: the tip centre at the contact plus the radius along the normal.
@@ -261,7 +261,7 @@ mod tests {
                     assert!((on_tip.norm() - moved.norm()).abs() <= 0.02 * moved.norm() + 1e-8, "finger {f} step {k}: {} on the tip, {} on the object", on_tip.norm(), moved.norm());
                     let s = slip(&world, f, &q, &next).unwrap();
                     assert!(s < 1e-6 + 0.01 * moved.norm(), "finger {f} step {k} slips {s}");
-                    travelled[f] += moved.norm();
+                    *travelled += moved.norm();
                 }
                 q = next;
                 checked += 1;

@@ -391,7 +391,7 @@ fn rolling_from_spec(spec: &SceneSpec, checks: &Checks, hand: &crate::kinematics
     if !spec.contact.rolling {
         return Ok(false);
     }
-    if let Some(f) = hand.fingers.iter().find(|f| !(f.tip_radius > 0.0)) {
+    if let Some(f) = hand.fingers.iter().find(|f| f.tip_radius.is_nan() || f.tip_radius <= 0.0) {
         return Err(checks.invalid(
             "contact.rolling",
             format!("rolling contacts need hemispherical fingertips (tip_radius > 0), but finger `{}` of hand `{}` has a sharp tip", f.name, spec.hand),

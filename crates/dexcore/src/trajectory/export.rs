@@ -156,6 +156,7 @@ pub fn export(scene: &Scene, world: &World, solution: &Solution, seed: u64, opti
             mu_t: m.mu_t,
             cone_edges: m.cone_edges,
             torque_scale: m.torque_scale,
+            rolling: world.rolling,
         },
         object: ObjectJson { mesh: object_mesh, centre: centre.coords.into() },
         obstacles: scene.obstacles.iter().map(|(b, p)| placed(b, p)).collect::<crate::Result<_>>()?,

@@ -50,6 +50,15 @@ pub struct ContactModelJson {
     pub cone_edges: usize,
     /// Length dividing torques.
     pub torque_scale: Real,
+    /// Rolling contacts (extra field, written only when true): in transfer segments the
+    /// contact points may move continuously on the object and on the fingertips.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub rolling: bool,
+}
+
+#[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if passes a reference
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 /// The object.

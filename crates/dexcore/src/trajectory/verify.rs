@@ -6,6 +6,12 @@
 //! consistency is derived from the link poses alone (the file carries no joint axes).
 //! Collisions are also checked halfway between consecutive waypoints, a finer resolution than
 //! the planner's.
+//!
+//! Rule 6 with rolling contacts (`"rolling": true` in `contact_model`, thesis chapter 5): the
+//! contact points of a transfer may move, continuously ([`MAX_ROLLING_STEP`] per waypoint on
+//! the object and on the fingertip, the fingertip point read from the tip link's pose) and
+//! without slipping ([`MAX_ROLLING_SLIP`]); the holding fingers stay the same. Without the
+//! field, a transfer's contacts must stay fixed, as before.
 
 use parry3d_f64::query;
 use parry3d_f64::query::PointQuery;
@@ -26,6 +32,21 @@ const MESH_DEVIATION: Real = 2e-4;
 const MAX_JOINT_STEP: Real = 0.02;
 const MAX_POSITION_STEP: Real = 2e-3;
 const MAX_ROTATION_STEP: Real = 0.02;
+/// With rolling contacts (`"rolling": true` in `contact_model`), the most a contact point may
+/// move between consecutive waypoints of a transfer, on the object (object frame) and on
+/// the fingertip (tip link frame): rolling moves contacts continuously (TRAJECTORY.md
+/// rule 6), and at the planner's resolution a contact rolls well under this per waypoint.
+pub const MAX_ROLLING_STEP: Real = 1e-3;
+/// With rolling contacts, the most the two bodies may slip at a contact between consecutive
+/// waypoints (m): the distance, at the later waypoint and along the contact's tangent plane
+/// there, between the object's and the fingertip's material points that were the contact at
+/// the earlier one. Rolling without slipping (thesis eq. 5.7) makes it vanish to first order
+/// in the step; contacts held fixed on the object while the fingertip turns under them (the
+/// model without rolling) slip by about the tip radius times the turn, 7e-5 m for a 7 mm tip
+/// turning 0.01 rad. Planned rolling files slip under 6e-6 m per waypoint (on a sphere, the
+/// first step after a regrasp, where a contact passes from the tessellation onto the exact
+/// sphere), most steps under 1e-6 m.
+pub const MAX_ROLLING_SLIP: Real = 2e-5;
 /// Slack for rounding in comparisons of "constant" quantities.
 const CONSTANT_TOLERANCE: Real = 1e-9;
 /// Kinematic consistency tolerance (rule 9): metres and radians.
@@ -529,9 +550,13 @@ fn check_segments(file: &TrajectoryFile, report: &mut Report) {
         let first = &file.waypoints[seg.first];
         let range = seg.first..=seg.last;
         if seg.kind == "transfer" {
-            for i in range.clone() {
-                if !same_contacts(&file.waypoints[i].contacts, &first.contacts, CONSTANT_TOLERANCE) {
-                    report.add(Some(i), Rule::Transfer, format!("segment {s}: the grasp changes during a transfer"), None);
+            if file.contact_model.rolling {
+                check_rolling_transfer(file, s, report);
+            } else {
+                for i in range.clone() {
+                    if !same_contacts(&file.waypoints[i].contacts, &first.contacts, CONSTANT_TOLERANCE) {
+                        report.add(Some(i), Rule::Transfer, format!("segment {s}: the grasp changes during a transfer"), None);
+                    }
                 }
             }
             let (a, b) = (pose(&first.object_pose), pose(&file.waypoints[seg.last].object_pose));
@@ -540,6 +565,63 @@ fn check_segments(file: &TrajectoryFile, report: &mut Report) {
             }
         } else {
             check_regrasp(file, s, report);
+        }
+    }
+}
+
+/// Rule 6 with rolling contacts: the same fingers hold throughout, and each contact point
+/// moves continuously on both surfaces ([`MAX_ROLLING_STEP`]) without slipping
+/// ([`MAX_ROLLING_SLIP`]). The fingertip point is the contact seen from the tip link's pose.
+fn check_rolling_transfer(file: &TrajectoryFile, s: usize, report: &mut Report) {
+    let seg = &file.segments[s];
+    let fingers = |i: usize| {
+        let mut f: Vec<usize> = file.waypoints[i].contacts.iter().map(|c| c.finger).collect();
+        f.sort_unstable();
+        f
+    };
+    let holding = fingers(seg.first);
+    // The contact's object-frame point, its point in the tip link's frame, and the poses.
+    let at = |i: usize, c: &ContactJson| {
+        let w = &file.waypoints[i];
+        let object = pose(&w.object_pose);
+        let tip = pose(&w.link_poses[c.finger][file.fingers[c.finger].tip_link]);
+        let point = Point3::from(c.point);
+        (point, tip.inverse_transform_point(&(object * point)), object, tip)
+    };
+    for i in seg.first + 1..=seg.last {
+        if fingers(i) != holding {
+            report.add(Some(i), Rule::Transfer, format!("segment {s}: the fingers holding change during a transfer"), None);
+            continue;
+        }
+        for c in &file.waypoints[i].contacts {
+            let Some(before) = file.waypoints[i - 1].contacts.iter().find(|b| b.finger == c.finger) else { continue };
+            let f = c.finger;
+            let (o0, d0, _, _) = at(i - 1, before);
+            let (o1, d1, object, tip) = at(i, c);
+            let on_object = (o1 - o0).norm();
+            let on_tip = (d1 - d0).norm();
+            for (moved, surface) in [(on_object, "object"), (on_tip, "fingertip")] {
+                if moved > MAX_ROLLING_STEP + CONSTANT_TOLERANCE {
+                    report.add(
+                        Some(i),
+                        Rule::Transfer,
+                        format!("segment {s}: finger {f}'s rolling contact jumps {moved:.2e} m on the {surface} in one waypoint (at most {MAX_ROLLING_STEP:.0e} m)"),
+                        Some(moved),
+                    );
+                }
+            }
+            // Tangential only: along the normal the bodies are held touching (rules 3-4).
+            let n = (object.rotation * Vector3::from(c.normal)).normalize();
+            let apart = object * o0 - tip * d0;
+            let slip = (apart - n * apart.dot(&n)).norm();
+            if slip > MAX_ROLLING_SLIP + CONSTANT_TOLERANCE {
+                report.add(
+                    Some(i),
+                    Rule::Transfer,
+                    format!("segment {s}: finger {f} slips {slip:.2e} m on the object in one waypoint; rolling contacts may slip at most {MAX_ROLLING_SLIP:.0e} m"),
+                    Some(slip),
+                );
+            }
         }
     }
 }
