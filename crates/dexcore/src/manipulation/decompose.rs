@@ -12,10 +12,13 @@
 
 use rand_chacha::ChaCha8Rng;
 
+use super::rolling;
 use super::solution::Segment;
 use super::transfer_regrasp::{Blocked, LocalPlanner};
 use crate::config::Configuration;
+use crate::geometry::SurfacePoint;
 use crate::math::Real;
+use crate::scene::RollingLanding;
 use crate::path::{interpolate::configuration_at, PathKind, Scratch};
 
 /// GS_n distance (`gsn_distance`) below which Algorithm 5 stops splitting.
@@ -111,7 +114,8 @@ fn gait(local: &LocalPlanner, scratch: &mut Scratch, a: &Configuration, b: &Conf
                 let t = segments.last().expect("moved");
                 (t.configurations[((t.configurations.len() - 1) as Real * back) as usize].clone(), from + (at - from) * back)
             };
-            if let Some(r) = regrasp_ahead(local, scratch, a, b, &station, finger, s, rng) {
+            let rolled = if moved { segments.last().map(|t| &t.configurations[..]) } else { None };
+            if let Some(r) = regrasp_ahead(local, scratch, a, b, &station, finger, s, rolled, rng) {
                 if back < 1.0 {
                     let t = segments.last_mut().expect("moved");
                     t.configurations.truncate(((t.configurations.len() - 1) as Real * back) as usize + 1);
@@ -161,21 +165,28 @@ fn arrive(local: &LocalPlanner, scratch: &mut Scratch, segments: &mut Vec<Segmen
 
 /// Regrasps `finger` of `current` (its pose at parameter `at` of the GS_n path from `a` to
 /// `b`) onto the path's contact ahead ([`GAIT_LOOKAHEAD`]), onto a grasp whose every
-/// sub-grasp is stable so that any finger may lift next.
+/// sub-grasp is stable so that any finger may lift next. With rolling contacts (and
+/// `rolling_landing = "against_rolling"`), first where the contact lands on the fingertip
+/// farthest against the way it was rolling along `rolled`, the transfer just made
+/// ([`rolling::landings_against_rolling`], thesis 5.3).
 #[allow(clippy::too_many_arguments)]
-fn regrasp_ahead(local: &LocalPlanner, scratch: &mut Scratch, a: &Configuration, b: &Configuration, current: &Configuration, finger: usize, at: Real, rng: &mut ChaCha8Rng) -> Option<Segment> {
+fn regrasp_ahead(local: &LocalPlanner, scratch: &mut Scratch, a: &Configuration, b: &Configuration, current: &Configuration, finger: usize, at: Real, rolled: Option<&[Configuration]>, rng: &mut ChaCha8Rng) -> Option<Segment> {
     let world = local.world;
-    for ahead in GAIT_LOOKAHEAD {
-        let s = at + (1.0 - at) * ahead;
-        let Some(target) = configuration_at(&world.surface, a, b, PathKind::Gsn, s).contacts[finger] else { continue };
-        if current.contacts[finger].is_some_and(|c| (c.point - target.point).norm() < 1e-9) {
-            continue;
-        }
-        if let Some(segment) = local.regrasp_onto_stable(scratch, current, finger, &target, rng) {
-            return Some(segment);
+    let targets: Vec<SurfacePoint> = GAIT_LOOKAHEAD
+        .iter()
+        .filter_map(|ahead| configuration_at(&world.surface, a, b, PathKind::Gsn, at + (1.0 - at) * ahead).contacts[finger])
+        .filter(|target| !current.contacts[finger].is_some_and(|c| (c.point - target.point).norm() < 1e-9))
+        .collect();
+    if world.rolling && world.rolling_landing == RollingLanding::AgainstRolling {
+        if let Some(direction) = rolled.and_then(|t| rolling::rolling_direction(world, finger, t)) {
+            for target in rolling::landings_against_rolling(world, current, finger, &direction, &targets).into_iter().take(rolling::AGAINST_ROLLING_TRIES) {
+                if let Some(segment) = local.regrasp_onto_stable(scratch, current, finger, &target, rng) {
+                    return Some(segment);
+                }
+            }
         }
     }
-    None
+    targets.iter().find_map(|target| local.regrasp_onto_stable(scratch, current, finger, target, rng))
 }
 
 /// Algorithm 5 on the piece from `a` to `b`. `stuck` is the finger that had no clearance in

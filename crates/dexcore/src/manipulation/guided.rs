@@ -26,11 +26,13 @@ use rand_chacha::ChaCha8Rng;
 use super::grasp_generation::GraspGenerator;
 use super::object_path::{plan_object_path, transfer_along, ObjectPath, AVOID_RADIUS, OBJECT_PATH_ITERATIONS};
 use super::roadmap::{Edge, Roadmap, GENERATION_ATTEMPTS};
+use super::rolling;
 use super::solution::{Segment, SegmentKind};
 use crate::config::Configuration;
 use crate::math::Real;
 use crate::path::{check_motion, Motion, PathKind, Scratch};
 use crate::planner::Budget;
+use crate::scene::RollingLanding;
 
 /// Shortest transfer along the path (pose metric) worth a node of its own.
 pub const MIN_PATH_TRANSFER: Real = 0.02;
@@ -206,7 +208,11 @@ impl Roadmap<'_> {
             Motion::Blocked { reason: Some(reason), .. } => reason.finger()?,
             _ => return None,
         };
-        if let Some(regrasp) = self.regrasp_at(path, &tip, carried.reached, towards, finger, rng, scratch) {
+        let rolled = match self.graph.edge(carried.edge) {
+            (_, _, _, Edge::Manipulation(segments)) if self.world.rolling => Some(segments[0].configurations.clone()),
+            _ => None,
+        };
+        if let Some(regrasp) = self.regrasp_at(path, &tip, carried.reached, towards, finger, rolled.as_deref(), rng, scratch) {
             return Some((self.add_regrasp(carried.tip, regrasp, carried.reached), carried.reached));
         }
         // The halfway sample's arc length, taken as half the transfer's (its samples are
@@ -215,7 +221,8 @@ impl Roadmap<'_> {
         let (_, _, _, Edge::Manipulation(segments)) = self.graph.edge(carried.edge) else { return None };
         let half = segments[0].configurations.len() / 2;
         let halfway = segments[0].configurations[half].clone();
-        let regrasp = self.regrasp_at(path, &halfway, at, towards, finger, rng, scratch)?;
+        let rolled = rolled.as_ref().map(|c| &c[..=half]);
+        let regrasp = self.regrasp_at(path, &halfway, at, towards, finger, rolled, rng, scratch)?;
         // The transfer's first half is copied only once the regrasp from its end is found.
         let (_, _, _, Edge::Manipulation(segments)) = self.graph.edge(carried.edge) else { return None };
         let to_halfway = segments[0].configurations[..=half].to_vec();
@@ -226,15 +233,27 @@ impl Roadmap<'_> {
         Some((self.add_regrasp(h, regrasp, at), at))
     }
 
-    /// `finger` of `held` (arc length `at`) regrasped upstream.
+    /// `finger` of `held` (arc length `at`) regrasped upstream. With rolling contacts (and
+    /// `rolling_landing = "against_rolling"`), first where the contact lands on the
+    /// fingertip farthest against the way it was rolling along `rolled`, the transfer that
+    /// brought `held` there ([`rolling::landings_against_rolling`], thesis 5.3).
     #[allow(clippy::too_many_arguments)]
-    fn regrasp_at(&self, path: &ObjectPath, held: &Configuration, at: Real, towards: Real, finger: usize, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> Option<Segment> {
+    fn regrasp_at(&self, path: &ObjectPath, held: &Configuration, at: Real, towards: Real, finger: usize, rolled: Option<&[Configuration]>, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> Option<Segment> {
         let point = held.object_pose * held.contacts[finger]?.point;
-        PATH_GAIT_LOOKAHEAD.iter().find_map(|ahead| {
+        let target = |ahead: &Real| {
             let later = path.at((at + towards * ahead).clamp(0.0, path.length()));
-            let target = self.world.surface.project(&later.inverse_transform_point(&point));
-            self.local.regrasp_onto_stable(scratch, held, finger, &target, rng)
-        })
+            self.world.surface.project(&later.inverse_transform_point(&point))
+        };
+        if self.world.rolling_landing == RollingLanding::AgainstRolling {
+            if let Some(direction) = rolled.and_then(|t| rolling::rolling_direction(self.world, finger, t)) {
+                let targets: Vec<_> = PATH_GAIT_LOOKAHEAD.iter().map(target).collect();
+                let landings = rolling::landings_against_rolling(self.world, held, finger, &direction, &targets);
+                if let Some(r) = landings.iter().take(rolling::AGAINST_ROLLING_TRIES).find_map(|t| self.local.regrasp_onto_stable(scratch, held, finger, t, rng)) {
+                    return Some(r);
+                }
+            }
+        }
+        PATH_GAIT_LOOKAHEAD.iter().find_map(|ahead| self.local.regrasp_onto_stable(scratch, held, finger, &target(ahead), rng))
     }
 
     /// Adds the node where `regrasp` from node `t` lands, at arc length `at`, joined to `t`.

@@ -180,6 +180,67 @@ pub fn slip(world: &World, f: usize, a: &Configuration, b: &Configuration) -> Op
     Some((apart - n * apart.dot(&n)).norm())
 }
 
+/// Landing contacts tried, best first, when a finger gait re-lands a finger against the
+/// rolling ([`landings_against_rolling`]) before the GS_n path's own contacts.
+pub const AGAINST_ROLLING_TRIES: usize = 4;
+/// How far from each of the gait's targets (along the object surface, m) the candidate
+/// landings lie, in [`LANDING_DIRECTIONS`] directions.
+const LANDING_SHIFTS: [Real; 2] = [3e-3, 6e-3];
+/// Directions around each target in which candidates are placed.
+const LANDING_DIRECTIONS: usize = 8;
+/// Samples back from a transfer's end over which the rolling direction is measured.
+const ROLLING_DIRECTION_SAMPLES: usize = 20;
+
+/// The direction (unit, in the last link's frame) in which finger `f`'s contact was rolling
+/// across its fingertip at the end of `transfer` (its samples); `None` when the contact
+/// barely moved on the fingertip or the finger was not holding.
+#[must_use]
+pub fn rolling_direction(world: &World, f: usize, transfer: &[Configuration]) -> Option<Vector3> {
+    let end = transfer.last()?;
+    let before = &transfer[transfer.len().saturating_sub(ROLLING_DIRECTION_SAMPLES + 1)];
+    let (cb, ce) = (before.contacts[f].as_ref()?, end.contacts[f].as_ref()?);
+    let moved = fingertip_point(world, f, &end.object_pose, ce, &end.joints) - fingertip_point(world, f, &before.object_pose, cb, &before.joints);
+    (moved.norm() > 1e-6).then(|| moved.normalize())
+}
+
+/// Where to re-land finger `f` of `station` so that its contact lands on the fingertip as
+/// far as possible against `direction`, the way it was rolling (thesis 5.3: "chaque
+/// repositionnement de doigt doit donc se faire de sorte que la nouvelle position du contact
+/// soit le plus loin possible dans la direction opposée à celle du mouvement dû au
+/// roulement"), so that the transfers that follow roll it across the whole hemisphere
+/// before it reaches the rim. Candidates: each of `targets` and the surface points around
+/// it ([`LANDING_SHIFTS`]); kept when the finger reaches them with the contact on its
+/// hemisphere; best first (deterministic order for equal scores).
+#[must_use]
+pub fn landings_against_rolling(world: &World, station: &Configuration, f: usize, direction: &Vector3, targets: &[SurfacePoint]) -> Vec<SurfacePoint> {
+    let finger = &world.hand.fingers[f];
+    let mut scored: Vec<(Real, SurfacePoint)> = Vec::new();
+    for t in targets {
+        let (t1, t2) = crate::math::orthonormal_basis(&t.normal);
+        let mut candidates = vec![*t];
+        for &shift in &LANDING_SHIFTS {
+            for k in 0..LANDING_DIRECTIONS {
+                let a = std::f64::consts::TAU * k as Real / LANDING_DIRECTIONS as Real;
+                candidates.push(world.surface.project(&(t.point + (t1 * a.cos() + t2 * a.sin()) * shift)));
+            }
+        }
+        for c in candidates {
+            let mut joints = station.joints.clone();
+            if !world.place_finger(&station.object_pose, f, &c, &mut joints) {
+                continue;
+            }
+            let on_tip = fingertip_point(world, f, &station.object_pose, &c, &joints);
+            if !on_hemisphere(finger, &on_tip) {
+                continue;
+            }
+            let upstream = -((on_tip - finger.tip) / finger.tip_radius).dot(direction);
+            scored.push((upstream, c));
+        }
+    }
+    scored.sort_by(|x, y| y.0.total_cmp(&x.0));
+    scored.into_iter().map(|(_, c)| c).collect()
+}
+
 /// Eq. 5.14 in closed form for a ball of radius `r_d` rolling on a sphere of radius `r_o`:
 /// the velocity of the contact point on the object (object frame), which the contact on
 /// the ball matches (eq. 5.11), for relative angular velocity `omega` of the ball with
@@ -321,6 +382,34 @@ mod tests {
             }
         }
         assert!(steps > 30, "{steps} valid steps");
+    }
+
+    #[test]
+    fn re_landing_against_the_rolling_puts_the_contact_upstream_on_the_fingertip() {
+        let (scene, world) = world("sphere_rolling.toml");
+        let mut scratch = Scratch::default();
+        let a = grasp(&scene, &world, 2);
+        let mut b = a.clone();
+        b.object_pose = Isometry3::from_parts(a.object_pose.translation, rotation_from_rpy([0.3, 0.0, 0.0]) * a.object_pose.rotation);
+        let (samples, _) = crate::path::motion::sample_until_blocked(&world, &mut scratch, &a, &b, PathKind::Transfer, &Resolution::default());
+        let end = samples.last().unwrap();
+        let finger = &world.hand.fingers[0];
+        let direction = rolling_direction(&world, 0, &samples).expect("the contact rolled on the fingertip");
+        let upstream = |c: &SurfacePoint| {
+            let mut joints = end.joints.clone();
+            assert!(world.place_finger(&end.object_pose, 0, c, &mut joints));
+            let on_tip = fingertip_point(&world, 0, &end.object_pose, c, &joints);
+            assert!(on_hemisphere(finger, &on_tip));
+            -((on_tip - finger.tip) / finger.tip_radius).dot(&direction)
+        };
+        let target = end.contacts[0].unwrap();
+        let landings = landings_against_rolling(&world, end, 0, &direction, &[target]);
+        assert!(landings.len() > 3, "{} candidates", landings.len());
+        let scores: Vec<Real> = landings.iter().map(upstream).collect();
+        assert!(scores.windows(2).all(|w| w[0] >= w[1]), "{scores:?}");
+        // The contact as it is lies where it rolled to, downstream: the best candidate lies
+        // upstream of it.
+        assert!(scores[0] > upstream(&target) + 0.1, "best {} against the current contact's {}", scores[0], upstream(&target));
     }
 
     #[test]

@@ -109,6 +109,8 @@ pub struct World {
     /// The object's exact sphere radius when it is a sphere (about the object frame's
     /// origin): rolling contacts are found on it rather than on its tessellation.
     pub exact_ball: Option<Real>,
+    /// Where finger gaits re-land a finger when the contacts roll.
+    pub rolling_landing: crate::scene::RollingLanding,
     /// The zone of object positions for grasp generation, built on first use and shared by
     /// every solve in this world (its construction costs about 0.2 s).
     pose_zone: std::sync::OnceLock<PoseZone>,
@@ -156,6 +158,7 @@ impl World {
             link_offsets,
             rolling: scene.rolling,
             exact_ball: scene.object.exact_ball,
+            rolling_landing: scene.rolling_landing,
             pose_zone: std::sync::OnceLock::new(),
             reach_map: std::sync::OnceLock::new(),
             grasp_first: std::sync::OnceLock::new(),

@@ -301,6 +301,21 @@ pub struct Scene {
     /// Rolling contacts (`[contact] rolling`, thesis chapter 5): during transfers the
     /// fingertips roll on the object ([`crate::manipulation::rolling`]).
     pub rolling: bool,
+    /// Where the finger gaits re-land a finger when the contacts roll
+    /// (`[contact] rolling_landing`).
+    pub rolling_landing: RollingLanding,
+}
+
+/// Where a finger gait re-lands a regrasped finger with rolling contacts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum RollingLanding {
+    /// On the fingertip as far as possible against the direction its contact was rolling,
+    /// so that the transfers that follow roll it across the whole hemisphere (the remedy the
+    /// thesis proposes in 5.3 for regrasping more than needed).
+    #[default]
+    AgainstRolling,
+    /// On the GS_n path's contact ahead, as without rolling.
+    Path,
 }
 
 impl Scene {
@@ -351,10 +366,18 @@ impl Scene {
         let goal = endpoint_from_spec(&spec.goal, &checks, "goal", &object.surface, n, &contact_model)?;
         let planner = planner_from_spec(&spec, &checks)?;
         let rolling = rolling_from_spec(&spec, &checks, &hand)?;
+        let rolling_landing = match spec.contact.rolling_landing.as_deref() {
+            None | Some("against_rolling") => RollingLanding::AgainstRolling,
+            Some("path") => RollingLanding::Path,
+            Some(other) => return Err(checks.invalid("contact.rolling_landing", format!("unknown landing `{other}`, expected against_rolling or path"))),
+        };
+        if spec.contact.rolling_landing.is_some() && !rolling {
+            return Err(checks.invalid("contact.rolling_landing", "applies to rolling contacts only (set rolling = true)"));
+        }
         let name = spec.name.clone().unwrap_or_else(|| {
             file.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
         });
-        Ok(Scene { name, description: spec.description, file: file.to_path_buf(), hand, object, obstacles, contact_model, start, goal, planner, rolling })
+        Ok(Scene { name, description: spec.description, file: file.to_path_buf(), hand, object, obstacles, contact_model, start, goal, planner, rolling, rolling_landing })
     }
 }
 
@@ -575,6 +598,14 @@ kinematics = { kind = "chain", joints = [ { axis = [0.0, 0.0, 1.0], limits = [-1
         std::fs::remove_dir_all(&dir).ok();
         assert!(matches!(plain, Ok(false)), "{plain:?}");
         assert!(e.contains("contact.rolling") && e.contains("`needle`") && e.contains("tip_radius > 0") && e.contains("scene.toml"), "{e}");
+        // Where gaits re-land a finger: against the rolling by default, with rolling only.
+        assert_eq!(load(&rolling).unwrap().rolling_landing, RollingLanding::AgainstRolling);
+        let path = rolling.replace("rolling = true", "rolling = true\nrolling_landing = \"path\"");
+        assert_eq!(load(&path).unwrap().rolling_landing, RollingLanding::Path);
+        let e = load(&path.replace("\"path\"", "\"upstream\"")).unwrap_err().to_string();
+        assert!(e.contains("contact.rolling_landing") && e.contains("unknown landing `upstream`"), "{e}");
+        let e = load(&sphere_text().replace("cone_edges = 8", "cone_edges = 8\nrolling_landing = \"path\"")).unwrap_err().to_string();
+        assert!(e.contains("contact.rolling_landing") && e.contains("rolling contacts only"), "{e}");
     }
 
     #[test]

@@ -110,6 +110,11 @@ pub struct ContactSpec {
     /// slipping on the object during transfers, so the contact points move on both surfaces.
     #[serde(default)]
     pub rolling: bool,
+    /// With rolling, where a finger gait re-lands a finger: `against_rolling` (the default:
+    /// on the fingertip as far as possible against the direction the contact rolls, thesis
+    /// 5.3) or `path` (on the GS_n path's contact ahead, as without rolling).
+    #[serde(default)]
+    pub rolling_landing: Option<String>,
 }
 
 fn default_model() -> String {
