@@ -35,6 +35,9 @@ pub fn run(name: &str) -> Result<(), Failure> {
     out!("obstacles: {}", scene.obstacles.len());
     let m = &scene.contact_model;
     out!("contact: {:?}, mu {}, mu_t {}, {} cone edges, torque scale {:.4} m", m.kind, m.mu, m.mu_t, m.cone_edges, m.torque_scale);
+    if scene.rolling {
+        out!("  rolling contacts (thesis ch. 5): fingertips roll on the object during transfers; re-landing {:?}", scene.rolling_landing);
+    }
     let mut scratch = Scratch::default();
     let mut problems = Vec::new();
     for (stream, label, endpoint) in [(1, "start", &scene.start), (2, "goal", &scene.goal)] {
