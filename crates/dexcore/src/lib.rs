@@ -12,7 +12,8 @@
 //! - [`grasp`]: friction cones, force closure, grasp quality (2.1.4).
 //! - [`config`]: poses, configurations, metrics (2.1.1, 3.2.3).
 //! - [`path`]: transfer, regrasp and GS_n paths and their validity (2.2.2, 3.1).
-//! - [`manipulation`]: the method of chapter 3: grasp generation, manipulation graph.
+//! - [`manipulation`]: the method of chapter 3: grasp generation, manipulation graph; rolling
+//!   contacts (chapter 5, [`manipulation::rolling`]).
 //! - [`planner`]: generic planners: RRT rebound, roadmaps, nearest neighbours, smoothing (1.4-1.5).
 //! - [`scene`]: TOML scenes and hand files.
 //! - [`trajectory`]: trajectory files: export and independent verification.

@@ -115,11 +115,13 @@ impl PyScene {
     }
 
     /// The contact model: `{"kind": "point_friction" | "soft_finger", "mu", "mu_t",
-    /// "cone_edges", "torque_scale"}` (torque_scale: the length dividing torques, the
-    /// object's bounding radius about its centroid).
+    /// "cone_edges", "torque_scale", "rolling"}` (torque_scale: the length dividing torques,
+    /// the object's bounding radius about its centroid; rolling: `[contact] rolling`).
     #[getter]
     fn contact_model<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        contact_model_dict(py, &self.scene.contact_model)
+        let d = contact_model_dict(py, &self.scene.contact_model)?;
+        d.set_item("rolling", self.scene.rolling)?;
+        Ok(d)
     }
 
     /// The start: object pose and contacts.

@@ -292,7 +292,8 @@ impl PyTrajectory {
         self.arrays().stats(py)
     }
 
-    /// The contact model (dict: `kind`, `mu`, `mu_t`, `cone_edges`, `torque_scale`).
+    /// The contact model (dict: `kind`, `mu`, `mu_t`, `cone_edges`, `torque_scale`,
+    /// `rolling`: whether the file's contacts roll, thesis chapter 5).
     #[getter]
     fn contact_model<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let m = &self.file.contact_model;
@@ -302,6 +303,7 @@ impl PyTrajectory {
         d.set_item("mu_t", m.mu_t)?;
         d.set_item("cone_edges", m.cone_edges)?;
         d.set_item("torque_scale", m.torque_scale)?;
+        d.set_item("rolling", m.rolling)?;
         Ok(d)
     }
 

@@ -21,6 +21,7 @@ def test_sphere_scene_views(sphere_scene: dexcore.Scene) -> None:
     assert [f.dof for f in s.hand.fingers] == [3, 3, 3, 3]
     model = s.contact_model
     assert model.pop("kind") == "point_friction"
+    assert model.pop("rolling") is False
     assert model == pytest.approx({"mu": 0.8, "mu_t": 0.0, "cone_edges": 8, "torque_scale": 0.035}, rel=1e-3)
     assert s.planner == {"alpha": 0.9, "time_limit": 60.0, "node_limit": 100000, "seed": 0, "guide": "object_path", "sampler": "pose_first"}
     assert s.obstacles == []

@@ -242,3 +242,12 @@ def test_python_adds_little_to_the_planners_time(pencil_scene: dexcore.Scene) ->
         wall = time.perf_counter() - t
         ratios.append((wall - s.stats["time_s"]["total"]) / s.stats["time_s"]["total"])
     assert float(np.median(ratios)) < 0.05, ratios
+
+
+def test_a_rolling_scene_solves_and_its_solution_verifies() -> None:
+    # Thesis chapter 5: the contacts roll during transfers, and the file says so.
+    scene = dexcore.Scene.load(SCENES / "sphere_rolling.toml")
+    assert scene.contact_model["rolling"] is True
+    solution = dexcore.Planner(scene, seed=0).solve(time_limit=30)
+    assert solution.solved
+    assert solution.verify() == []
