@@ -122,7 +122,8 @@ impl Finger {
     }
 
     /// Solves for joint values putting `tool`, a point of the last link (its frame), at
-    /// `target` (world), from the warm start `q` (see [`super::ik::solve_tool_point`]).
+    /// `target` (world), by damped least squares from the warm start `q` only (the solution
+    /// nearest the current posture, for a motion followed step by step).
     pub fn inverse_tool_point(&self, tool: &Point3, target: &Point3, q: &mut [Real]) -> bool {
         super::ik::solve_tool_point(self, tool, target, q)
     }

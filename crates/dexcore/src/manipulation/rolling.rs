@@ -185,9 +185,9 @@ pub fn slip(world: &World, f: usize, a: &Configuration, b: &Configuration) -> Op
 pub const AGAINST_ROLLING_TRIES: usize = 4;
 /// How far from each of the gait's targets (along the object surface, m) the candidate
 /// landings lie, in [`LANDING_DIRECTIONS`] directions.
-const LANDING_SHIFTS: [Real; 2] = [3e-3, 6e-3];
+pub const LANDING_SHIFTS: [Real; 2] = [3e-3, 6e-3];
 /// Directions around each target in which candidates are placed.
-const LANDING_DIRECTIONS: usize = 8;
+pub const LANDING_DIRECTIONS: usize = 8;
 /// Samples back from a transfer's end over which the rolling direction is measured.
 const ROLLING_DIRECTION_SAMPLES: usize = 20;
 
