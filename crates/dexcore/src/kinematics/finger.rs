@@ -121,6 +121,13 @@ impl Finger {
         IkSolver::solve(self, target, q)
     }
 
+    /// Solves for joint values putting `tool`, a point of the last link (its frame), at
+    /// `target` (world), by damped least squares from the warm start `q` only (the solution
+    /// nearest the current posture, for a motion followed step by step).
+    pub fn inverse_tool_point(&self, tool: &Point3, target: &Point3, q: &mut [Real]) -> bool {
+        super::ik::solve_tool_point(self, tool, target, q)
+    }
+
     /// Joint values that put the fingertip on an object contact: the tip centre at
     /// `contact + tip_radius * normal` (world frame).
     pub fn inverse_contact(&self, contact: &Point3, normal: &Vector3, q: &mut [Real]) -> bool {
