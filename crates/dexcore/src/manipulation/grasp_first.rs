@@ -135,6 +135,12 @@ pub struct GraspFirstMap {
     /// The stable contact sets.
     pub library: StableGrasps,
     corners: Vec<Vec<Point3>>,
+    /// Per finger, where its fingertip centre may be: the reach map's full workspace, a
+    /// dilation of the sampled voxels, eroded by one voxel (so a closing of the samples).
+    /// The dilated set put half the bulb's placements beyond the fingers' IK; the closing,
+    /// 4% (`--grasp-gen`, 2000 runs: no-IK rejections 11427 -> 816; instructions per valid
+    /// configuration, bulb 1.70 -> 1.60 M, pencil 1.35 -> 1.03 M, sphere 0.42 -> 0.29 M).
+    workspaces: Vec<super::reach::Workspace>,
     /// Each finger's reach-sphere centre (its first joint), which contacts must face.
     bases: Vec<Point3>,
 }
@@ -144,14 +150,10 @@ impl GraspFirstMap {
     #[must_use]
     pub fn new(world: &World) -> Self {
         let reach = world.reach_map();
-        let corners = (0..world.finger_count())
-            .map(|f| {
-                let w = reach.full_workspace(f);
-                w.occupied().into_iter().map(|v| w.voxel_corner(v)).collect()
-            })
-            .collect();
+        let workspaces: Vec<_> = (0..world.finger_count()).map(|f| reach.full_workspace(f).eroded(1)).collect();
+        let corners = workspaces.iter().map(|w| w.occupied().into_iter().map(|v| w.voxel_corner(v)).collect()).collect();
         let bases = world.hand.fingers.iter().map(|f| f.reach_sphere().0).collect();
-        let mut map = GraspFirstMap { library: StableGrasps { fingers: world.finger_count(), contacts: Vec::new() }, corners, bases };
+        let mut map = GraspFirstMap { library: StableGrasps { fingers: world.finger_count(), contacts: Vec::new() }, corners, workspaces, bases };
         // Sets the hand can seldom place waste whole searches: a quarter of the bulb's
         // attempts found no placement. Keeping a stable set only when one search of its own
         // places it weights the library by how often its sets can be placed.
@@ -220,7 +222,7 @@ impl GraspFirstMap {
             let first = self.random_tip(fingers[0], rng);
             let toward = self.random_tip(fingers[1], rng);
             let (Some(u), Some(axis)) = ((toward - first).try_normalize(1e-12), (local[1] - local[0]).try_normalize(1e-12)) else { continue };
-            if !world.reach_map().full_workspace(fingers[1]).contains(&(first + u * (local[1] - local[0]).norm())) {
+            if !self.workspaces[fingers[1]].contains(&(first + u * (local[1] - local[0]).norm())) {
                 continue;
             }
             // Object frame (axis, l2, l3) onto world frame (u, a, b), b turning with the spin.
@@ -302,7 +304,7 @@ impl Placement<'_> {
     fn takes(&self, f: usize, c: usize) -> bool {
         let (point, normal) = self.placed(c);
         let tip = Point3::from(point + normal * self.world.hand.fingers[f].tip_radius);
-        self.map.facing(f, &point, &normal) && self.world.reach_map().full_workspace(f).contains(&tip)
+        self.map.facing(f, &point, &normal) && self.map.workspaces[f].contains(&tip)
     }
 
     /// Completes `assignment` (contact per finger, `usize::MAX` where unassigned; `used`
@@ -402,7 +404,7 @@ mod tests {
                     let (point, normal) = ((pose * contact.point).coords, pose * contact.normal);
                     let tip = Point3::from(point + normal * world.hand.fingers[f].tip_radius);
                     assert!(map.facing(f, &point, &normal), "{name}: finger {f} faces away from its contact");
-                    assert!(world.reach_map().full_workspace(f).contains(&tip), "{name}: finger {f}'s fingertip out of its workspace");
+                    assert!(map.workspaces[f].contains(&tip), "{name}: finger {f}'s fingertip out of its workspace");
                 }
                 let mut sorted: Vec<_> = out.iter().map(|c| c.point.coords.as_slice().to_vec()).collect();
                 sorted.sort_by(|a, b| a.partial_cmp(b).unwrap());
