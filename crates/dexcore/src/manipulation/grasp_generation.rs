@@ -262,13 +262,20 @@ impl<'w> GraspGenerator<'w> {
             self.stats.no_ik += 1;
             return None;
         };
+        // The library's sets are stable with any finger lifted, by `World::is_stable`'s test.
+        debug_assert!(world.is_stable(&config, scratch));
+        // The links before the object's mesh test: they reject 70% of the bulb's placements
+        // left, the object test 22%, at about the same cost.
+        if let Err(invalid) = world.check_hand_known_stable(&config, scratch) {
+            self.reject(invalid);
+            return None;
+        }
         if world.checker.check_object(&pose).is_some() {
             self.stats.object_collision += 1;
             return None;
         }
-        // The library's sets are stable with any finger lifted, by `World::is_stable`'s test.
-        debug_assert!(world.is_stable(&config, scratch));
-        self.count(world.check_hand_known_stable(&config, scratch)).then_some(config)
+        self.stats.successes += 1;
+        Some(config)
     }
 
     /// The full check of a configuration whose object pose is free: hand collision and
@@ -282,10 +289,17 @@ impl<'w> GraspGenerator<'w> {
     fn count(&mut self, checked: Result<(), Invalid>) -> bool {
         match checked {
             Ok(()) => self.stats.successes += 1,
-            Err(Invalid::Unstable) => self.stats.unstable += 1,
-            Err(_) => self.stats.collision += 1,
+            Err(invalid) => self.reject(invalid),
         }
         checked.is_ok()
+    }
+
+    /// Counts a configuration the full check rejected, by cause.
+    fn reject(&mut self, invalid: Invalid) {
+        match invalid {
+            Invalid::Unstable => self.stats.unstable += 1,
+            _ => self.stats.collision += 1,
+        }
     }
 
     /// Stability repair: while some sub-grasp is not force closure, moves one random finger
