@@ -33,7 +33,7 @@ fn four_contacts() -> Vec<Contact> {
 
 fn force_closure(c: &mut Criterion) {
     let s = scene(|t| t);
-    let model = s.contact_model.clone();
+    let model = s.contact_model;
     let contacts = four_contacts();
     let centre = Point3::origin();
     let mut fc = GraspAnalyzer::new();

@@ -42,3 +42,21 @@ pub fn stdout(o: &Output) -> String {
 pub fn sphere_scene() -> String {
     std::fs::read_to_string(root().join("scenes/sphere.toml")).expect("sphere scene")
 }
+
+/// Solves bundled scene `scene` with `seed` (`--reproducible`, at most `time_limit` seconds)
+/// into a file under a fresh directory named for `name`, and returns its path; `None` when
+/// it is not solved within the limit (exit 3).
+pub fn solve(scene: &str, seed: u64, time_limit: u32, name: &str) -> Option<PathBuf> {
+    let out = temp_dir(name).join(format!("{scene}.json"));
+    let o = dex(&["solve", scene, "--seed", &seed.to_string(), "--time-limit", &time_limit.to_string(), "--reproducible", "--out", out.to_str().unwrap()]);
+    match o.status.code() {
+        Some(0) => Some(out),
+        Some(3) => None,
+        c => panic!("dex solve exit {c:?}: {}", stderr(&o)),
+    }
+}
+
+/// The trajectory file at `path`.
+pub fn load(path: &Path) -> dexcore::trajectory::TrajectoryFile {
+    serde_json::from_str(&std::fs::read_to_string(path).expect("trajectory file")).expect("trajectory JSON")
+}

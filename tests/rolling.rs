@@ -6,23 +6,11 @@ use std::sync::OnceLock;
 
 use dexcore::trajectory::{verify, Rule, TrajectoryFile, Violation};
 
-use crate::common::{dex, stdout, temp_dir};
+use crate::common::{self, dex, load, stdout};
 
-/// Solves bundled scene `scene` with `seed` into a file and returns its path (None when not
-/// solved within the time limit).
+/// Solves bundled scene `scene` with `seed` (20 s at most).
 fn solve(scene: &str, seed: u64, name: &str) -> Option<std::path::PathBuf> {
-    let dir = temp_dir(name);
-    let out = dir.join(format!("{scene}.json"));
-    let o = dex(&["solve", scene, "--seed", &seed.to_string(), "--time-limit", "20", "--reproducible", "--out", out.to_str().unwrap()]);
-    match o.status.code() {
-        Some(0) => Some(out),
-        Some(3) => None,
-        c => panic!("dex solve exit {c:?}: {}", String::from_utf8_lossy(&o.stderr)),
-    }
-}
-
-fn load(path: &std::path::Path) -> TrajectoryFile {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    common::solve(scene, seed, 20, name)
 }
 
 /// The largest displacement of a contact point (object frame) between consecutive

@@ -6,22 +6,11 @@ use std::sync::OnceLock;
 
 use dexcore::trajectory::{verify, Rule, TrajectoryFile};
 
-use crate::common::{dex, stdout, temp_dir};
+use crate::common::{self, dex, load, stdout, temp_dir};
 
-/// Solves the sphere with `seed` into a file and returns its path (None when not solved).
+/// Solves the sphere with `seed` (10 s at most).
 fn solve_sphere(seed: u64, name: &str) -> Option<std::path::PathBuf> {
-    let dir = temp_dir(name);
-    let out = dir.join("sphere.json");
-    let o = dex(&["solve", "sphere", "--seed", &seed.to_string(), "--time-limit", "10", "--reproducible", "--out", out.to_str().unwrap()]);
-    match o.status.code() {
-        Some(0) => Some(out),
-        Some(3) => None,
-        c => panic!("dex solve exit {c:?}: {}", String::from_utf8_lossy(&o.stderr)),
-    }
-}
-
-fn load(path: &std::path::Path) -> TrajectoryFile {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    common::solve("sphere", seed, 10, name)
 }
 
 #[test]

@@ -19,6 +19,9 @@
 //! - [`trajectory`]: trajectory files: export and independent verification.
 //! - [`bench`](mod@bench): planner statistics over seeds, the figures of chapter 4.
 #![warn(missing_docs)]
+// `!(x > 0.0)` is how input checks reject NaN together with the out-of-range values, on
+// purpose; `partial_cmp` would hide that.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod bench;
 pub mod collision;

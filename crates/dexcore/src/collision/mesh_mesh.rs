@@ -518,47 +518,28 @@ mod tests {
     }
 
     #[test]
-    fn the_distance_bounds_never_exceed_the_distance_to_the_surface() {
-        // Points about the socket, in and beyond the grid: the bound is at most the exact
-        // distance, and not far below it near the surface (else it would clear little).
+    fn the_distance_bounds_bracket_the_distance_to_the_surface() {
+        // Points about the socket, in and beyond the grid: the lower bound is at most the
+        // exact distance and the upper bound at least, each within a few cells of it near
+        // the surface (else the lower would clear little and the upper prove no collision).
         let socket = bundled_mesh("socket");
         let bounds = DistanceBounds::new(&socket);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
-        let mut worst: Real = 0.0;
-        for _ in 0..20_000 {
-            let p = Point3::new(rng.random_range(-0.06..0.06), rng.random_range(-0.06..0.06), rng.random_range(-0.05..0.09));
-            let exact = (socket.project_local_point(&p, false).point - p).norm();
-            let bound = bounds.at(&p);
-            assert!(bound <= exact, "bound {bound} above the distance {exact} at {p}");
-            // Within the grid's padding of the surface (beyond it, the box's distance).
-            if exact < PAD_CELLS as Real * bounds.cell {
-                worst = worst.max(exact - bound);
-            }
-        }
-        // At most two cell diagonals below.
-        assert!(worst < 2.0 * 3f64.sqrt() * bounds.cell, "bounds as much as {worst} m below the distance (cells of {} m)", bounds.cell);
-    }
-
-    #[test]
-    fn the_upper_bounds_are_never_below_the_distance_to_the_surface() {
-        // Points about the socket, in and beyond the grid: the upper bound is at least the
-        // exact distance, and near the surface within a few cells of it (else it would
-        // prove no collision).
-        let socket = bundled_mesh("socket");
-        let bounds = DistanceBounds::new(&socket);
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(10);
-        let mut worst: Real = 0.0;
-        for _ in 0..20_000 {
+        let (mut below, mut above): (Real, Real) = (0.0, 0.0);
+        for _ in 0..30_000 {
             let p = Point3::new(rng.random_range(-0.08..0.08), rng.random_range(-0.08..0.08), rng.random_range(-0.07..0.11));
             let exact = (socket.project_local_point(&p, false).point - p).norm();
-            let upper = bounds.upper_at(&p);
-            assert!(upper >= exact, "upper bound {upper} below the distance {exact} at {p}");
+            let (lower, upper) = (bounds.at(&p), bounds.upper_at(&p));
+            assert!(lower <= exact && exact <= upper, "bounds {lower} and {upper} do not hold the distance {exact} at {p}");
             assert!(!bounds.surely_within(&p, exact * 0.999), "surely within less than the distance at {p}");
+            // Within the grid's padding of the surface (beyond it, the box's distance).
             if exact < PAD_CELLS as Real * bounds.cell {
-                worst = worst.max(upper - exact);
+                (below, above) = (below.max(exact - lower), above.max(upper - exact));
             }
         }
-        assert!(worst < 3.0 * 3f64.sqrt() * bounds.cell, "upper bounds as much as {worst} m above the distance (cells of {} m)", bounds.cell);
+        let diagonal = 3f64.sqrt() * bounds.cell;
+        assert!(below < 2.0 * diagonal, "lower bounds as much as {below} m below the distance (cells of {} m)", bounds.cell);
+        assert!(above < 3.0 * diagonal, "upper bounds as much as {above} m above the distance (cells of {} m)", bounds.cell);
     }
 
     #[test]

@@ -384,14 +384,19 @@ mod tests {
         assert!(steps > 30, "{steps} valid steps");
     }
 
+    /// The rolling transfer from `a` toward its pose turned by `roll` about the world x axis:
+    /// its samples up to any block, and the fraction walked.
+    fn turned_transfer(world: &World, a: &Configuration, roll: Real) -> (Vec<Configuration>, Real) {
+        let mut b = a.clone();
+        b.object_pose = Isometry3::from_parts(a.object_pose.translation, rotation_from_rpy([roll, 0.0, 0.0]) * a.object_pose.rotation);
+        crate::path::motion::sample_until_blocked(world, &mut Scratch::default(), a, &b, PathKind::Transfer, &Resolution::default())
+    }
+
     #[test]
     fn re_landing_against_the_rolling_puts_the_contact_upstream_on_the_fingertip() {
         let (scene, world) = world("sphere_rolling.toml");
-        let mut scratch = Scratch::default();
         let a = grasp(&scene, &world, 2);
-        let mut b = a.clone();
-        b.object_pose = Isometry3::from_parts(a.object_pose.translation, rotation_from_rpy([0.3, 0.0, 0.0]) * a.object_pose.rotation);
-        let (samples, _) = crate::path::motion::sample_until_blocked(&world, &mut scratch, &a, &b, PathKind::Transfer, &Resolution::default());
+        let (samples, _) = turned_transfer(&world, &a, 0.3);
         let end = samples.last().unwrap();
         let finger = &world.hand.fingers[0];
         let direction = rolling_direction(&world, 0, &samples).expect("the contact rolled on the fingertip");
@@ -428,11 +433,9 @@ mod tests {
     #[test]
     fn a_rolling_transfer_walks_by_algorithm_7_and_every_sample_is_valid_and_continuous() {
         let (scene, world) = world("sphere_rolling.toml");
-        let mut scratch = Scratch::default();
         let a = grasp(&scene, &world, 2);
-        let mut b = a.clone();
-        b.object_pose = Isometry3::from_parts(a.object_pose.translation, rotation_from_rpy([0.15, 0.0, 0.0]) * a.object_pose.rotation);
-        let (samples, fraction) = crate::path::motion::sample_until_blocked(&world, &mut scratch, &a, &b, PathKind::Transfer, &Resolution::default());
+        let (samples, fraction) = turned_transfer(&world, &a, 0.15);
+        let mut scratch = Scratch::default();
         assert!(samples.len() > 5 && fraction > 0.0, "{} samples, fraction {fraction}", samples.len());
         let moved = (samples.last().unwrap().contacts[0].unwrap().point - a.contacts[0].unwrap().point).norm();
         assert!(moved > 1e-5, "the contact should roll, moved {moved}");

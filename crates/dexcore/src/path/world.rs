@@ -135,7 +135,7 @@ impl World {
         if let Some(radius) = scene.object.exact_ball {
             checker.use_exact_ball(radius);
         }
-        let mut planning_model = scene.contact_model.clone();
+        let mut planning_model = scene.contact_model;
         planning_model.mu *= PLANNING_FRICTION_MARGIN;
         planning_model.mu_t *= PLANNING_FRICTION_MARGIN;
         let mut joint_offsets = Vec::new();
@@ -152,7 +152,7 @@ impl World {
             metric: PoseMetric::new(surface.characteristic_length()),
             surface,
             checker,
-            contact_model: scene.contact_model.clone(),
+            contact_model: scene.contact_model,
             planning_model,
             joint_offsets,
             link_offsets,
