@@ -52,7 +52,7 @@ impl Node {
 }
 
 /// A triangle mesh with a binary tree of boxes over its triangles (median split on the
-/// longest axis, at most [`LEAF_TRIANGLES`] per leaf), each with a bounding ball, built once
+/// longest axis, at most `LEAF_TRIANGLES` per leaf), each with a bounding ball, built once
 /// per shape.
 #[derive(Clone, Debug)]
 pub struct MeshTree {

@@ -4,7 +4,7 @@
 //! row no clearance to regrasp near the same start (beyond the thesis: halving again keeps
 //! that start). Deterministic for a given path.
 //!
-//! Beyond the thesis, a finger gait is tried first ([`gait`]): transfer as far as the grasp
+//! Beyond the thesis, a finger gait is tried first (`gait`): transfer as far as the grasp
 //! allows, regrasp only the finger that blocked, onto a contact of the GS_n path ahead, and
 //! go on. Algorithm 5 regrasps every finger at every piece (its pieces end on the GS_n path,
 //! whose contacts all slide), which the thesis names as regrasping more than needed (5.3);

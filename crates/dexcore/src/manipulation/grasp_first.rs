@@ -7,13 +7,15 @@
 //! turned round:
 //!
 //! 1. a contact set whose every (n-1)-finger sub-grasp is force closure, drawn from a
-//!    library built once per world ([`StableGrasps`], fixed seed);
-//! 2. a uniform rotation of the object;
-//! 3. a position that puts one finger's fingertip centre, at a random point of its sampled
-//!    workspace (the reach map's voxels), on one of the contacts, kept when the other
-//!    fingers can take the other contacts: each fingertip centre in its finger's workspace,
-//!    each contact facing its finger;
-//! 4. the fingers' IK, collision, and the full check, as for any configuration.
+//!    library built once per world ([`StableGrasps`], fixed seed, kept when the hand can
+//!    place it);
+//! 2. a pose from two fingers anchored on two of the contacts (the first fingertip centre at
+//!    a random point of its voxel workspace, the second along the direction to a random
+//!    point of its own) and a spin about their axis, kept when the other fingers can take
+//!    the other contacts: each fingertip centre in its finger's workspace, each contact
+//!    facing its finger, the object not surely in an obstacle ([`GraspFirstMap::draw`]);
+//! 3. the fingers' IK, the hand's collision test, the object's, as for any configuration
+//!    (stability holds by construction).
 //!
 //! Poses are thereby drawn where the hand can hold the object, not uniformly in the zone;
 //! the roadmap only ever keeps such poses anyway.
@@ -65,7 +67,7 @@ impl StableGrasps {
     /// The library of `world` (deterministic: its own fixed-seed stream). Each set starts
     /// from uniform surface samples, half the time paired antipodally (the second contact of
     /// a pair where the first one's inward normal leaves the surface), and gets up to
-    /// [`LIBRARY_REPAIRS`] single-contact moves.
+    /// `LIBRARY_REPAIRS` single-contact moves.
     #[must_use]
     pub fn new(world: &World) -> Self {
         Self::kept(world, |_| true)
@@ -432,7 +434,7 @@ mod tests {
             found
         };
         let (grasp_first, pose_first) = (valid(Sampler::GraspFirst), valid(Sampler::PoseFirst));
-        // Measured: 8.6% and 0.3% of attempts.
+        // Measured (`dex bench sphere --grasp-gen`): 26% and 0.3% of attempts.
         assert!(grasp_first.len() >= 10 * pose_first.len().max(1), "grasp first {} vs pose first {}", grasp_first.len(), pose_first.len());
         // Deterministic for a seed.
         assert_eq!(valid(Sampler::GraspFirst).iter().map(|q| q.object_pose).collect::<Vec<_>>(), grasp_first.iter().map(|q| q.object_pose).collect::<Vec<_>>());

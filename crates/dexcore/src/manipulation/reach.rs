@@ -147,7 +147,7 @@ impl Workspace {
     }
 
     /// The workspace with, per voxel, the Chebyshev distance in voxels to its nearest set
-    /// voxel, up to [`DISTANCE_CAP`] (beyond it, the cap), for [`Workspace::may_hold_ball`]:
+    /// voxel, up to `DISTANCE_CAP` (beyond it, the cap), for [`Workspace::may_hold_ball`]:
     /// a breadth-first search from every set voxel over the 26 neighbours.
     #[must_use]
     pub fn with_distances(mut self) -> Self {
@@ -179,7 +179,7 @@ impl Workspace {
 
     /// Whether some point within `radius` of `centre` (palm frame) may be in the set:
     /// false only when it is not (voxel indices as [`Workspace::contains`] computes them, up
-    /// to [`BALL_SLACK`]). The centre is first moved to the nearest point of the grid's box,
+    /// to `BALL_SLACK`). The centre is first moved to the nearest point of the grid's box,
     /// which brings it no nearer any voxel (projecting onto a convex set shortens
     /// distances); in a voxel `k` voxels (Chebyshev) from the nearest set one, it is at
     /// least `k - 1` voxel sides from every point of the set along some axis. One look-up:
