@@ -260,8 +260,8 @@ fn inner_balls(shape: &dyn Shape, centroid: (Point3, Real)) -> Vec<(Point3, Real
     kept
 }
 
-/// The ball `start` moved, by a pattern search from steps of `step` down to a sixteenth
-/// of it, to where the largest ball inside `shape` about its centre is larger (a grid point
+/// The ball `start` moved, by a pattern search from steps of half `step` down to a
+/// thirty-second of it, to where the largest ball inside `shape` about its centre is larger (a grid point
 /// misses the bulb's globe centre by a few millimetres).
 fn grown(shape: &dyn Shape, start: (Point3, Real), step: Real) -> (Point3, Real) {
     let (mut best, mut h) = (start, 0.5 * step);
@@ -448,7 +448,7 @@ impl CollisionChecker {
     /// cross or the body's surface lies inside the object.
     /// [`CollisionChecker::check_object`] then reports a collision (it makes this test
     /// too); `false` says nothing. A few operations per ball: the grasp-first placement
-    /// search asks it of every candidate pose.
+    /// search asks it of every placement it finds, and goes on past those that collide.
     #[must_use]
     pub fn object_surely_meets_mesh(&self, place: impl Fn(&Point3) -> Point3) -> bool {
         std::iter::once(&self.palm).chain(&self.obstacles).any(|body| self.surely_meets(body, &place))

@@ -256,16 +256,17 @@ impl<'w> GraspGenerator<'w> {
             self.stats.out_of_reach += 1;
             return None;
         };
-        // The fingers' IK first: it fails as often as the object test (half the bulb's
-        // placements each) at a quarter of its cost against a mesh.
+        // Cheapest first, each test weighed by how often it rejects: the fingers' IK (4% of
+        // the bulb's placements now that fingertips stay in the closing of their samples),
+        // the hand's collision test (70% of those left), the object's mesh test last (22%,
+        // about the hand's cost).
         let Some(config) = place_all(world, &pose, &self.drawn) else {
             self.stats.no_ik += 1;
             return None;
         };
-        // The library's sets are stable with any finger lifted, by `World::is_stable`'s test.
+        // The library's sets are stable with any finger lifted, by `World::is_stable`'s test
+        // (debug builds repeat it; a unit test runs the full check on generated ones).
         debug_assert!(world.is_stable(&config, scratch));
-        // The links before the object's mesh test: they reject 70% of the bulb's placements
-        // left, the object test 22%, at about the same cost.
         if let Err(invalid) = world.check_hand_known_stable(&config, scratch) {
             self.reject(invalid);
             return None;
