@@ -38,16 +38,25 @@ fn force_closure(c: &mut Criterion) {
     let centre = Point3::origin();
     let mut fc = GraspAnalyzer::new();
     assert!(fc.all_sub_grasps_force_closure(&model, &centre, &contacts));
-    c.bench_function("force_closure/4 contacts x 8 edges", |b| b.iter(|| fc.is_force_closure(&model, &centre, black_box(&contacts))));
+    c.bench_function("force_closure/4 contacts x 8 edges", |b| {
+        b.iter(|| fc.is_force_closure(&model, &centre, black_box(&contacts)))
+    });
     c.bench_function("force_closure/4 sub-grasps of 3 contacts", |b| {
         b.iter(|| fc.all_sub_grasps_force_closure(&model, &centre, black_box(&contacts)))
     });
-    c.bench_function("force_closure/epsilon quality, 32 wrenches", |b| b.iter(|| fc.epsilon_quality(&model, &centre, black_box(&contacts))));
+    c.bench_function("force_closure/epsilon quality, 32 wrenches", |b| {
+        b.iter(|| fc.epsilon_quality(&model, &centre, black_box(&contacts)))
+    });
 }
 
 /// A valid grasp configuration of the sphere scene with its object meshed to ~2000 triangles.
 fn grasped() -> (Scene, World, dexcore::config::Configuration) {
-    let s = scene(|t| t.replace("shape = { type = \"sphere\", radius = 0.035 }", "shape = { type = \"sphere\", radius = 0.035 }\ntolerance = 1.2e-4"));
+    let s = scene(|t| {
+        t.replace(
+            "shape = { type = \"sphere\", radius = 0.035 }",
+            "shape = { type = \"sphere\", radius = 0.035 }\ntolerance = 1.2e-4",
+        )
+    });
     let world = World::new(&s);
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let mut scratch = Scratch::default();
@@ -77,7 +86,9 @@ fn kinematics(c: &mut Criterion) {
     let (p, n) = world.contact_in_world(&config.object_pose, &contact);
     let mut q = [0.0; 3];
     assert!(finger.inverse_contact(&p, &n, &mut q));
-    c.bench_function("kinematics/finger IK (closed form)", |b| b.iter(|| finger.inverse_contact(black_box(&p), &n, &mut q)));
+    c.bench_function("kinematics/finger IK (closed form)", |b| {
+        b.iter(|| finger.inverse_contact(black_box(&p), &n, &mut q))
+    });
     c.bench_function("kinematics/finger FK (3 links)", |b| {
         let mut out = [dexcore::math::Isometry3::identity(); 3];
         b.iter(|| finger.forward(black_box(&q), &mut out))
@@ -95,7 +106,9 @@ fn surface(c: &mut Criterion) {
     c.bench_function("surface/sample in a finger's reach ball, facing it", |b| {
         b.iter(|| surface.sample_in_ball(&local, radius, Some(&local), &mut rng, &mut scratch))
     });
-    c.bench_function("surface/project a point", |b| b.iter(|| surface.project(black_box(&Point3::new(0.01, 0.02, 0.05)))));
+    c.bench_function("surface/project a point", |b| {
+        b.iter(|| surface.project(black_box(&Point3::new(0.01, 0.02, 0.05))))
+    });
 }
 
 fn planner(c: &mut Criterion) {
@@ -130,7 +143,8 @@ fn planner(c: &mut Criterion) {
     let mut group = c.benchmark_group("solve");
     group.sample_size(10);
     group.bench_function("sphere, seed 1", |bench| {
-        bench.iter(|| solve(&sphere, &SolveOptions { seed: Some(1), time_limit: Some(30.0), ..SolveOptions::default() }))
+        bench
+            .iter(|| solve(&sphere, &SolveOptions { seed: Some(1), time_limit: Some(30.0), ..SolveOptions::default() }))
     });
     group.finish();
 }

@@ -64,7 +64,10 @@ pub struct BenchArgs {
 impl BenchArgs {
     fn validate(&self) -> Result<(), Failure> {
         if !(self.time_limit.is_finite() && self.time_limit > 0.0) {
-            return Err(Failure::input(format!("--time-limit must be a positive number of seconds, got {}", self.time_limit)));
+            return Err(Failure::input(format!(
+                "--time-limit must be a positive number of seconds, got {}",
+                self.time_limit
+            )));
         }
         if self.runs == 0 {
             return Err(Failure::input("--runs must be at least 1"));
@@ -79,7 +82,8 @@ impl BenchArgs {
 /// Runs the command.
 pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     args.validate()?;
-    let mut scenes = args.scenes.iter().map(|n| Ok(Scene::load(&resolve_scene(n)?)?)).collect::<Result<Vec<Scene>, Failure>>()?;
+    let mut scenes =
+        args.scenes.iter().map(|n| Ok(Scene::load(&resolve_scene(n)?)?)).collect::<Result<Vec<Scene>, Failure>>()?;
     if let Some(g) = args.guide {
         scenes.iter_mut().for_each(|s| s.planner.guide = g);
     }
@@ -89,7 +93,8 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     if args.grasp_gen {
         return run_grasp_gen(args, &scenes);
     }
-    let alphas: Vec<Option<f64>> = if args.alpha.is_empty() { vec![None] } else { args.alpha.iter().copied().map(Some).collect() };
+    let alphas: Vec<Option<f64>> =
+        if args.alpha.is_empty() { vec![None] } else { args.alpha.iter().copied().map(Some).collect() };
     let total = scenes.len() * args.method.len() * alphas.len() * args.runs as usize;
     let progress = Progress::new(total);
     let mut records: Vec<RunRecord> = Vec::new();
@@ -99,7 +104,15 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
         let mut means: Vec<(Method, Summary)> = Vec::new();
         for &method in &args.method {
             for &alpha in &alphas {
-                let settings = BenchSettings { runs: args.runs, seed_base: args.seed_base, time_limit: args.time_limit, alpha, method, threads: args.threads, solve_threads: args.solve_threads };
+                let settings = BenchSettings {
+                    runs: args.runs,
+                    seed_base: args.seed_base,
+                    time_limit: args.time_limit,
+                    alpha,
+                    method,
+                    threads: args.threads,
+                    solve_threads: args.solve_threads,
+                };
                 let runs = run_scene(scene, &world, &settings, &|| progress.tick());
                 let summary = Summary::of(&runs);
                 progress.suspend(|| print_summary(&summary, args));
@@ -115,7 +128,8 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
         write(p, &csv(&records))?;
     }
     if let Some(p) = &args.json {
-        let text = serde_json::to_string_pretty(&serde_json::json!({ "runs": records, "summaries": summaries })).map_err(|e| Failure::input(e.to_string()))?;
+        let text = serde_json::to_string_pretty(&serde_json::json!({ "runs": records, "summaries": summaries }))
+            .map_err(|e| Failure::input(e.to_string()))?;
         write(p, &text)?;
     }
     Ok(())
@@ -146,14 +160,22 @@ fn print_summary(s: &Summary, args: &BenchArgs) {
     let (t, n) = (&s.time_solved, &s.nodes);
     out!("  time (s)  min {:.3}  mean {:.3}  median {:.3}  max {:.3}   (solved runs)", t.min, t.mean, t.median, t.max);
     out!("  nodes     min {:.0}  mean {:.1}  max {:.0}", n.min, n.mean, n.max);
-    out!("  split (mean s): explore {:.3}, merge {:.3}, decompose {:.3}, smooth {:.3}", s.split[0], s.split[1], s.split[2], s.split[3]);
+    out!(
+        "  split (mean s): explore {:.3}, merge {:.3}, decompose {:.3}, smooth {:.3}",
+        s.split[0],
+        s.split[1],
+        s.split[2],
+        s.split[3]
+    );
 }
 
 /// With both methods run, the ratio of their mean times over all runs (the thesis's
 /// comparison); a censored classical run counts at its time limit, so the ratio is a lower
 /// bound then.
 fn print_ratio(means: &[(Method, Summary)]) {
-    let find = |m: Method| means.iter().find(|(k, s)| *k == m && s.alpha.is_none()).or_else(|| means.iter().find(|(k, _)| *k == m));
+    let find = |m: Method| {
+        means.iter().find(|(k, s)| *k == m && s.alpha.is_none()).or_else(|| means.iter().find(|(k, _)| *k == m))
+    };
     let (Some((_, gsn)), Some((_, classical))) = (find(Method::Gsn), find(Method::Classical)) else { return };
     let bound = if classical.censored > 0 { ">= " } else { "" };
     out!(
@@ -246,7 +268,9 @@ impl Progress {
             return Progress(None);
         }
         let bar = indicatif::ProgressBar::new(total as u64);
-        if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} elapsed, about {eta} left") {
+        if let Ok(style) =
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} elapsed, about {eta} left")
+        {
             bar.set_style(style);
         }
         Progress(Some(bar))

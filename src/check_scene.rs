@@ -34,9 +34,19 @@ pub fn run(name: &str) -> Result<(), Failure> {
     );
     out!("obstacles: {}", scene.obstacles.len());
     let m = &scene.contact_model;
-    out!("contact: {:?}, mu {}, mu_t {}, {} cone edges, torque scale {:.4} m", m.kind, m.mu, m.mu_t, m.cone_edges, m.torque_scale);
+    out!(
+        "contact: {:?}, mu {}, mu_t {}, {} cone edges, torque scale {:.4} m",
+        m.kind,
+        m.mu,
+        m.mu_t,
+        m.cone_edges,
+        m.torque_scale
+    );
     if scene.rolling {
-        out!("  rolling contacts (thesis ch. 5): fingertips roll on the object during transfers; re-landing {:?}", scene.rolling_landing);
+        out!(
+            "  rolling contacts (thesis ch. 5): fingertips roll on the object during transfers; re-landing {:?}",
+            scene.rolling_landing
+        );
     }
     let mut scratch = Scratch::default();
     let mut problems = Vec::new();
@@ -54,12 +64,25 @@ pub fn run(name: &str) -> Result<(), Failure> {
 }
 
 /// Prints one endpoint; returns what makes it unusable, if anything.
-fn report_endpoint(world: &World, label: &str, endpoint: &Endpoint, scratch: &mut Scratch, seed: u64, stream: u64) -> Option<String> {
+fn report_endpoint(
+    world: &World,
+    label: &str,
+    endpoint: &Endpoint,
+    scratch: &mut Scratch,
+    seed: u64,
+    stream: u64,
+) -> Option<String> {
     let t = endpoint.object_pose.translation.vector;
-    let (axis, angle) = endpoint.object_pose.rotation.axis_angle().map_or(([0.0, 0.0, 1.0], 0.0), |(a, g)| ([a.x, a.y, a.z], g));
+    let (axis, angle) =
+        endpoint.object_pose.rotation.axis_angle().map_or(([0.0, 0.0, 1.0], 0.0), |(a, g)| ([a.x, a.y, a.z], g));
     out!(
         "{label}: object at [{:.4}, {:.4}, {:.4}], rotated {angle:.4} rad about [{:.3}, {:.3}, {:.3}]",
-        t.x, t.y, t.z, axis[0], axis[1], axis[2]
+        t.x,
+        t.y,
+        t.z,
+        axis[0],
+        axis[1],
+        axis[2]
     );
     if let Some(c) = world.checker.check_object(&endpoint.object_pose) {
         out!("  object collides: {} with {}", c.a, c.b);
@@ -71,7 +94,10 @@ fn report_endpoint(world: &World, label: &str, endpoint: &Endpoint, scratch: &mu
             let mut generator = GraspGenerator::new(world);
             match endpoint_configuration(world, endpoint, &mut generator, scratch, seed, stream) {
                 Ok(c) => {
-                    out!("  contacts: auto; the planner's grasp for seed {seed}, found in {} attempts:", generator.stats.attempts);
+                    out!(
+                        "  contacts: auto; the planner's grasp for seed {seed}, found in {} attempts:",
+                        generator.stats.attempts
+                    );
                     sampled = c.contacts.iter().enumerate().filter_map(|(f, p)| p.map(|p| (f, p))).collect();
                     &sampled
                 }

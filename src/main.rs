@@ -54,7 +54,6 @@ pub struct Failure {
     pub(crate) code: u8,
 }
 
-
 impl Failure {
     /// Bad input (exit 2).
     pub fn input(message: impl std::fmt::Display) -> Self {
@@ -83,13 +82,18 @@ pub fn resolve_scene(name: &str) -> Result<PathBuf, Failure> {
     let roots = [PathBuf::from("."), PathBuf::from(env!("CARGO_MANIFEST_DIR"))];
     let file_name = Path::new(name).file_name().map(PathBuf::from).unwrap_or_else(|| direct.clone());
     for root in &roots {
-        for candidate in [root.join("scenes").join(&file_name), root.join("scenes").join(file_name.with_extension("toml"))] {
+        for candidate in
+            [root.join("scenes").join(&file_name), root.join("scenes").join(file_name.with_extension("toml"))]
+        {
             if candidate.is_file() {
                 return Ok(candidate);
             }
         }
     }
-    Err(Failure::input(format!("{name}: no such scene file (looked in ., scenes/ and {}/scenes/)", env!("CARGO_MANIFEST_DIR"))))
+    Err(Failure::input(format!(
+        "{name}: no such scene file (looked in ., scenes/ and {}/scenes/)",
+        env!("CARGO_MANIFEST_DIR")
+    )))
 }
 
 fn main() -> ExitCode {

@@ -7,8 +7,8 @@ use std::sync::Arc;
 use dexcore::manipulation::solve::solve_in;
 use dexcore::manipulation::{Method, SolveOptions, SolveStatus};
 use dexcore::path::World;
-use dexcore::trajectory::{export, ExportOptions};
 use dexcore::scene::{Guide, Sampler};
+use dexcore::trajectory::{export, ExportOptions};
 use dexcore::Scene;
 
 use crate::{resolve_scene, Failure};
@@ -72,7 +72,15 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
     let world = World::new(&scene);
     let seed = args.seed.unwrap_or(scene.planner.seed);
     let interrupt = Arc::new(AtomicBool::new(false));
-    let options = SolveOptions { seed: Some(seed), time_limit: args.time_limit, alpha: args.alpha, node_limit: None, interrupt: Some(interrupt.clone()), method: args.method, threads: args.threads };
+    let options = SolveOptions {
+        seed: Some(seed),
+        time_limit: args.time_limit,
+        alpha: args.alpha,
+        node_limit: None,
+        interrupt: Some(interrupt.clone()),
+        method: args.method,
+        threads: args.threads,
+    };
     // Ctrl-C stops the solve cleanly: the statistics so far are printed and the exit is 3.
     let flag = interrupt;
     let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::Relaxed));
@@ -89,7 +97,11 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
     out!("{} (seed {seed}): {verdict}", scene.name);
     out!(
         "  time {:.3} s: explore {:.3}, merge {:.3}, decompose {:.3}, smooth {:.3}",
-        t.total, t.explore, t.merge, t.decompose, t.smooth
+        t.total,
+        t.explore,
+        t.merge,
+        t.decompose,
+        t.smooth
     );
     let o = &s.object_path;
     if !o.status.is_empty() {
@@ -113,7 +125,8 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
     out!("  transfers {}, regrasps {}, object path length {:.4}", s.transfers, s.regrasps, s.object_path_length);
     let file = export(&scene, &world, &solution, seed, ExportOptions { reproducible: args.reproducible })?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("{}.json", scene.name)));
-    let text = serde_json::to_string(&file).map_err(|e| Failure::input(format!("cannot encode the trajectory: {e}")))?;
+    let text =
+        serde_json::to_string(&file).map_err(|e| Failure::input(format!("cannot encode the trajectory: {e}")))?;
     std::fs::write(&out, text).map_err(|e| Failure::input(format!("{}: cannot write: {e}", out.display())))?;
     out!("  trajectory: {} ({} waypoints)", out.display(), file.waypoints.len());
     Ok(())

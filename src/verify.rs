@@ -8,9 +8,11 @@ use crate::Failure;
 
 /// Runs the command: exit 0 when every rule holds, 1 on any violation, 2 on an unreadable file.
 pub fn run(path: &Path) -> Result<(), Failure> {
-    let text = std::fs::read_to_string(path).map_err(|e| Failure::input(format!("{}: cannot read: {e}", path.display())))?;
-    let file: TrajectoryFile = serde_json::from_str(&text)
-        .map_err(|e| Failure::input(format!("{}:{}:{}: not a dexcore-trajectory/1 file: {e}", path.display(), e.line(), e.column())))?;
+    let text =
+        std::fs::read_to_string(path).map_err(|e| Failure::input(format!("{}: cannot read: {e}", path.display())))?;
+    let file: TrajectoryFile = serde_json::from_str(&text).map_err(|e| {
+        Failure::input(format!("{}:{}:{}: not a dexcore-trajectory/1 file: {e}", path.display(), e.line(), e.column()))
+    })?;
     let violations = verify(&file);
     if violations.is_empty() {
         out!("{}: valid ({} waypoints, {} segments)", path.display(), file.waypoints.len(), file.segments.len());

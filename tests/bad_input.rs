@@ -28,13 +28,19 @@ fn unknown_key_is_rejected_with_its_line() {
     let text = sphere_scene().replace("[object]\n", "[object]\ncolour = \"red\"\n");
     let line = text.lines().position(|l| l.starts_with("colour")).unwrap() + 1;
     let p = write(&dir, "unknown.toml", &text);
-    assert_input_error(&["check-scene", p.to_str().unwrap()], &[&format!("unknown.toml:{line}:"), "unknown field `colour`"]);
+    assert_input_error(
+        &["check-scene", p.to_str().unwrap()],
+        &[&format!("unknown.toml:{line}:"), "unknown field `colour`"],
+    );
 }
 
 #[test]
 fn missing_mesh_file_is_named() {
     let dir = temp_dir("missing-mesh");
-    let text = sphere_scene().replace(r#"shape = { type = "sphere", radius = 0.035 }"#, r#"shape = { type = "mesh", file = "nowhere.obj" }"#);
+    let text = sphere_scene().replace(
+        r#"shape = { type = "sphere", radius = 0.035 }"#,
+        r#"shape = { type = "mesh", file = "nowhere.obj" }"#,
+    );
     let p = write(&dir, "missing.toml", &text);
     assert_input_error(&["check-scene", p.to_str().unwrap()], &["nowhere.obj", "cannot read"]);
 }
@@ -46,7 +52,10 @@ fn open_mesh_is_rejected_with_the_reason() {
     let obj = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n\
                f 1 4 3 2\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
     write(&dir, "open.obj", obj);
-    let text = sphere_scene().replace(r#"shape = { type = "sphere", radius = 0.035 }"#, r#"shape = { type = "mesh", file = "open.obj", scale = 0.05 }"#);
+    let text = sphere_scene().replace(
+        r#"shape = { type = "sphere", radius = 0.035 }"#,
+        r#"shape = { type = "mesh", file = "open.obj", scale = 0.05 }"#,
+    );
     let p = write(&dir, "open.toml", &text);
     assert_input_error(&["check-scene", p.to_str().unwrap()], &["open.obj", "mesh is open"]);
 }
@@ -54,9 +63,13 @@ fn open_mesh_is_rejected_with_the_reason() {
 #[test]
 fn nan_in_a_pose_names_the_field() {
     let dir = temp_dir("nan");
-    let text = sphere_scene().replace("object_pose = { position = [0.0, 0.0, 0.09] }", "object_pose = { position = [nan, 0.0, 0.09] }");
+    let text = sphere_scene()
+        .replace("object_pose = { position = [0.0, 0.0, 0.09] }", "object_pose = { position = [nan, 0.0, 0.09] }");
     let p = write(&dir, "nan.toml", &text);
-    assert_input_error(&["check-scene", p.to_str().unwrap()], &["nan.toml", "start.object_pose.position", "not a finite number"]);
+    assert_input_error(
+        &["check-scene", p.to_str().unwrap()],
+        &["nan.toml", "start.object_pose.position", "not a finite number"],
+    );
 }
 
 #[test]
@@ -104,7 +117,11 @@ fn bad_arguments_are_input_errors() {
     // Values clap parses: its own message (with a usage hint), exit 2.
     let out = dex(&["solve", "sphere", "--guide", "bogus"]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(stderr(&out).contains("'--guide <GUIDE>': unknown guide `bogus`, expected object_path or none"), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("'--guide <GUIDE>': unknown guide `bogus`, expected object_path or none"),
+        "{}",
+        stderr(&out)
+    );
 }
 
 #[test]
@@ -138,5 +155,9 @@ fn a_three_finger_start_is_reported_as_unusable_by_check_scene() {
     let p = write(&dir, "three.toml", &sphere_scene().replacen("contacts = \"auto\"", contacts, 1));
     let out = dex(&["check-scene", p.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(1), "{}", stdout(&out));
-    assert!(stderr(&out).contains("start: the planner starts and ends with every finger on the object"), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("start: the planner starts and ends with every finger on the object"),
+        "{}",
+        stderr(&out)
+    );
 }

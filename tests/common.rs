@@ -48,7 +48,17 @@ pub fn sphere_scene() -> String {
 /// it is not solved within the limit (exit 3).
 pub fn solve(scene: &str, seed: u64, time_limit: u32, name: &str) -> Option<PathBuf> {
     let out = temp_dir(name).join(format!("{scene}.json"));
-    let o = dex(&["solve", scene, "--seed", &seed.to_string(), "--time-limit", &time_limit.to_string(), "--reproducible", "--out", out.to_str().unwrap()]);
+    let o = dex(&[
+        "solve",
+        scene,
+        "--seed",
+        &seed.to_string(),
+        "--time-limit",
+        &time_limit.to_string(),
+        "--reproducible",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     match o.status.code() {
         Some(0) => Some(out),
         Some(3) => None,

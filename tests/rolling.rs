@@ -20,7 +20,8 @@ fn rolled(f: &TrajectoryFile) -> (f64, f64) {
     for s in f.segments.iter().filter(|s| s.kind == "transfer") {
         for i in s.first + 1..=s.last {
             for c in &f.waypoints[i].contacts {
-                let b = f.waypoints[i - 1].contacts.iter().find(|b| b.finger == c.finger).expect("the same fingers hold");
+                let b =
+                    f.waypoints[i - 1].contacts.iter().find(|b| b.finger == c.finger).expect("the same fingers hold");
                 let d = (0..3).map(|k| (c.point[k] - b.point[k]).powi(2)).sum::<f64>().sqrt();
                 most = most.max(d);
                 total += d;
@@ -48,7 +49,10 @@ fn sphere_rolling_is_solved_over_seeds_and_every_trajectory_verifies_with_rollin
         // The contacts do roll: they move on the object along the transfers, continuously.
         let (most, total) = rolled(&f);
         assert!(total > 1e-3 && most > 0.0, "seed {seed}: contacts moved {total} m in all");
-        assert!(most <= dexcore::manipulation::rolling::ROLLING_CONTACT_STEP + 1e-12, "seed {seed}: a contact stepped {most} m");
+        assert!(
+            most <= dexcore::manipulation::rolling::ROLLING_CONTACT_STEP + 1e-12,
+            "seed {seed}: a contact stepped {most} m"
+        );
     }
     assert!(solved >= 3, "solved {solved}/4 seeds within 20 s");
 }
@@ -75,7 +79,9 @@ fn fixture() -> &'static TrajectoryFile {
     static FILE: OnceLock<TrajectoryFile> = OnceLock::new();
     FILE.get_or_init(|| {
         let mut f = load(&solve("sphere_rolling", 0, "roll-fixture").expect("seed 0 solves"));
-        let keep = f.segments.iter().position(|s| s.kind == "transfer" && s.last - s.first >= 10).expect("a long transfer") + 1;
+        let keep =
+            f.segments.iter().position(|s| s.kind == "transfer" && s.last - s.first >= 10).expect("a long transfer")
+                + 1;
         let last = f.segments[keep - 1].last;
         f.segments.truncate(keep);
         f.waypoints.truncate(last + 1);
@@ -117,7 +123,13 @@ fn a_jump_of_a_rolling_contact_breaks_rule_6_and_says_so() {
     let jumps: Vec<&Violation> = v.iter().filter(|v| v.rule == Rule::Transfer && v.message.contains("jumps")).collect();
     assert!(!jumps.is_empty(), "{:?}", messages(&v));
     let m = jumps[0].to_string();
-    assert!(m.contains(&format!("waypoint {w}")) && m.contains("finger") && m.contains("rolling contact") && m.contains("on the object"), "{m}");
+    assert!(
+        m.contains(&format!("waypoint {w}"))
+            && m.contains("finger")
+            && m.contains("rolling contact")
+            && m.contains("on the object"),
+        "{m}"
+    );
     assert!(jumps[0].amount.unwrap() > 2.9e-3);
 }
 
@@ -135,7 +147,11 @@ fn a_file_whose_fingertips_slide_under_fixed_contacts_breaks_rule_6_once_it_clai
     assert!(!slips.is_empty(), "{:?}", messages(&v));
     assert!(slips.iter().all(|v| v.amount.unwrap() > dexcore::trajectory::verify::MAX_ROLLING_SLIP));
     // Fixed contacts do not jump: slipping is the only fault.
-    assert!(v.iter().all(|v| v.rule == Rule::Transfer && v.message.contains("slips")), "{:?}", messages(&v)[..3].to_vec());
+    assert!(
+        v.iter().all(|v| v.rule == Rule::Transfer && v.message.contains("slips")),
+        "{:?}",
+        messages(&v)[..3].to_vec()
+    );
 }
 
 #[test]
@@ -145,7 +161,9 @@ fn without_rolling_moving_contacts_are_still_rejected() {
     let v = verify(&f);
     let w = mid_transfer(&f);
     assert!(
-        v.iter().any(|v| v.rule == Rule::Transfer && v.waypoint == Some(w) && v.message.contains("the grasp changes during a transfer")),
+        v.iter().any(|v| v.rule == Rule::Transfer
+            && v.waypoint == Some(w)
+            && v.message.contains("the grasp changes during a transfer")),
         "{:?}",
         messages(&v)
     );

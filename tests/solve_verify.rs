@@ -40,7 +40,8 @@ fn fixture() -> &'static TrajectoryFile {
     FILE.get_or_init(|| {
         let mut f = load(&solve_sphere(1, "fixture").expect("seed 1 solves"));
         // At least eight segments, and a transfer and a regrasp among them.
-        let both = |k: usize| ["transfer", "regrasp"].iter().all(|kind| f.segments[..k].iter().any(|s| s.kind == *kind));
+        let both =
+            |k: usize| ["transfer", "regrasp"].iter().all(|kind| f.segments[..k].iter().any(|s| s.kind == *kind));
         let keep = (8.min(f.segments.len())..=f.segments.len()).find(|&k| both(k)).expect("a transfer and a regrasp");
         let last = f.segments[keep - 1].last;
         f.segments.truncate(keep);
@@ -139,7 +140,20 @@ fn bench_on_two_threads_gives_the_serial_results() {
     let dir = temp_dir("bench");
     let table = |threads: &str, name: &str| {
         let csv = dir.join(name);
-        let o = dex(&["bench", "sphere", "--runs", "3", "--seed-base", "6", "--time-limit", "10", "--threads", threads, "--csv", csv.to_str().unwrap()]);
+        let o = dex(&[
+            "bench",
+            "sphere",
+            "--runs",
+            "3",
+            "--seed-base",
+            "6",
+            "--time-limit",
+            "10",
+            "--threads",
+            threads,
+            "--csv",
+            csv.to_str().unwrap(),
+        ]);
         assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
         assert!(stdout(&o).contains("sphere [gsn, scene's alpha]: 3 runs"), "{}", stdout(&o));
         // Everything but the wall-clock columns.
@@ -164,7 +178,8 @@ fn box_is_solved_across_its_edges_and_verifies() {
     for seed in [3, 6] {
         let dir = temp_dir(&format!("box-{seed}"));
         let out = dir.join("box.json");
-        let o = dex(&["solve", "box", "--seed", &seed.to_string(), "--time-limit", "30", "--out", out.to_str().unwrap()]);
+        let o =
+            dex(&["solve", "box", "--seed", &seed.to_string(), "--time-limit", "30", "--out", out.to_str().unwrap()]);
         assert_eq!(o.status.code(), Some(0), "seed {seed}: {}", stdout(&o));
         let v = dex(&["verify", out.to_str().unwrap()]);
         assert_eq!(v.status.code(), Some(0), "seed {seed}: {}", stdout(&v));
@@ -179,7 +194,12 @@ fn pillar_side(w: &dexcore::trajectory::format::WaypointJson) -> Option<f64> {
     const PILLAR_RADIAL: f64 = 0.031;
     let contact = w.contacts.iter().find(|c| c.finger == 0)?;
     let p = &w.object_pose;
-    let q = UnitQuaternion::from_quaternion(Quaternion::new(p.quaternion[0], p.quaternion[1], p.quaternion[2], p.quaternion[3]));
+    let q = UnitQuaternion::from_quaternion(Quaternion::new(
+        p.quaternion[0],
+        p.quaternion[1],
+        p.quaternion[2],
+        p.quaternion[3],
+    ));
     let object = nalgebra::Isometry3::from_parts(Translation3::new(p.position[0], p.position[1], p.position[2]), q);
     let tip = object * (Point3::from(contact.point) + Vector3::from(contact.normal) * 0.007);
     let links = &w.link_poses[0];
@@ -187,7 +207,8 @@ fn pillar_side(w: &dexcore::trajectory::format::WaypointJson) -> Option<f64> {
     let (u, t) = (Vector3::new(1.0, 1.0, 0.0).normalize(), Vector3::new(-1.0, 1.0, 0.0).normalize());
     chain.windows(2).find_map(|s| {
         let (ua, ub) = (s[0].coords.dot(&u), s[1].coords.dot(&u));
-        ((ua - PILLAR_RADIAL) * (ub - PILLAR_RADIAL) <= 0.0 && ua != ub).then(|| (s[0] + (s[1] - s[0]) * ((PILLAR_RADIAL - ua) / (ub - ua))).coords.dot(&t))
+        ((ua - PILLAR_RADIAL) * (ub - PILLAR_RADIAL) <= 0.0 && ua != ub)
+            .then(|| (s[0] + (s[1] - s[0]) * ((PILLAR_RADIAL - ua) / (ub - ua))).coords.dot(&t))
     })
 }
 
@@ -200,7 +221,16 @@ fn sphere_obstacle_finger_0_passes_the_pillar_only_while_lifted() {
     for seed in [5, 7] {
         let dir = temp_dir(&format!("sphere-obstacle-{seed}"));
         let out = dir.join("so.json");
-        let o = dex(&["solve", "sphere_obstacle", "--seed", &seed.to_string(), "--time-limit", "30", "--out", out.to_str().unwrap()]);
+        let o = dex(&[
+            "solve",
+            "sphere_obstacle",
+            "--seed",
+            &seed.to_string(),
+            "--time-limit",
+            "30",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
         assert_eq!(o.status.code(), Some(0), "seed {seed}: {}", stdout(&o));
         let v = dex(&["verify", out.to_str().unwrap()]);
         assert_eq!(v.status.code(), Some(0), "seed {seed}: {}", stdout(&v));
@@ -222,7 +252,19 @@ fn a_solve_on_two_threads_is_deterministic_and_verifies() {
     let dir = temp_dir("threads");
     let run = |name: &str| {
         let out = dir.join(name);
-        let o = dex(&["solve", "sphere", "--seed", "1", "--threads", "2", "--time-limit", "30", "--reproducible", "--out", out.to_str().unwrap()]);
+        let o = dex(&[
+            "solve",
+            "sphere",
+            "--seed",
+            "1",
+            "--threads",
+            "2",
+            "--time-limit",
+            "30",
+            "--reproducible",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
         assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
         out
     };
@@ -246,9 +288,16 @@ fn pencil_is_flipped_low_enough_to_stay_held_and_changes_ends() {
     let f = load(&out);
     let lowest = f.waypoints.iter().map(|w| w.object_pose.position[2]).fold(f64::INFINITY, f64::min);
     assert!(lowest < 0.12, "the pencil never came down: lowest centre at z = {lowest}");
-    let mean_z = |w: &dexcore::trajectory::format::WaypointJson| w.contacts.iter().map(|c| c.point[2]).sum::<f64>() / w.contacts.len() as f64;
+    let mean_z = |w: &dexcore::trajectory::format::WaypointJson| {
+        w.contacts.iter().map(|c| c.point[2]).sum::<f64>() / w.contacts.len() as f64
+    };
     let (first, last) = (&f.waypoints[0], &f.waypoints[f.waypoints.len() - 1]);
-    assert!(mean_z(first) < -0.03 && mean_z(last) > 0.03, "contacts along the axis: {} -> {}", mean_z(first), mean_z(last));
+    assert!(
+        mean_z(first) < -0.03 && mean_z(last) > 0.03,
+        "contacts along the axis: {} -> {}",
+        mean_z(first),
+        mean_z(last)
+    );
 }
 
 #[test]

@@ -76,7 +76,12 @@ pub struct RunRecord {
 
 /// Runs one scene over its seeds. `on_done` is called after each run (a progress bar).
 #[must_use]
-pub fn run_scene(scene: &Scene, world: &World, settings: &BenchSettings, on_done: &(dyn Fn() + Sync)) -> Vec<RunRecord> {
+pub fn run_scene(
+    scene: &Scene,
+    world: &World,
+    settings: &BenchSettings,
+    on_done: &(dyn Fn() + Sync),
+) -> Vec<RunRecord> {
     run_scene_interruptible(scene, world, settings, on_done, None)
 }
 
@@ -205,7 +210,13 @@ impl Summary {
     #[must_use]
     pub fn of(records: &[RunRecord]) -> Summary {
         let solved: Vec<&RunRecord> = records.iter().filter(|r| r.solved).collect();
-        let mean = |f: fn(&RunRecord) -> Real| if solved.is_empty() { 0.0 } else { solved.iter().map(|r| f(r)).sum::<Real>() / solved.len() as Real };
+        let mean = |f: fn(&RunRecord) -> Real| {
+            if solved.is_empty() {
+                0.0
+            } else {
+                solved.iter().map(|r| f(r)).sum::<Real>() / solved.len() as Real
+            }
+        };
         let first = records.first();
         Summary {
             scene: first.map(|r| r.scene.clone()).unwrap_or_default(),

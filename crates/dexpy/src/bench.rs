@@ -6,7 +6,9 @@ use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
-use dexcore::bench::{grasp_generation as core_grasp_generation, run_scene_interruptible, BenchSettings, RunRecord, Summary};
+use dexcore::bench::{
+    grasp_generation as core_grasp_generation, run_scene_interruptible, BenchSettings, RunRecord, Summary,
+};
 use dexcore::manipulation::Method;
 use dexcore::math::Real;
 use dexcore::path::World;
@@ -50,7 +52,8 @@ fn load_scenes(py: Python<'_>, scenes: &[Bound<'_, PyAny>]) -> PyResult<Vec<(Arc
             if let Ok(s) = s.cast::<PyScene>() {
                 return Ok((s.get().scene.clone(), s.get().world(py)));
             }
-            let path: PathBuf = s.extract().map_err(|_| PyValueError::new_err("scenes must hold Scene objects or scene file paths"))?;
+            let path: PathBuf =
+                s.extract().map_err(|_| PyValueError::new_err("scenes must hold Scene objects or scene file paths"))?;
             let scene = Arc::new(py.detach(|| Scene::load(&path)).map_err(py_err)?);
             let world = {
                 let scene = scene.clone();
@@ -113,7 +116,9 @@ pub fn bench<'py>(
             for &alpha in &alphas {
                 let settings = BenchSettings { runs, seed_base, time_limit, alpha, method, threads, solve_threads };
                 let (scene, world, interrupt_ref) = (&**scene, &**world, &interrupt);
-                let runs = run_interruptible(py, &interrupt, move || run_scene_interruptible(scene, world, &settings, &|| {}, Some(interrupt_ref)))?;
+                let runs = run_interruptible(py, &interrupt, move || {
+                    run_scene_interruptible(scene, world, &settings, &|| {}, Some(interrupt_ref))
+                })?;
                 records.extend(runs);
             }
         }
@@ -123,7 +128,8 @@ pub fn bench<'py>(
 
 fn record_from(row: &Bound<'_, PyAny>) -> PyResult<RunRecord> {
     let get = |key: &str| {
-        row.get_item(key).map_err(|_| PyValueError::new_err(format!("a run lacks `{key}` (rows of dexcore.bench are expected)")))
+        row.get_item(key)
+            .map_err(|_| PyValueError::new_err(format!("a run lacks `{key}` (rows of dexcore.bench are expected)")))
     };
     let method: String = get("method")?.extract()?;
     Ok(RunRecord {
@@ -173,7 +179,13 @@ pub fn summarize<'py>(py: Python<'py>, rows: Vec<Bound<'py, PyAny>>) -> PyResult
 /// rejections by cause).
 #[pyfunction]
 #[pyo3(signature = (scene, runs = 100, seed = 0, sampler = None))]
-pub fn grasp_generation<'py>(py: Python<'py>, scene: &PyScene, runs: usize, seed: u64, sampler: Option<&str>) -> PyResult<Bound<'py, PyAny>> {
+pub fn grasp_generation<'py>(
+    py: Python<'py>,
+    scene: &PyScene,
+    runs: usize,
+    seed: u64,
+    sampler: Option<&str>,
+) -> PyResult<Bound<'py, PyAny>> {
     let world = scene.world(py);
     let mut s = Scene::clone(&scene.scene);
     if let Some(name) = sampler {

@@ -92,11 +92,18 @@ pub fn py_err(e: dexcore::Error) -> PyErr {
         }
         dexcore::Error::Parse { file, line, column, message: reason } => scene_error(
             message.clone(),
-            &Details { file: Some(file), line: Some(*line), column: Some(*column), reason: Some(reason), ..Details::default() },
+            &Details {
+                file: Some(file),
+                line: Some(*line),
+                column: Some(*column),
+                reason: Some(reason),
+                ..Details::default()
+            },
         ),
-        dexcore::Error::Invalid { file, field, reason } => {
-            scene_error(message.clone(), &Details { file: Some(file), field: Some(field), reason: Some(reason), ..Details::default() })
-        }
+        dexcore::Error::Invalid { file, field, reason } => scene_error(
+            message.clone(),
+            &Details { file: Some(file), field: Some(field), reason: Some(reason), ..Details::default() },
+        ),
         dexcore::Error::Mesh { file, reason } => {
             scene_error(message.clone(), &Details { file: Some(file), reason: Some(reason), ..Details::default() })
         }

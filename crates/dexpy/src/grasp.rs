@@ -19,12 +19,20 @@ use crate::errors::{scene_error, Details};
 use crate::scene::PyScene;
 
 /// Parses a contact-model name.
-pub(crate) fn contact_model(model: &str, mu: Real, mu_t: Real, cone_edges: usize, torque_scale: Real) -> PyResult<ContactModel> {
+pub(crate) fn contact_model(
+    model: &str,
+    mu: Real,
+    mu_t: Real,
+    cone_edges: usize,
+    torque_scale: Real,
+) -> PyResult<ContactModel> {
     let m = match model {
         "point_friction" => ContactModel::point_friction(mu, cone_edges, torque_scale),
         "soft_finger" => ContactModel::soft_finger(mu, mu_t, cone_edges, torque_scale),
         other => {
-            return Err(PyValueError::new_err(format!("unknown contact model `{other}`, expected point_friction or soft_finger")))
+            return Err(PyValueError::new_err(format!(
+                "unknown contact model `{other}`, expected point_friction or soft_finger"
+            )))
         }
     };
     m.validate().map_err(crate::errors::py_err)?;
@@ -59,7 +67,11 @@ pub fn force_closure(
     let p = convert::rows(&points, "points", 3)?;
     let n = convert::rows(&normals, "normals", 3)?;
     if p.len() != n.len() {
-        return Err(PyValueError::new_err(format!("points and normals must have the same length, got {} and {}", p.len(), n.len())));
+        return Err(PyValueError::new_err(format!(
+            "points and normals must have the same length, got {} and {}",
+            p.len(),
+            n.len()
+        )));
     }
     if let Some(i) = n.iter().position(|v| Vector3::from(*v).norm() < 1e-12) {
         return Err(PyValueError::new_err(format!("normals[{i}] is zero")));
@@ -78,7 +90,8 @@ pub fn force_closure(
         )));
     }
     let model = contact_model(model, mu, mu_t, cone_edges, scale)?;
-    let contacts: Vec<Contact> = p.iter().zip(&n).map(|(p, n)| Contact::new(Point3::from(*p), Vector3::from(*n))).collect();
+    let contacts: Vec<Contact> =
+        p.iter().zip(&n).map(|(p, n)| Contact::new(Point3::from(*p), Vector3::from(*n))).collect();
     Ok(py.detach(|| {
         let mut analyzer = GraspAnalyzer::new();
         let closure = analyzer.is_force_closure(&model, &centre, &contacts);
@@ -100,19 +113,27 @@ pub struct PyGrasp {
 
 impl PyGrasp {
     pub(crate) fn new(world: &World, config: Configuration) -> Self {
-        let joints: Vec<Vec<Real>> = (0..world.finger_count()).map(|f| world.finger_joints(&config.joints, f).to_vec()).collect();
+        let joints: Vec<Vec<Real>> =
+            (0..world.finger_count()).map(|f| world.finger_joints(&config.joints, f).to_vec()).collect();
         let max_dof = joints.iter().map(Vec::len).max().unwrap_or(0);
-        let contacts: Vec<Contact> = config.contacts.iter().flatten().map(|c| Contact::new(c.point, c.normal)).collect();
+        let contacts: Vec<Contact> =
+            config.contacts.iter().flatten().map(|c| Contact::new(c.point, c.normal)).collect();
         let centre = world.surface.centroid();
         let mut analyzer = GraspAnalyzer::new();
         let force_closure = analyzer.is_force_closure(&world.contact_model, &centre, &contacts);
-        let epsilon = if force_closure { analyzer.epsilon_quality(&world.contact_model, &centre, &contacts) } else { 0.0 };
+        let epsilon =
+            if force_closure { analyzer.epsilon_quality(&world.contact_model, &centre, &contacts) } else { 0.0 };
         PyGrasp { config, joints, max_dof, force_closure, epsilon }
     }
 
-    fn per_finger<'py>(&self, py: Python<'py>, f: impl Fn(&dexcore::geometry::SurfacePoint) -> [Real; 3]) -> Bound<'py, PyArray2<Real>> {
+    fn per_finger<'py>(
+        &self,
+        py: Python<'py>,
+        f: impl Fn(&dexcore::geometry::SurfacePoint) -> [Real; 3],
+    ) -> Bound<'py, PyArray2<Real>> {
         let n = self.config.contacts.len();
-        Array2::from_shape_fn((n, 3), |(i, k)| self.config.contacts[i].as_ref().map_or(Real::NAN, |c| f(c)[k])).into_pyarray(py)
+        Array2::from_shape_fn((n, 3), |(i, k)| self.config.contacts[i].as_ref().map_or(Real::NAN, |c| f(c)[k]))
+            .into_pyarray(py)
     }
 }
 
@@ -128,7 +149,8 @@ impl PyGrasp {
     #[getter]
     fn joints<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<Real>> {
         let n = self.joints.len();
-        Array2::from_shape_fn((n, self.max_dof), |(f, j)| self.joints[f].get(j).copied().unwrap_or(Real::NAN)).into_pyarray(py)
+        Array2::from_shape_fn((n, self.max_dof), |(f, j)| self.joints[f].get(j).copied().unwrap_or(Real::NAN))
+            .into_pyarray(py)
     }
 
     /// Which fingers hold the object, `(fingers,)` bool.

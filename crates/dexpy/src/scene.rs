@@ -177,7 +177,10 @@ impl PyScene {
     }
 }
 
-pub(crate) fn contact_model_dict<'py>(py: Python<'py>, m: &dexcore::grasp::ContactModel) -> PyResult<Bound<'py, PyDict>> {
+pub(crate) fn contact_model_dict<'py>(
+    py: Python<'py>,
+    m: &dexcore::grasp::ContactModel,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item(
         "kind",
@@ -348,7 +351,12 @@ impl PyHand {
     }
 
     fn __repr__(&self) -> String {
-        format!("Hand({:?}, {} fingers, {} joints)", self.scene.hand.name, self.scene.hand.finger_count(), self.scene.hand.dof())
+        format!(
+            "Hand({:?}, {} fingers, {} joints)",
+            self.scene.hand.name,
+            self.scene.hand.finger_count(),
+            self.scene.hand.dof()
+        )
     }
 }
 
@@ -444,7 +452,10 @@ impl PyFinger {
             .iter()
             .map(|g| {
                 let m = link_mesh(g).map_err(py_err)?;
-                let json = MeshJson { vertices: m.vertices.iter().map(|v| [v.x, v.y, v.z]).collect(), triangles: m.triangles.clone() };
+                let json = MeshJson {
+                    vertices: m.vertices.iter().map(|v| [v.x, v.y, v.z]).collect(),
+                    triangles: m.triangles.clone(),
+                };
                 convert::mesh_dict(py, &json)
             })
             .collect()
@@ -487,7 +498,12 @@ impl PyFinger {
     /// `None` when out of reach or outside the joint limits. `q0` is the warm start of the
     /// numerical solver (default mid-range); the closed-form solver ignores it.
     #[pyo3(signature = (target, q0 = None))]
-    fn inverse<'py>(&self, py: Python<'py>, target: FloatArg<'py>, q0: Option<FloatArg<'py>>) -> PyResult<Option<Bound<'py, PyArray1<Real>>>> {
+    fn inverse<'py>(
+        &self,
+        py: Python<'py>,
+        target: FloatArg<'py>,
+        q0: Option<FloatArg<'py>>,
+    ) -> PyResult<Option<Bound<'py, PyArray1<Real>>>> {
         let target = convert::point(&target, "target")?;
         Ok(self.solve_ik(&target, q0)?.map(|q| Array1::from(q).into_pyarray(py)))
     }

@@ -33,7 +33,11 @@ const WORKER_STACK: usize = 8 << 20;
 /// and polls Python's signal handlers. When a handler raises (Ctrl-C: `KeyboardInterrupt`),
 /// `interrupt` is set so the core stops at its next check, the worker is waited for, and the
 /// exception is returned.
-pub(crate) fn run_interruptible<T: Send>(py: Python<'_>, interrupt: &AtomicBool, work: impl FnOnce() -> T + Send) -> PyResult<T> {
+pub(crate) fn run_interruptible<T: Send>(
+    py: Python<'_>,
+    interrupt: &AtomicBool,
+    work: impl FnOnce() -> T + Send,
+) -> PyResult<T> {
     std::thread::scope(|scope| {
         let (tx, rx) = mpsc::channel();
         let handle = std::thread::Builder::new()
@@ -89,7 +93,9 @@ pub(crate) fn check_time_limit(t: Option<Real>) -> PyResult<()> {
 /// Checks a constant alpha as `dex solve` does.
 pub(crate) fn check_alpha(a: Option<Real>) -> PyResult<()> {
     match a {
-        Some(a) if !(a > 0.0 && a < 1.0) => Err(PyValueError::new_err(format!("alpha must lie strictly between 0 and 1, got {a}"))),
+        Some(a) if !(a > 0.0 && a < 1.0) => {
+            Err(PyValueError::new_err(format!("alpha must lie strictly between 0 and 1, got {a}")))
+        }
         _ => Ok(()),
     }
 }
@@ -220,7 +226,8 @@ pub struct PySolution {
 
 impl PySolution {
     fn export(&self, py: Python<'_>, reproducible: bool) -> PyResult<TrajectoryFile> {
-        py.detach(|| export(&self.scene, &self.world, &self.solution, self.seed, ExportOptions { reproducible })).map_err(py_err)
+        py.detach(|| export(&self.scene, &self.world, &self.solution, self.seed, ExportOptions { reproducible }))
+            .map_err(py_err)
     }
 
     fn file(&self, py: Python<'_>) -> PyResult<Arc<TrajectoryFile>> {

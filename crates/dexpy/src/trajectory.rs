@@ -45,8 +45,10 @@ impl Arrays<'_> {
     pub fn joints<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray3<Real>> {
         let (n, f, d) = (self.n(), self.fingers(), self.max_dof());
         let w = &self.file.waypoints;
-        Array3::from_shape_fn((n, f, d), |(i, k, j)| w[i].joints.get(k).and_then(|q| q.get(j)).copied().unwrap_or(Real::NAN))
-            .into_pyarray(py)
+        Array3::from_shape_fn((n, f, d), |(i, k, j)| {
+            w[i].joints.get(k).and_then(|q| q.get(j)).copied().unwrap_or(Real::NAN)
+        })
+        .into_pyarray(py)
     }
 
     pub fn contact_mask<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<bool>> {
@@ -84,8 +86,12 @@ impl Arrays<'_> {
     /// Per waypoint, the finger moving in its segment (regrasp), or -1 (transfer).
     pub fn moving_finger<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
         let s = &self.file.segments;
-        let v: Vec<i64> =
-            self.file.waypoints.iter().map(|w| s.get(w.segment).and_then(|s| s.finger).map_or(-1, |f| f as i64)).collect();
+        let v: Vec<i64> = self
+            .file
+            .waypoints
+            .iter()
+            .map(|w| s.get(w.segment).and_then(|s| s.finger).map_or(-1, |f| f as i64))
+            .collect();
         Array1::from(v).into_pyarray(py)
     }
 
@@ -188,13 +194,19 @@ pub(crate) fn verify_file(py: Python<'_>, file: &Arc<TrajectoryFile>) -> Vec<PyV
 
 /// Writes a file as `dex solve` does.
 pub(crate) fn write_file(py: Python<'_>, file: &TrajectoryFile, path: &Path) -> PyResult<()> {
-    let text = py.detach(|| serde_json::to_string(file)).map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("cannot encode the trajectory: {e}")))?;
+    let text = py
+        .detach(|| serde_json::to_string(file))
+        .map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("cannot encode the trajectory: {e}")))?;
     py.detach(|| std::fs::write(path, text)).map_err(|e| io_error(path, "cannot write", &e))
 }
 
 fn io_error(path: &Path, what: &str, e: &std::io::Error) -> PyErr {
     let message = format!("{}: {what}: {e}", path.display());
-    let err = if e.kind() == std::io::ErrorKind::NotFound { PyFileNotFoundError::new_err(message) } else { PyOSError::new_err(message) };
+    let err = if e.kind() == std::io::ErrorKind::NotFound {
+        PyFileNotFoundError::new_err(message)
+    } else {
+        PyOSError::new_err(message)
+    };
     Python::attach(|py| {
         let _ = err.value(py).setattr("file", path.display().to_string());
     });
@@ -206,7 +218,13 @@ fn parse(text: &str, path: &Path) -> PyResult<TrajectoryFile> {
         let reason = format!("not a dexcore-trajectory/1 file: {e}");
         trajectory_error(
             format!("{}:{}:{}: {reason}", path.display(), e.line(), e.column()),
-            &Details { file: Some(path), line: Some(e.line()), column: Some(e.column()), reason: Some(&reason), ..Details::default() },
+            &Details {
+                file: Some(path),
+                line: Some(e.line()),
+                column: Some(e.column()),
+                reason: Some(&reason),
+                ..Details::default()
+            },
         )
     })
 }
@@ -253,7 +271,8 @@ impl PyTrajectory {
 
     /// The file as a JSON string.
     fn dumps(&self, py: Python<'_>) -> PyResult<String> {
-        py.detach(|| serde_json::to_string(&*self.file)).map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))
+        py.detach(|| serde_json::to_string(&*self.file))
+            .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))
     }
 
     /// Re-checks every rule of the format (as `dex verify`); returns the violations, an

@@ -58,7 +58,9 @@ impl ShapeKind {
             ShapeKind::Box { half_extents } => primitives::cuboid(&Vector3::from(*half_extents)),
             ShapeKind::Cylinder { radius, half_height } => primitives::cylinder(*radius, *half_height, tolerance),
             ShapeKind::Capsule { radius, half_height } => primitives::capsule(*radius, *half_height, tolerance),
-            ShapeKind::Torus { major_radius, minor_radius } => primitives::torus(*major_radius, *minor_radius, tolerance),
+            ShapeKind::Torus { major_radius, minor_radius } => {
+                primitives::torus(*major_radius, *minor_radius, tolerance)
+            }
             ShapeKind::Mesh(mesh) => Ok((**mesh).clone()),
         }
     }
@@ -107,9 +109,7 @@ impl BodyShape {
     pub fn new(kind: ShapeKind, tolerance: Real) -> Result<Self, String> {
         let (shape, bounding_radius) = match &kind {
             ShapeKind::Sphere { radius } => (SharedShape::ball(*radius), *radius),
-            ShapeKind::Box { half_extents: h } => {
-                (SharedShape::cuboid(h[0], h[1], h[2]), Vector3::from(*h).norm())
-            }
+            ShapeKind::Box { half_extents: h } => (SharedShape::cuboid(h[0], h[1], h[2]), Vector3::from(*h).norm()),
             ShapeKind::Cylinder { radius, half_height } => {
                 (SharedShape::cylinder(*half_height, *radius), radius.hypot(*half_height))
             }

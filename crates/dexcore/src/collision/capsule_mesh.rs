@@ -237,7 +237,8 @@ mod tests {
             let (p, q) = (random_point(&mut rng), random_point(&mut rng));
             let ours = segment_triangle_distance_squared(&p, &q, &tri).sqrt();
             let id = crate::math::Isometry3::identity();
-            let theirs = query::distance(&id, &Capsule::new(p, q, 0.0), &id, &Triangle::new(tri[0], tri[1], tri[2])).unwrap();
+            let theirs =
+                query::distance(&id, &Capsule::new(p, q, 0.0), &id, &Triangle::new(tri[0], tri[1], tri[2])).unwrap();
             assert!((ours - theirs).abs() < 1e-7, "{ours} vs {theirs}");
         }
     }
@@ -258,12 +259,25 @@ mod tests {
             let r = rng.random_range(0.001..0.2);
             let brute = tri.triangles().any(|t| segment_triangle_distance_squared(&a, &b, &[t.a, t.b, t.c]) <= r * r);
             assert_eq!(tester.touches(&a, &b, r), brute, "a {a:?} b {b:?} r {r}");
-            if brute { hits += 1 } else { misses += 1 }
+            if brute {
+                hits += 1
+            } else {
+                misses += 1
+            }
         }
         assert!(hits > 300 && misses > 300, "{hits} hits, {misses} misses");
-        assert_eq!(clip_to_ball(&Point3::new(-2.0, 0.0, 0.0), &Point3::new(2.0, 0.0, 0.0), &Point3::origin(), 1.0), Some((0.25, 0.75)));
-        assert_eq!(clip_to_ball(&Point3::new(-2.0, 1.5, 0.0), &Point3::new(2.0, 1.5, 0.0), &Point3::origin(), 1.0), None);
-        assert_eq!(clip_to_ball(&Point3::new(2.0, 0.0, 0.0), &Point3::new(3.0, 0.0, 0.0), &Point3::origin(), 1.0), None);
+        assert_eq!(
+            clip_to_ball(&Point3::new(-2.0, 0.0, 0.0), &Point3::new(2.0, 0.0, 0.0), &Point3::origin(), 1.0),
+            Some((0.25, 0.75))
+        );
+        assert_eq!(
+            clip_to_ball(&Point3::new(-2.0, 1.5, 0.0), &Point3::new(2.0, 1.5, 0.0), &Point3::origin(), 1.0),
+            None
+        );
+        assert_eq!(
+            clip_to_ball(&Point3::new(2.0, 0.0, 0.0), &Point3::new(3.0, 0.0, 0.0), &Point3::origin(), 1.0),
+            None
+        );
     }
 
     #[test]
@@ -282,7 +296,11 @@ mod tests {
             let theirs = query::intersection_test(&id, &Capsule::new(a, b, r), &id, &tri).unwrap();
             // A capsule wholly inside touches no triangle; parry's test is surface-based too.
             assert_eq!(ours, theirs, "a {a:?} b {b:?} r {r}");
-            if ours { hits += 1 } else { misses += 1 }
+            if ours {
+                hits += 1
+            } else {
+                misses += 1
+            }
         }
         assert!(hits > 100 && misses > 100, "{hits} hits, {misses} misses");
     }

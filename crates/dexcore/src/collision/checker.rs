@@ -155,7 +155,9 @@ impl Placed {
     fn box_clear_of(&self, a: &Point3, b: &Point3, radius: Real) -> bool {
         let (la, lb) = (self.pose.inverse_transform_point(a), self.pose.inverse_transform_point(b));
         let (lo, hi) = (&self.aabb.mins, &self.aabb.maxs);
-        (0..3).any(|k| (la[k] > hi[k] + radius && lb[k] > hi[k] + radius) || (la[k] < lo[k] - radius && lb[k] < lo[k] - radius))
+        (0..3).any(|k| {
+            (la[k] > hi[k] + radius && lb[k] > hi[k] + radius) || (la[k] < lo[k] - radius && lb[k] < lo[k] - radius)
+        })
     }
 }
 
@@ -241,7 +243,8 @@ fn inner_balls(shape: &dyn Shape, centroid: (Point3, Real)) -> Vec<(Point3, Real
     for i in 0..INNER_BALL_GRID {
         for j in 0..INNER_BALL_GRID {
             for k in 0..INNER_BALL_GRID {
-                let p = aabb.mins + Vector3::new(i as Real + 0.5, j as Real + 0.5, k as Real + 0.5).component_mul(&step);
+                let p =
+                    aabb.mins + Vector3::new(i as Real + 0.5, j as Real + 0.5, k as Real + 0.5).component_mul(&step);
                 candidates.push((p, inner_radius(shape, &p)));
             }
         }
@@ -458,9 +461,9 @@ impl CollisionChecker {
     /// balls, `place` mapping object-frame points to the world.
     fn surely_meets(&self, body: &Placed, place: &impl Fn(&Point3) -> Point3) -> bool {
         body.mesh.as_ref().is_some_and(|mesh| {
-            self.object_inner_balls
-                .iter()
-                .any(|(centre, radius)| mesh.bounds.surely_within(&body.pose.inverse_transform_point(&place(centre)), *radius))
+            self.object_inner_balls.iter().any(|(centre, radius)| {
+                mesh.bounds.surely_within(&body.pose.inverse_transform_point(&place(centre)), *radius)
+            })
         })
     }
 
@@ -541,7 +544,8 @@ impl CollisionChecker {
         if !spheres_apart(&centre, radius, &object_centre, self.object_radius) {
             let is_holding_tip = holding[self.finger_of[k]] && self.is_tip(k);
             let probe = if is_holding_tip { &link.tip_band } else { &link.inflated };
-            let hit = self.capsule_touches_object(pose, probe, object_pose, is_holding_tip) || self.segment_inside_object(capsule, object_pose);
+            let hit = self.capsule_touches_object(pose, probe, object_pose, is_holding_tip)
+                || self.segment_inside_object(capsule, object_pose);
             if hit {
                 return Some(Collision { a: body, b: Body::Object });
             }
@@ -557,9 +561,9 @@ impl CollisionChecker {
         for (i, obstacle) in self.obstacles.iter().enumerate() {
             if !spheres_apart(&centre, radius, &obstacle.centre, obstacle.radius)
                 && !obstacle.box_clear_of(&capsule.a, &capsule.b, capsule.radius)
-                && obstacle.cylinder.and_then(|c| c.meets(&capsule.a, &capsule.b, capsule.radius)).unwrap_or_else(|| {
-                    query::intersection_test(pose, &link.inflated, &obstacle.pose, &*obstacle.shape).unwrap_or(true)
-                })
+                && obstacle.cylinder.and_then(|c| c.meets(&capsule.a, &capsule.b, capsule.radius)).unwrap_or_else(
+                    || query::intersection_test(pose, &link.inflated, &obstacle.pose, &*obstacle.shape).unwrap_or(true),
+                )
             {
                 return Some(Collision { a: body, b: Body::Obstacle(i) });
             }
@@ -568,7 +572,13 @@ impl CollisionChecker {
     }
 
     /// Whether a link capsule (in its link frame at `pose`) touches the object's surface.
-    fn capsule_touches_object(&self, pose: &Isometry3, capsule: &Capsule, object_pose: &Isometry3, holding_tip: bool) -> bool {
+    fn capsule_touches_object(
+        &self,
+        pose: &Isometry3,
+        capsule: &Capsule,
+        object_pose: &Isometry3,
+        holding_tip: bool,
+    ) -> bool {
         if let (Some(r), false) = (self.object_ball, holding_tip) {
             let to_object = object_pose.inverse() * pose;
             let (a, b) = (to_object * capsule.segment.a, to_object * capsule.segment.b);
@@ -684,8 +694,8 @@ fn intersects_with_margin(p1: &Isometry3, s1: &dyn Shape, p2: &Isometry3, s2: &d
 
 #[cfg(test)]
 mod tests {
-    use super::*;
     use super::super::body::ShapeKind;
+    use super::*;
     use crate::scene::Scene;
     use std::path::Path;
 
@@ -706,7 +716,8 @@ mod tests {
             let b = a + Vector3::from_fn(|_, _| rng.random_range(-0.03..0.03));
             let radius = rng.random_range(0.0..0.01);
             let reach = r + radius;
-            let ball = super::super::capsule_mesh::point_segment_distance_squared(&Point3::origin(), &a, &b) <= reach * reach;
+            let ball =
+                super::super::capsule_mesh::point_segment_distance_squared(&Point3::origin(), &a, &b) <= reach * reach;
             let inside = a.coords.norm() < r && b.coords.norm() < r;
             if inside {
                 continue; // a capsule wholly inside touches no triangle; the checker tests it apart
@@ -750,11 +761,20 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
         let (mut hits, mut misses) = (0, 0);
         for _ in 0..400 {
-            let t = crate::math::Vector3::new(rng.random_range(-0.06..0.06), rng.random_range(-0.06..0.06), rng.random_range(-0.06..0.06));
-            let pose = Isometry3::from_parts(t.into(), crate::manipulation::grasp_generation::random_rotation(&mut rng));
+            let t = crate::math::Vector3::new(
+                rng.random_range(-0.06..0.06),
+                rng.random_range(-0.06..0.06),
+                rng.random_range(-0.06..0.06),
+            );
+            let pose =
+                Isometry3::from_parts(t.into(), crate::manipulation::grasp_generation::random_rotation(&mut rng));
             let exact = intersects_with_margin(&pose, &*c.object, &c.palm.pose, &*c.palm.shape, CLEARANCE_MARGIN);
             assert_eq!(c.check_object(&pose).is_some(), exact, "pose {pose:?}");
-            if exact { hits += 1 } else { misses += 1 }
+            if exact {
+                hits += 1
+            } else {
+                misses += 1
+            }
         }
         assert!(hits > 50 && misses > 50, "{hits} hits, {misses} misses");
     }
@@ -765,7 +785,8 @@ mod tests {
         // socket's surface passes through the bulb, the surface test agrees, and the whole
         // object check gives the surface test's answer everywhere.
         use rand::{Rng, SeedableRng};
-        let scene = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/bulb.toml")).expect("bundled scene");
+        let scene =
+            Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/bulb.toml")).expect("bundled scene");
         let w = crate::path::World::new(&scene);
         let c = &w.checker;
         // The globe's ball (30 mm), then the cap's (12 mm).
@@ -774,8 +795,13 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(15);
         let (mut sure, mut hits, mut misses) = (0, 0, 0);
         for _ in 0..1500 {
-            let t = crate::math::Vector3::new(rng.random_range(-0.04..0.04), rng.random_range(-0.04..0.04), rng.random_range(0.06..0.15));
-            let pose = Isometry3::from_parts(t.into(), crate::manipulation::grasp_generation::random_rotation(&mut rng));
+            let t = crate::math::Vector3::new(
+                rng.random_range(-0.04..0.04),
+                rng.random_range(-0.04..0.04),
+                rng.random_range(0.06..0.15),
+            );
+            let pose =
+                Isometry3::from_parts(t.into(), crate::manipulation::grasp_generation::random_rotation(&mut rng));
             let statics = std::iter::once(&c.palm).chain(&c.obstacles);
             let exact = statics.into_iter().any(|p| c.object_within(&pose, p, CLEARANCE_MARGIN));
             if c.object_surely_meets_mesh(|p| pose * p) {
@@ -783,7 +809,11 @@ mod tests {
                 sure += 1;
             }
             assert_eq!(c.check_object(&pose).is_some(), exact, "pose {pose:?}");
-            if exact { hits += 1 } else { misses += 1 }
+            if exact {
+                hits += 1
+            } else {
+                misses += 1
+            }
         }
         // Measured: the bounds decide 805 of the 868 collisions (632 misses).
         assert!(4 * sure > 3 * hits && misses > 300, "{sure} sure of {hits} hits, {misses} misses");
@@ -795,7 +825,8 @@ mod tests {
         // pillar's axis, within and around the margin of the object path: the inner-ball
         // shortcut must give the mesh test's answer.
         use rand::{Rng, SeedableRng};
-        let scene = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere_obstacle.toml")).expect("bundled scene");
+        let scene = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere_obstacle.toml"))
+            .expect("bundled scene");
         let w = crate::path::World::new(&scene);
         let c = &w.checker;
         let pillar = &c.obstacles[0];
@@ -805,13 +836,25 @@ mod tests {
         let (mut hits, mut misses) = (0, 0);
         for i in 0..3000 {
             let margin = if i % 2 == 0 { 2.5e-4 } else { CLEARANCE_MARGIN };
-            let (angle, d, z) = (rng.random_range(0.0..std::f64::consts::TAU), rng.random_range(0.025..0.031), rng.random_range(0.03..0.11));
+            let (angle, d, z) = (
+                rng.random_range(0.0..std::f64::consts::TAU),
+                rng.random_range(0.025..0.031),
+                rng.random_range(0.03..0.11),
+            );
             let centre = axis + crate::math::Vector3::new(d * angle.cos(), d * angle.sin(), z - axis.z);
-            let pose = Isometry3::from_parts(centre.coords.into(), crate::manipulation::grasp_generation::random_rotation(&mut rng));
+            let pose = Isometry3::from_parts(
+                centre.coords.into(),
+                crate::manipulation::grasp_generation::random_rotation(&mut rng),
+            );
             let statics = std::iter::once(&c.palm).chain(&c.obstacles);
-            let exact = statics.into_iter().any(|p| intersects_with_margin(&pose, &*c.object, &p.pose, &*p.shape, margin));
+            let exact =
+                statics.into_iter().any(|p| intersects_with_margin(&pose, &*c.object, &p.pose, &*p.shape, margin));
             assert_eq!(c.check_object_with(&pose, margin).is_some(), exact, "pose {pose:?} margin {margin}");
-            if exact { hits += 1 } else { misses += 1 }
+            if exact {
+                hits += 1
+            } else {
+                misses += 1
+            }
         }
         assert!(hits > 500 && misses > 500, "{hits} hits, {misses} misses");
     }
@@ -828,12 +871,23 @@ mod tests {
         let (mut cleared, mut touching) = (0, 0);
         for kind in kinds {
             let body = BodyShape::new(kind, 1e-4).unwrap();
-            let pose = Isometry3::from_parts(crate::math::Vector3::new(0.01, -0.02, 0.03).into(), crate::manipulation::grasp_generation::random_rotation(&mut rng));
+            let pose = Isometry3::from_parts(
+                crate::math::Vector3::new(0.01, -0.02, 0.03).into(),
+                crate::manipulation::grasp_generation::random_rotation(&mut rng),
+            );
             let placed = Placed::new(&body, pose);
             for _ in 0..3000 {
-                let point = |rng: &mut rand_chacha::ChaCha8Rng| Point3::new(rng.random_range(-0.1..0.1), rng.random_range(-0.1..0.1), rng.random_range(-0.05..0.12));
+                let point = |rng: &mut rand_chacha::ChaCha8Rng| {
+                    Point3::new(rng.random_range(-0.1..0.1), rng.random_range(-0.1..0.1), rng.random_range(-0.05..0.12))
+                };
                 let (a, b, r) = (point(&mut rng), point(&mut rng), rng.random_range(0.001..0.02));
-                let hit = query::intersection_test(&Isometry3::identity(), &Capsule::new(a, b, r), &placed.pose, &*placed.shape).unwrap();
+                let hit = query::intersection_test(
+                    &Isometry3::identity(),
+                    &Capsule::new(a, b, r),
+                    &placed.pose,
+                    &*placed.shape,
+                )
+                .unwrap();
                 if placed.box_clear_of(&a, &b, r) {
                     assert!(!hit, "a {a:?} b {b:?} r {r}");
                     cleared += 1;
@@ -856,17 +910,36 @@ mod tests {
         let (mut missed, mut met, mut undecided) = (0, 0, 0);
         for kind in kinds {
             let body = BodyShape::new(kind, 1e-4).unwrap();
-            let pose = Isometry3::from_parts(crate::math::Vector3::new(0.01, -0.02, 0.03).into(), crate::manipulation::grasp_generation::random_rotation(&mut rng));
+            let pose = Isometry3::from_parts(
+                crate::math::Vector3::new(0.01, -0.02, 0.03).into(),
+                crate::manipulation::grasp_generation::random_rotation(&mut rng),
+            );
             let placed = Placed::new(&body, pose);
             let bounds = placed.cylinder.expect("a cylinder has bounds");
             for _ in 0..4000 {
-                let point = |rng: &mut rand_chacha::ChaCha8Rng| pose * Point3::new(rng.random_range(-0.06..0.06), rng.random_range(-0.06..0.06), rng.random_range(-0.09..0.09));
+                let point = |rng: &mut rand_chacha::ChaCha8Rng| {
+                    pose * Point3::new(
+                        rng.random_range(-0.06..0.06),
+                        rng.random_range(-0.06..0.06),
+                        rng.random_range(-0.09..0.09),
+                    )
+                };
                 let (a, b, r) = (point(&mut rng), point(&mut rng), rng.random_range(0.001..0.02));
-                let hit = query::intersection_test(&Isometry3::identity(), &Capsule::new(a, b, r), &placed.pose, &*placed.shape).unwrap();
+                let hit = query::intersection_test(
+                    &Isometry3::identity(),
+                    &Capsule::new(a, b, r),
+                    &placed.pose,
+                    &*placed.shape,
+                )
+                .unwrap();
                 match bounds.meets(&a, &b, r) {
                     Some(m) => {
                         assert_eq!(m, hit, "a {a:?} b {b:?} r {r}");
-                        if m { met += 1 } else { missed += 1 }
+                        if m {
+                            met += 1
+                        } else {
+                            missed += 1
+                        }
                     }
                     None => undecided += 1,
                 }
@@ -878,7 +951,13 @@ mod tests {
     #[test]
     fn straight_fingers_clear_a_high_object_and_hit_a_low_one() {
         let scene = sphere_scene();
-        let checker = CollisionChecker::new(&scene.hand, scene.object.body.shape.clone(), scene.object.surface.centroid(), scene.object.surface.characteristic_length(), &[]);
+        let checker = CollisionChecker::new(
+            &scene.hand,
+            scene.object.body.shape.clone(),
+            scene.object.surface.centroid(),
+            scene.object.surface.characteristic_length(),
+            &[],
+        );
         let straight: Vec<Vec<Real>> = scene.hand.fingers.iter().map(|f| vec![0.0; f.dof()]).collect();
         let links = poses(&scene, &straight);
         let free = [false; 4];
@@ -897,7 +976,13 @@ mod tests {
     #[test]
     fn fingers_folded_into_each_other_collide() {
         let scene = sphere_scene();
-        let checker = CollisionChecker::new(&scene.hand, scene.object.body.shape.clone(), scene.object.surface.centroid(), scene.object.surface.characteristic_length(), &[]);
+        let checker = CollisionChecker::new(
+            &scene.hand,
+            scene.object.body.shape.clone(),
+            scene.object.surface.centroid(),
+            scene.object.surface.characteristic_length(),
+            &[],
+        );
         // Every finger curled fully inward: the tips meet on the axis.
         let curled: Vec<Vec<Real>> = scene.hand.fingers.iter().map(|_| vec![0.0, 0.75, 0.8]).collect();
         let links = poses(&scene, &curled);

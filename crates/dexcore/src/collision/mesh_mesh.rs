@@ -68,7 +68,8 @@ impl MeshTree {
     pub fn new(mesh: &TriMesh) -> Self {
         let vertices = mesh.vertices().to_vec();
         let mut triangles = mesh.indices().to_vec();
-        let mut nodes = vec![Node { centre: Vector3::zeros(), half: Vector3::zeros(), radius: 0.0, first: 0, count: 0 }];
+        let mut nodes =
+            vec![Node { centre: Vector3::zeros(), half: Vector3::zeros(), radius: 0.0, first: 0, count: 0 }];
         if !triangles.is_empty() {
             split(&vertices, &mut triangles, 0, 0, &mut nodes);
         }
@@ -83,7 +84,10 @@ impl MeshTree {
     /// mesh's triangles: the tree's boxes near the triangle's box, then [`triangles_within`].
     fn near_triangle(&self, tri: &[Point3; 3], margin: Real, margin2: Real) -> bool {
         let reach = Vector3::repeat(margin + SLACK);
-        let (lo, hi) = (tri[0].coords.inf(&tri[1].coords).inf(&tri[2].coords) - reach, tri[0].coords.sup(&tri[1].coords).sup(&tri[2].coords) + reach);
+        let (lo, hi) = (
+            tri[0].coords.inf(&tri[1].coords).inf(&tri[2].coords) - reach,
+            tri[0].coords.sup(&tri[1].coords).sup(&tri[2].coords) + reach,
+        );
         let (centre, half) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
         let mut stack = [0u32; STACK_NODES];
         let mut len = 1;
@@ -94,7 +98,9 @@ impl MeshTree {
                 continue;
             }
             if node.is_leaf() {
-                if (node.first..node.first + node.count).any(|t| triangles_within(tri, &self.triangle(t as usize), margin2)) {
+                if (node.first..node.first + node.count)
+                    .any(|t| triangles_within(tri, &self.triangle(t as usize), margin2))
+                {
                     return true;
                 }
             } else {
@@ -110,10 +116,15 @@ impl MeshTree {
 /// Fills node `at` for `triangles` (from `offset` in the whole list), splitting them in two
 /// at the median of the centroids along their longest extent while they are too many.
 fn split(vertices: &[Point3], triangles: &mut [[u32; 3]], offset: usize, at: usize, nodes: &mut Vec<Node>) {
-    let corners = |points: &mut dyn Iterator<Item = Vector3>| points.fold((Vector3::repeat(Real::INFINITY), Vector3::repeat(Real::NEG_INFINITY)), |(lo, hi), p| (lo.inf(&p), hi.sup(&p)));
+    let corners = |points: &mut dyn Iterator<Item = Vector3>| {
+        points.fold((Vector3::repeat(Real::INFINITY), Vector3::repeat(Real::NEG_INFINITY)), |(lo, hi), p| {
+            (lo.inf(&p), hi.sup(&p))
+        })
+    };
     let (lo, hi) = corners(&mut triangles.iter().flatten().map(|&v| vertices[v as usize].coords));
     let (centre, half) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
-    let radius = triangles.iter().flatten().map(|&v| (vertices[v as usize].coords - centre).norm()).fold(0.0, Real::max);
+    let radius =
+        triangles.iter().flatten().map(|&v| (vertices[v as usize].coords - centre).norm()).fold(0.0, Real::max);
     if triangles.len() <= LEAF_TRIANGLES {
         nodes[at] = Node { centre, half, radius, first: offset as u32, count: triangles.len() as u32 };
         return;
@@ -155,7 +166,11 @@ impl DistanceBounds {
     #[must_use]
     pub fn new(mesh: &TriMesh) -> Self {
         let vertices = mesh.vertices();
-        let (mins, maxs) = vertices.iter().fold((Vector3::repeat(Real::INFINITY), Vector3::repeat(Real::NEG_INFINITY)), |(lo, hi), p| (lo.inf(&p.coords), hi.sup(&p.coords)));
+        let (mins, maxs) = vertices
+            .iter()
+            .fold((Vector3::repeat(Real::INFINITY), Vector3::repeat(Real::NEG_INFINITY)), |(lo, hi), p| {
+                (lo.inf(&p.coords), hi.sup(&p.coords))
+            });
         let extent = (maxs - mins).max();
         if mesh.indices().is_empty() || extent.is_nan() || extent <= 0.0 {
             return DistanceBounds { mins, maxs, origin: mins, cell: 1.0, dims: [0; 3], bounds: Vec::new() };
@@ -185,7 +200,8 @@ impl DistanceBounds {
             let hi = tri[0].coords.sup(&tri[1].coords).sup(&tri[2].coords);
             let range = |k: usize| {
                 let first = ((lo[k] - reach - self.origin[k]) / self.cell - 0.5).floor().max(0.0) as usize;
-                let last = (((hi[k] + reach - self.origin[k]) / self.cell - 0.5).ceil().max(0.0) as usize).min(self.dims[k] - 1);
+                let last = (((hi[k] + reach - self.origin[k]) / self.cell - 0.5).ceil().max(0.0) as usize)
+                    .min(self.dims[k] - 1);
                 first..=last
             };
             for i in range(0) {
@@ -222,7 +238,8 @@ impl DistanceBounds {
             return (self.mins - p.coords).sup(&(p.coords - self.maxs)).sup(&Vector3::zeros()).norm();
         }
         let c = [0, 1, 2].map(|k| local[k] as usize);
-        let from_centre = (local - Vector3::new(c[0] as Real + 0.5, c[1] as Real + 0.5, c[2] as Real + 0.5)) * self.cell;
+        let from_centre =
+            (local - Vector3::new(c[0] as Real + 0.5, c[1] as Real + 0.5, c[2] as Real + 0.5)) * self.cell;
         Real::from(self.bounds[self.index(c)]) - from_centre.norm()
     }
 
@@ -249,7 +266,8 @@ impl DistanceBounds {
         let outside = (clamped - local).norm() * self.cell;
         let local = clamped;
         let c = [0, 1, 2].map(|k| local[k] as usize);
-        let from_centre = (local - Vector3::new(c[0] as Real + 0.5, c[1] as Real + 0.5, c[2] as Real + 0.5)) * self.cell;
+        let from_centre =
+            (local - Vector3::new(c[0] as Real + 0.5, c[1] as Real + 0.5, c[2] as Real + 0.5)) * self.cell;
         // The stored bound was rounded down to an f32, and the seeds' reach has 1e-9 of slack.
         let stored = Real::from(self.bounds[self.index(c)]) * (1.0 + 1e-6);
         stored + 3f64.sqrt() * self.cell * (1.0 + 1e-6) + from_centre.norm() + outside
@@ -259,7 +277,11 @@ impl DistanceBounds {
 /// The largest `f32` not above `x >= 0`.
 fn round_down(x: Real) -> f32 {
     let y = x as f32;
-    if Real::from(y) > x { f32::from_bits(y.to_bits() - 1) } else { y }
+    if Real::from(y) > x {
+        f32::from_bits(y.to_bits() - 1)
+    } else {
+        y
+    }
 }
 
 /// Per cell of the grid `dims`, the squared distance (in cells, between centres) to the
@@ -381,7 +403,8 @@ pub fn meshes_within(p1: &Isometry3, m1: &MeshTree, p2: &Isometry3, m2: &MeshObs
         len -= 1;
         let node = &m1.nodes[stack[len] as usize];
         if node.is_leaf() {
-            let near = (node.first..node.first + node.count).any(|t| m2.tree.near_triangle(&m1.triangle(t as usize).map(|p| p12 * p), margin, margin2));
+            let near = (node.first..node.first + node.count)
+                .any(|t| m2.tree.near_triangle(&m1.triangle(t as usize).map(|p| p12 * p), margin, margin2));
             if near {
                 return true;
             }
@@ -389,7 +412,8 @@ pub fn meshes_within(p1: &Isometry3, m1: &MeshTree, p2: &Isometry3, m2: &MeshObs
         }
         // The nearer child is searched first: a close pair, when there is one, is found sooner.
         let (a, b) = (clearance(node.first), clearance(node.first + 1));
-        let children = if a <= b { [(node.first + 1, b), (node.first, a)] } else { [(node.first, a), (node.first + 1, b)] };
+        let children =
+            if a <= b { [(node.first + 1, b), (node.first, a)] } else { [(node.first, a), (node.first + 1, b)] };
         for (child, clear) in children {
             if clear <= 0.0 {
                 stack[len] = child;
@@ -445,7 +469,8 @@ mod tests {
         for line in text.lines() {
             let mut words = line.split_whitespace();
             let kind = words.next().filter(|&k| k == "v" || k == "f");
-            let numbers: Vec<Real> = if kind.is_some() { words.map(|w| w.parse().expect("a number")).collect() } else { Vec::new() };
+            let numbers: Vec<Real> =
+                if kind.is_some() { words.map(|w| w.parse().expect("a number")).collect() } else { Vec::new() };
             match kind {
                 Some("v") => vertices.push(Point3::new(numbers[0], numbers[1], numbers[2])),
                 Some("f") => indices.push([0, 1, 2].map(|k| numbers[k] as u32 - 1)),
@@ -457,7 +482,13 @@ mod tests {
 
     /// The test before the bounds, through parry's BVH one box at a time: the reference the
     /// descent must agree with.
-    pub(super) fn meshes_within_by_parry_bvh(p1: &Isometry3, m1: &TriMesh, p2: &Isometry3, m2: &TriMesh, margin: Real) -> bool {
+    pub(super) fn meshes_within_by_parry_bvh(
+        p1: &Isometry3,
+        m1: &TriMesh,
+        p2: &Isometry3,
+        m2: &TriMesh,
+        margin: Real,
+    ) -> bool {
         let p12 = p2.inv_mul(p1);
         let (v1, t1) = (m1.vertices(), m1.indices());
         let (v2, t2) = (m2.vertices(), m2.indices());
@@ -484,7 +515,10 @@ mod tests {
         sorted.sort_unstable();
         original.sort_unstable();
         assert_eq!(sorted, original, "the tree holds every triangle once");
-        let holds = |n: &Node, p: &Point3| (0..3).all(|k| (p[k] - n.centre[k]).abs() <= n.half[k] + 1e-15) && (p.coords - n.centre).norm() <= n.radius + 1e-15;
+        let holds = |n: &Node, p: &Point3| {
+            (0..3).all(|k| (p[k] - n.centre[k]).abs() <= n.half[k] + 1e-15)
+                && (p.coords - n.centre).norm() <= n.radius + 1e-15
+        };
         let mut stack = vec![(0usize, Vec::<usize>::new())];
         while let Some((i, mut chain)) = stack.pop() {
             let node = tree.nodes[i];
@@ -493,7 +527,10 @@ mod tests {
                 assert!(node.count as usize <= LEAF_TRIANGLES);
                 for t in node.first..node.first + node.count {
                     for p in tree.triangle(t as usize) {
-                        assert!(chain.iter().all(|&n| holds(&tree.nodes[n], &p)), "triangle {t} outside node chain {chain:?}");
+                        assert!(
+                            chain.iter().all(|&n| holds(&tree.nodes[n], &p)),
+                            "triangle {t} outside node chain {chain:?}"
+                        );
                     }
                 }
             } else {
@@ -512,7 +549,10 @@ mod tests {
         let d = squared_distance_transform(&seeds, dims);
         let cell = |i: usize| [i / (dims[1] * dims[2]), (i / dims[2]) % dims[1], i % dims[2]];
         for (i, &value) in d.iter().enumerate() {
-            let brute = (0..seeds.len()).filter(|&j| seeds[j]).map(|j| (0..3).map(|k| (cell(i)[k] as Real - cell(j)[k] as Real).powi(2)).sum::<Real>()).fold(Real::INFINITY, Real::min);
+            let brute = (0..seeds.len())
+                .filter(|&j| seeds[j])
+                .map(|j| (0..3).map(|k| (cell(i)[k] as Real - cell(j)[k] as Real).powi(2)).sum::<Real>())
+                .fold(Real::INFINITY, Real::min);
             assert_eq!(value, brute, "cell {:?}", cell(i));
         }
     }
@@ -527,10 +567,17 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
         let (mut below, mut above): (Real, Real) = (0.0, 0.0);
         for _ in 0..30_000 {
-            let p = Point3::new(rng.random_range(-0.08..0.08), rng.random_range(-0.08..0.08), rng.random_range(-0.07..0.11));
+            let p = Point3::new(
+                rng.random_range(-0.08..0.08),
+                rng.random_range(-0.08..0.08),
+                rng.random_range(-0.07..0.11),
+            );
             let exact = (socket.project_local_point(&p, false).point - p).norm();
             let (lower, upper) = (bounds.at(&p), bounds.upper_at(&p));
-            assert!(lower <= exact && exact <= upper, "bounds {lower} and {upper} do not hold the distance {exact} at {p}");
+            assert!(
+                lower <= exact && exact <= upper,
+                "bounds {lower} and {upper} do not hold the distance {exact} at {p}"
+            );
             assert!(!bounds.surely_within(&p, exact * 0.999), "surely within less than the distance at {p}");
             // Within the grid's padding of the surface (beyond it, the box's distance).
             if exact < PAD_CELLS as Real * bounds.cell {
@@ -538,8 +585,16 @@ mod tests {
             }
         }
         let diagonal = 3f64.sqrt() * bounds.cell;
-        assert!(below < 2.0 * diagonal, "lower bounds as much as {below} m below the distance (cells of {} m)", bounds.cell);
-        assert!(above < 3.0 * diagonal, "upper bounds as much as {above} m above the distance (cells of {} m)", bounds.cell);
+        assert!(
+            below < 2.0 * diagonal,
+            "lower bounds as much as {below} m below the distance (cells of {} m)",
+            bounds.cell
+        );
+        assert!(
+            above < 3.0 * diagonal,
+            "upper bounds as much as {above} m above the distance (cells of {} m)",
+            bounds.cell
+        );
     }
 
     #[test]
@@ -550,18 +605,32 @@ mod tests {
         let margin = 1e-3;
         let (mut near, mut apart) = (0, 0);
         for _ in 0..3000 {
-            let t = Vector3::new(rng.random_range(-0.06..0.06), rng.random_range(-0.06..0.06), rng.random_range(-0.06..0.06));
-            let axis = nalgebra::Unit::new_normalize(Vector3::new(rng.random(), rng.random(), rng.random::<Real>() + 0.1));
-            let p1 = Isometry3::from_parts(Vector3::new(0.001, -0.002, 0.0).into(), UnitQuaternion::from_axis_angle(&axis, 0.4));
-            let p2 = Isometry3::from_parts(t.into(), UnitQuaternion::from_axis_angle(&axis, rng.random_range(0.0..3.0)));
-            let parry = !matches!(query::closest_points(&p1, &m1, &p2, &m2, margin), Ok(query::ClosestPoints::Disjoint));
+            let t = Vector3::new(
+                rng.random_range(-0.06..0.06),
+                rng.random_range(-0.06..0.06),
+                rng.random_range(-0.06..0.06),
+            );
+            let axis =
+                nalgebra::Unit::new_normalize(Vector3::new(rng.random(), rng.random(), rng.random::<Real>() + 0.1));
+            let p1 = Isometry3::from_parts(
+                Vector3::new(0.001, -0.002, 0.0).into(),
+                UnitQuaternion::from_axis_angle(&axis, 0.4),
+            );
+            let p2 =
+                Isometry3::from_parts(t.into(), UnitQuaternion::from_axis_angle(&axis, rng.random_range(0.0..3.0)));
+            let parry =
+                !matches!(query::closest_points(&p1, &m1, &p2, &m2, margin), Ok(query::ClosestPoints::Disjoint));
             // Distances within 1e-9 of the margin may go either way.
             let d = query::distance(&p1, &m1, &p2, &m2).unwrap();
             if (d - margin).abs() < 1e-9 {
                 continue;
             }
             assert_eq!(meshes_within(&p1, &t1, &p2, &o2, margin), parry, "distance {d}");
-            if parry { near += 1 } else { apart += 1 }
+            if parry {
+                near += 1
+            } else {
+                apart += 1
+            }
         }
         assert!(near > 100 && apart > 100, "near {near}, apart {apart}");
     }
@@ -578,17 +647,27 @@ mod tests {
         for i in 0..4000 {
             // Half the poses upright or nearly so, the cap about the bore (the passage).
             let rotation = if i % 2 == 0 {
-                UnitQuaternion::from_euler_angles(rng.random_range(-0.08..0.08), rng.random_range(-0.08..0.08), rng.random_range(0.0..6.3))
+                UnitQuaternion::from_euler_angles(
+                    rng.random_range(-0.08..0.08),
+                    rng.random_range(-0.08..0.08),
+                    rng.random_range(0.0..6.3),
+                )
             } else {
                 crate::manipulation::grasp_generation::random_rotation(&mut rng)
             };
-            let centre = Vector3::new(rng.random_range(-0.03..0.03), rng.random_range(-0.03..0.03), rng.random_range(0.04..0.2));
+            let centre =
+                Vector3::new(rng.random_range(-0.03..0.03), rng.random_range(-0.03..0.03), rng.random_range(0.04..0.2));
             let pose = Isometry3::from_parts(centre.into(), rotation);
             let margin = if i % 3 == 0 { 1e-3 } else { 1e-4 };
             let reference = meshes_within_by_parry_bvh(&pose, &bulb, &socket_pose, &socket, margin);
-            assert_eq!(meshes_within(&pose, &bulb_tree, &socket_pose, &socket_obstacle, margin), reference, "pose {pose:?}");
+            assert_eq!(
+                meshes_within(&pose, &bulb_tree, &socket_pose, &socket_obstacle, margin),
+                reference,
+                "pose {pose:?}"
+            );
             near += usize::from(reference);
-            near_misses += usize::from(!reference && meshes_within_by_parry_bvh(&pose, &bulb, &socket_pose, &socket, 5e-3));
+            near_misses +=
+                usize::from(!reference && meshes_within_by_parry_bvh(&pose, &bulb, &socket_pose, &socket, 5e-3));
         }
         assert!(near > 500 && near_misses > 200, "near {near}, within 5 mm but apart {near_misses}");
     }

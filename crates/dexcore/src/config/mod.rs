@@ -5,8 +5,8 @@
 //! - [`Configuration`]: object pose, per-finger contact (or none), every joint value.
 //! - [`joint_distance`]: the finger metric rho of 3.2.3 used by regrasp planning.
 
-pub mod pose;
 mod configuration;
+pub mod pose;
 
 pub use configuration::{joint_distance, Configuration};
 pub use pose::{interpolate_pose, PoseMetric};

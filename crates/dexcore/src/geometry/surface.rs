@@ -242,7 +242,13 @@ impl Surface {
     /// The cheap first stage of [`Surface::sample_in_ball`]: for a ball of at least
     /// [`LARGE_BALL_FRACTION`] of the object's radius, up to [`LARGE_BALL_TRIES`] plain
     /// surface samples, kept if inside the ball and facing; `None` otherwise.
-    pub fn sample_in_large_ball<R: Rng + ?Sized>(&self, centre: &Point3, radius: Real, facing: Option<&Point3>, rng: &mut R) -> Option<SurfacePoint> {
+    pub fn sample_in_large_ball<R: Rng + ?Sized>(
+        &self,
+        centre: &Point3,
+        radius: Real,
+        facing: Option<&Point3>,
+        rng: &mut R,
+    ) -> Option<SurfacePoint> {
         if !self.is_large_ball(radius) {
             return None;
         }
@@ -291,7 +297,8 @@ impl Surface {
         (0..BALL_TRIES).find_map(|_| {
             let u = rng.random::<Real>() * total;
             let k = region.cumulative.partition_point(|&c| c <= u).min(region.triangles.len() - 1);
-            Some(self.point_in_triangle(region.triangles[k], rng)).filter(|s| (s.point - region.centre).norm_squared() <= r2)
+            Some(self.point_in_triangle(region.triangles[k], rng))
+                .filter(|s| (s.point - region.centre).norm_squared() <= r2)
         })
     }
 

@@ -64,25 +64,13 @@ impl ContactModel {
     /// A point-contact-with-friction model.
     #[must_use]
     pub fn point_friction(mu: Real, cone_edges: usize, torque_scale: Real) -> Self {
-        Self {
-            kind: ContactKind::PointFriction,
-            mu,
-            mu_t: 0.0,
-            cone_edges,
-            torque_scale,
-        }
+        Self { kind: ContactKind::PointFriction, mu, mu_t: 0.0, cone_edges, torque_scale }
     }
 
     /// A soft-finger model (elliptic approximation).
     #[must_use]
     pub fn soft_finger(mu: Real, mu_t: Real, cone_edges: usize, torque_scale: Real) -> Self {
-        Self {
-            kind: ContactKind::SoftFinger,
-            mu,
-            mu_t,
-            cone_edges,
-            torque_scale,
-        }
+        Self { kind: ContactKind::SoftFinger, mu, mu_t, cone_edges, torque_scale }
     }
 
     /// Number of primitive wrenches each contact contributes: `cone_edges` for a point
@@ -149,12 +137,7 @@ impl Contact {
     /// The unit outward normal, or `None` when the data are not finite or the normal is
     /// (numerically) zero.
     fn unit_normal(&self) -> Option<Vector3> {
-        let finite = self
-            .point
-            .coords
-            .iter()
-            .chain(self.normal.iter())
-            .all(|v| v.is_finite());
+        let finite = self.point.coords.iter().chain(self.normal.iter()).all(|v| v.is_finite());
         let len = self.normal.norm();
         (finite && len > MIN_NORMAL_LENGTH).then(|| self.normal / len)
     }
@@ -263,10 +246,7 @@ mod tests {
             let fn_ = -f.dot(&n);
             let ft = (f + n * fn_).norm();
             assert!(fn_ > 0.0, "force must push inward");
-            assert!(
-                (ft / fn_ - 0.6).abs() < 1e-12,
-                "edge must lie on the cone boundary"
-            );
+            assert!((ft / fn_ - 0.6).abs() < 1e-12, "edge must lie on the cone boundary");
             assert!((tau - r.cross(&f) / 2.0).norm() < 1e-12);
             mean_tangent += f + n * fn_;
         }
@@ -299,9 +279,7 @@ mod tests {
         primitive_wrenches(&model, &Point3::origin(), &[contact(); 4], &mut out).unwrap();
         assert_eq!((out.len(), out.as_ptr()), (24, ptr));
         let bad = Contact::new(Point3::origin(), Vector3::new(Real::NAN, 0.0, 1.0));
-        assert!(
-            primitive_wrenches(&model, &Point3::origin(), &[contact(), bad], &mut out).is_err()
-        );
+        assert!(primitive_wrenches(&model, &Point3::origin(), &[contact(), bad], &mut out).is_err());
         assert!(out.is_empty());
         let zero = Contact::new(Point3::origin(), Vector3::zeros());
         assert!(primitive_wrenches(&model, &Point3::origin(), &[zero], &mut out).is_err());
@@ -312,9 +290,7 @@ mod tests {
             ContactModel::soft_finger(0.5, Real::NAN, 6, 1.0),
         ] {
             assert!(bad_model.validate().is_err());
-            assert!(
-                primitive_wrenches(&bad_model, &Point3::origin(), &[contact()], &mut out).is_err()
-            );
+            assert!(primitive_wrenches(&bad_model, &Point3::origin(), &[contact()], &mut out).is_err());
         }
         assert!(model.validate().is_ok());
     }

@@ -157,19 +157,13 @@ impl PositiveSpan {
     /// Sum of the basic artificials (non-basic ones are exactly zero).
     fn infeasibility(&self) -> Real {
         let width = self.cols + 1;
-        (0..ROWS)
-            .filter(|&r| self.basis[r] >= self.cols)
-            .map(|r| self.tab[r * width + self.cols])
-            .sum()
+        (0..ROWS).filter(|&r| self.basis[r] >= self.cols).map(|r| self.tab[r * width + self.cols]).sum()
     }
 
     /// Entering column: most negative reduced cost (Dantzig) or the first negative one
     /// (Bland). Artificials never re-enter.
     fn entering(&self, bland: bool) -> Option<usize> {
-        let candidates = self.obj[..self.cols]
-            .iter()
-            .enumerate()
-            .filter(|(_, &d)| d < -REDUCED_COST_TOL);
+        let candidates = self.obj[..self.cols].iter().enumerate().filter(|(_, &d)| d < -REDUCED_COST_TOL);
         if bland {
             candidates.map(|(j, _)| j).next()
         } else {
@@ -219,17 +213,11 @@ impl PositiveSpan {
         let eliminate = |target: &mut [Real]| {
             let f = target[col];
             if f != 0.0 {
-                target
-                    .iter_mut()
-                    .zip(pivot_row.iter())
-                    .for_each(|(t, p)| *t -= f * p);
+                target.iter_mut().zip(pivot_row.iter()).for_each(|(t, p)| *t -= f * p);
                 target[col] = 0.0;
             }
         };
-        before
-            .chunks_exact_mut(width)
-            .chain(after.chunks_exact_mut(width))
-            .for_each(eliminate);
+        before.chunks_exact_mut(width).chain(after.chunks_exact_mut(width)).for_each(eliminate);
         eliminate(&mut self.obj);
         self.basis[row] = col;
     }
@@ -283,12 +271,7 @@ impl GraspAnalyzer {
 
     /// Whether the grasp is force closure: the origin is strictly inside the convex hull
     /// of the primitive wrenches (eq. 2.7), torques about `centre`.
-    pub fn is_force_closure(
-        &mut self,
-        model: &ContactModel,
-        centre: &Point3,
-        contacts: &[Contact],
-    ) -> bool {
+    pub fn is_force_closure(&mut self, model: &ContactModel, centre: &Point3, contacts: &[Contact]) -> bool {
         contacts.len() >= model.min_contacts()
             && self.build(model, centre, contacts)
             && self.span.test(&[&self.wrenches])
@@ -321,12 +304,7 @@ impl GraspAnalyzer {
     }
 
     /// Builds the primitive wrenches into the buffer; false on invalid input.
-    pub(crate) fn build(
-        &mut self,
-        model: &ContactModel,
-        centre: &Point3,
-        contacts: &[Contact],
-    ) -> bool {
+    pub(crate) fn build(&mut self, model: &ContactModel, centre: &Point3, contacts: &[Contact]) -> bool {
         build_wrenches(model, centre, contacts, &mut self.wrenches).is_none()
     }
 }
@@ -351,7 +329,6 @@ mod tests {
         ContactModel::point_friction(mu, 8, 1.0)
     }
 
-
     #[test]
     fn two_antipodal_point_contacts_are_never_force_closure() {
         let mut an = GraspAnalyzer::new();
@@ -361,13 +338,9 @@ mod tests {
             // Also through the raw-wrench path (which has no contact-count shortcut).
             let w = an.wrenches().to_vec();
             let mut built = Vec::new();
-            crate::grasp::primitive_wrenches(&point(mu), &Point3::origin(), &contacts, &mut built)
-                .unwrap();
+            crate::grasp::primitive_wrenches(&point(mu), &Point3::origin(), &contacts, &mut built).unwrap();
             assert!(w.is_empty() || w == built);
-            assert!(
-                !wrenches_force_closure(&built),
-                "rank 5: rotation about the axis is free"
-            );
+            assert!(!wrenches_force_closure(&built), "rank 5: rotation about the axis is free");
         }
     }
 
@@ -414,23 +387,11 @@ mod tests {
         let c = Point3::origin();
         let contacts = equator(&[0.0, 180.0]);
         for mu in [0.2, 0.8] {
-            assert!(an.is_force_closure(
-                &ContactModel::soft_finger(mu, 0.01, 8, 1.0),
-                &c,
-                &contacts
-            ));
-            assert!(!an.is_force_closure(
-                &ContactModel::soft_finger(mu, 0.0, 8, 1.0),
-                &c,
-                &contacts
-            ));
+            assert!(an.is_force_closure(&ContactModel::soft_finger(mu, 0.01, 8, 1.0), &c, &contacts));
+            assert!(!an.is_force_closure(&ContactModel::soft_finger(mu, 0.0, 8, 1.0), &c, &contacts));
         }
         // A single soft finger is never force closure.
-        assert!(!an.is_force_closure(
-            &ContactModel::soft_finger(0.8, 0.01, 8, 1.0),
-            &c,
-            &contacts[..1]
-        ));
+        assert!(!an.is_force_closure(&ContactModel::soft_finger(0.8, 0.01, 8, 1.0), &c, &contacts[..1]));
         let soft = ContactModel::soft_finger(0.8, 0.01, 8, 1.0);
         let raw: Vec<Wrench> = {
             an.build(&soft, &c, &contacts[..1]);
@@ -467,18 +428,14 @@ mod tests {
         // Raw wrenches: empty, too few, zero, NaN, collinear, coplanar.
         assert!(!wrenches_force_closure(&[]));
         assert!(!wrenches_force_closure(&[Wrench::zeros(); 20]));
-        let mut w: Vec<Wrench> = (0..6)
-            .map(|i| Wrench::from_fn(|r, _| if r == i { 1.0 } else { 0.0 }))
-            .collect();
+        let mut w: Vec<Wrench> = (0..6).map(|i| Wrench::from_fn(|r, _| if r == i { 1.0 } else { 0.0 })).collect();
         w.extend(w.clone().iter().map(|v| -v)); // ±e_i: the cross-polytope, force closure
         assert!(wrenches_force_closure(&w));
         assert!(!wrenches_force_closure(&w[..11])); // -e_6 missing: 0 on the boundary
         let mut bad = w.clone();
         bad[3][2] = Real::NAN;
         assert!(!wrenches_force_closure(&bad));
-        let collinear: Vec<Wrench> = (0..12)
-            .map(|i| Wrench::repeat(if i % 2 == 0 { 1.0 } else { -2.0 }))
-            .collect();
+        let collinear: Vec<Wrench> = (0..12).map(|i| Wrench::repeat(if i % 2 == 0 { 1.0 } else { -2.0 })).collect();
         assert!(!wrenches_force_closure(&collinear));
         let coplanar: Vec<Wrench> = w
             .iter()
@@ -525,22 +482,11 @@ mod tests {
         let tetra = tetrahedron();
         assert!(an.all_sub_grasps_force_closure(&m, &Point3::origin(), &tetra));
         assert!(an.is_force_closure(&m, &Point3::origin(), &tetra));
-        let ptrs = (
-            an.wrenches.as_ptr(),
-            an.span.tab.as_ptr(),
-            an.span.obj.as_ptr(),
-        );
+        let ptrs = (an.wrenches.as_ptr(), an.span.tab.as_ptr(), an.span.obj.as_ptr());
         for _ in 0..10 {
             assert!(an.all_sub_grasps_force_closure(&m, &Point3::origin(), &tetra));
             assert!(an.is_force_closure(&m, &Point3::origin(), &tetra));
         }
-        assert_eq!(
-            ptrs,
-            (
-                an.wrenches.as_ptr(),
-                an.span.tab.as_ptr(),
-                an.span.obj.as_ptr()
-            )
-        );
+        assert_eq!(ptrs, (an.wrenches.as_ptr(), an.span.tab.as_ptr(), an.span.obj.as_ptr()));
     }
 }

@@ -153,27 +153,19 @@ impl Hull {
     /// more than [`MAX_POINTS`] wrenches).
     pub(crate) fn epsilon(&mut self, wrenches: &[Wrench]) -> Real {
         self.original.clear();
-        self.original
-            .extend(wrenches.iter().map(|w| std::array::from_fn(|i| w[i])));
+        self.original.extend(wrenches.iter().map(|w| std::array::from_fn(|i| w[i])));
         self.scale = wrenches.iter().map(|w| w.norm()).fold(0.0, Real::max);
         self.stats = HullStats::default();
-        if !(self.scale.is_finite() && self.scale > 0.0)
-            || wrenches.len() <= D
-            || wrenches.len() > MAX_POINTS
-        {
+        if !(self.scale.is_finite() && self.scale > 0.0) || wrenches.len() <= D || wrenches.len() > MAX_POINTS {
             return 0.0;
         }
         // Joggled points are in general position: the finest tolerances suit them (the
         // coarse ones, on points moved by more, make non-manifold horizons).
-        let ladder = TOLERANCE_LADDER
-            .iter()
-            .map(|&t| (t, 0.0))
-            .chain([(TOLERANCE_LADDER[0], JOGGLE_REL)]);
+        let ladder = TOLERANCE_LADDER.iter().map(|&t| (t, 0.0)).chain([(TOLERANCE_LADDER[0], JOGGLE_REL)]);
         for (attempt, ((visible, termination), joggle)) in ladder.enumerate() {
             let joggle = joggle * self.scale;
             self.joggle(joggle, attempt as u64);
-            (self.visible_tol, self.termination_tol) =
-                (visible * self.scale, termination * self.scale);
+            (self.visible_tol, self.termination_tol) = (visible * self.scale, termination * self.scale);
             self.stats.attempts += 1;
             match self.expand() {
                 Ok(eps) => return (eps - joggle * (D as Real).sqrt()).max(0.0),
@@ -188,10 +180,12 @@ impl Hull {
     fn joggle(&mut self, amount: Real, attempt: u64) {
         self.pts.clear();
         let base = attempt << 40;
-        self.pts
-            .extend(self.original.iter().enumerate().map(|(i, p)| {
-                std::array::from_fn(|c| p[c] + amount * noise(base + (i * D + c) as u64))
-            }));
+        self.pts.extend(
+            self.original
+                .iter()
+                .enumerate()
+                .map(|(i, p)| std::array::from_fn(|c| p[c] + amount * noise(base + (i * D + c) as u64))),
+        );
     }
 
     /// One EPA run on `pts`: the offset of the closest facet once it supports `P`.
@@ -200,13 +194,7 @@ impl Hull {
         self.free.clear();
         self.epoch = 0;
         let simplex = self.initial_simplex()?;
-        self.interior = std::array::from_fn(|c| {
-            simplex
-                .iter()
-                .map(|&i| self.pts[i as usize][c])
-                .sum::<Real>()
-                / 7.0
-        });
+        self.interior = std::array::from_fn(|c| simplex.iter().map(|&i| self.pts[i as usize][c]).sum::<Real>() / 7.0);
         for k in 0..=D {
             let v: [Id; D] = std::array::from_fn(|s| simplex[if s < k { s } else { s + 1 }]);
             let nbr: [Id; D] = std::array::from_fn(|s| (if s < k { s } else { s + 1 }) as Id);
@@ -229,10 +217,7 @@ impl Hull {
     /// Seven affinely independent points, greedily far from each other's affine hull.
     fn initial_simplex(&self) -> Result<[Id; D + 1], Failure> {
         let norms = self.pts.iter().map(|p| dot(p, p));
-        let first = norms
-            .enumerate()
-            .max_by(|a, b| a.1.total_cmp(&b.1))
-            .map_or(0, |(i, _)| i);
+        let first = norms.enumerate().max_by(|a, b| a.1.total_cmp(&b.1)).map_or(0, |(i, _)| i);
         let origin = self.pts[first];
         let mut chosen = [first as Id; D + 1];
         let mut basis = [[0.0; D]; D];
@@ -265,16 +250,13 @@ impl Hull {
     /// The live facet with the smallest offset.
     fn closest_facet(&self) -> usize {
         let live = self.facets.iter().enumerate().filter(|(_, f)| f.alive);
-        live.min_by(|a, b| a.1.offset.total_cmp(&b.1.offset))
-            .map_or(0, |(i, _)| i)
+        live.min_by(|a, b| a.1.offset.total_cmp(&b.1.offset)).map_or(0, |(i, _)| i)
     }
 
     /// The point farthest along `dir`, with its height.
     fn support(&self, dir: &Point) -> (Id, Real) {
         let heights = self.pts.iter().map(|p| dot(p, dir)).enumerate();
-        heights
-            .max_by(|a, b| a.1.total_cmp(&b.1))
-            .map_or((0, Real::NEG_INFINITY), |(i, h)| (i as Id, h))
+        heights.max_by(|a, b| a.1.total_cmp(&b.1)).map_or((0, Real::NEG_INFINITY), |(i, h)| (i as Id, h))
     }
 
     /// Beneath-beyond insertion of point `p`, which sees facet `seed`.
@@ -333,11 +315,7 @@ impl Hull {
         let mut nbr = [Id::MAX; D];
         nbr[k] = g;
         let nf = self.add_facet(v, nbr)?;
-        let back = self.facets[g as usize]
-            .nbr
-            .iter()
-            .position(|&x| x as usize == f)
-            .ok_or(Failure::Numerical)?;
+        let back = self.facets[g as usize].nbr.iter().position(|&x| x as usize == f).ok_or(Failure::Numerical)?;
         self.facets[g as usize].nbr[back] = nf;
         for s in (0..D).filter(|&s| s != k) {
             let mut key = [0; 4];
@@ -372,15 +350,7 @@ impl Hull {
     /// Stores a facet (reusing a dead slot) with its plane.
     fn add_facet(&mut self, v: [Id; D], nbr: [Id; D]) -> Result<Id, Failure> {
         let (normal, offset) = self.plane(&v).ok_or(Failure::Numerical)?;
-        let facet = Facet {
-            v,
-            nbr,
-            normal,
-            offset,
-            alive: true,
-            mark: 0,
-            seen: false,
-        };
+        let facet = Facet { v, nbr, normal, offset, alive: true, mark: 0, seen: false };
         self.stats.facets += 1;
         Ok(match self.free.pop() {
             Some(id) => {
@@ -436,14 +406,8 @@ impl Hull {
         }
         let len = dot(&x, &x).sqrt();
         let mut normal = [0.0; D];
-        perm.iter()
-            .zip(&x)
-            .for_each(|(&c, xi)| normal[c] = xi / len);
-        let mut offset = v
-            .iter()
-            .map(|&i| dot(&normal, &self.pts[i as usize]))
-            .sum::<Real>()
-            / D as Real;
+        perm.iter().zip(&x).for_each(|(&c, xi)| normal[c] = xi / len);
+        let mut offset = v.iter().map(|&i| dot(&normal, &self.pts[i as usize])).sum::<Real>() / D as Real;
         let inside = dot(&normal, &self.interior) - offset;
         if inside.is_nan() || inside.abs() <= self.visible_tol {
             return None; // the plane passes through the interior point: corrupted hull
@@ -468,16 +432,13 @@ mod tests {
     fn cross_polytope_and_cube() {
         let mut hull = Hull::default();
         // ±e_i: facets x·(±1,..,±1) = 1, distance 1/sqrt(6).
-        let cross: Vec<Wrench> = (0..12)
-            .map(|k| unit(k % 6, if k < 6 { 1.0 } else { -1.0 }))
-            .collect();
+        let cross: Vec<Wrench> = (0..12).map(|k| unit(k % 6, if k < 6 { 1.0 } else { -1.0 })).collect();
         let eps = hull.epsilon(&cross);
         assert!((eps - 1.0 / (6.0 as Real).sqrt()).abs() < 1e-12, "{eps}");
         // Cube [-1, 2]^6 shifted: nearest facet at distance 1. Heavily degenerate (64
         // points, 12 facets of 32 vertices each).
-        let cube: Vec<Wrench> = (0..64u32)
-            .map(|b| Wrench::from_fn(|r, _| if b >> r & 1 == 1 { 2.0 } else { -1.0 }))
-            .collect();
+        let cube: Vec<Wrench> =
+            (0..64u32).map(|b| Wrench::from_fn(|r, _| if b >> r & 1 == 1 { 2.0 } else { -1.0 })).collect();
         let eps = hull.epsilon(&cube);
         assert!((eps - 1.0).abs() < 1e-12, "{eps} {:?}", hull.stats);
     }
@@ -486,51 +447,31 @@ mod tests {
     fn near_degenerate_cubes_fall_back_gracefully() {
         // The degenerate cube, perturbed: points 1e-12..1e-5 off coplanar, the hardest
         // case for tolerances (exact coplanarity is easy).
-        let cube: Vec<Wrench> = (0..64u32)
-            .map(|b| Wrench::from_fn(|r, _| if b >> r & 1 == 1 { 2.0 } else { -1.0 }))
-            .collect();
+        let cube: Vec<Wrench> =
+            (0..64u32).map(|b| Wrench::from_fn(|r, _| if b >> r & 1 == 1 { 2.0 } else { -1.0 })).collect();
         let mut hull = Hull::default();
         assert!((hull.epsilon(&cube) - 1.0).abs() < 1e-12);
-        for (k, amount) in [1e-12, 1e-11, 1e-10, 1e-9, 1e-8, 1e-7, 1e-6, 1e-5]
-            .iter()
-            .enumerate()
-        {
+        for (k, amount) in [1e-12, 1e-11, 1e-10, 1e-9, 1e-8, 1e-7, 1e-6, 1e-5].iter().enumerate() {
             let joggle = amount * hull.scale;
             hull.joggle(joggle, k as u64 + 1);
-            let near_cube: Vec<Wrench> = hull
-                .pts
-                .iter()
-                .map(|p| Wrench::from_column_slice(p))
-                .collect();
+            let near_cube: Vec<Wrench> = hull.pts.iter().map(|p| Wrench::from_column_slice(p)).collect();
             let eps = hull.epsilon(&near_cube);
-            println!(
-                "joggle {amount:e}: ε - 1 = {:e}, {:?}",
-                eps - 1.0,
-                hull.stats
-            );
-            assert!(
-                (eps - 1.0).abs() <= joggle * (D as Real).sqrt() + 1e-6 * hull.scale,
-                "joggle {amount}: {eps}"
-            );
+            println!("joggle {amount:e}: ε - 1 = {:e}, {:?}", eps - 1.0, hull.stats);
+            assert!((eps - 1.0).abs() <= joggle * (D as Real).sqrt() + 1e-6 * hull.scale, "joggle {amount}: {eps}");
         }
     }
 
     #[test]
     fn flat_outside_and_invalid_sets_have_zero_quality() {
         let mut hull = Hull::default();
-        let mut flat: Vec<Wrench> = (0..12)
-            .map(|k| unit(k % 6, if k < 6 { 1.0 } else { -1.0 }))
-            .collect();
+        let mut flat: Vec<Wrench> = (0..12).map(|k| unit(k % 6, if k < 6 { 1.0 } else { -1.0 })).collect();
         flat.iter_mut().for_each(|w| w[5] = 0.0);
         assert_eq!(hull.epsilon(&flat), 0.0);
-        let shifted: Vec<Wrench> = (0..12)
-            .map(|k| unit(k % 6, if k < 6 { 1.0 } else { -1.0 }) + Wrench::repeat(0.5))
-            .collect();
+        let shifted: Vec<Wrench> =
+            (0..12).map(|k| unit(k % 6, if k < 6 { 1.0 } else { -1.0 }) + Wrench::repeat(0.5)).collect();
         assert_eq!(hull.epsilon(&shifted), 0.0, "origin outside");
         assert_eq!(hull.epsilon(&[]), 0.0);
-        let mut nan: Vec<Wrench> = (0..12)
-            .map(|k| unit(k % 6, if k < 6 { 1.0 } else { -1.0 }))
-            .collect();
+        let mut nan: Vec<Wrench> = (0..12).map(|k| unit(k % 6, if k < 6 { 1.0 } else { -1.0 })).collect();
         nan[0][0] = Real::NAN;
         assert_eq!(hull.epsilon(&nan), 0.0);
     }

@@ -24,8 +24,8 @@ mod quality;
 
 pub use cone::{primitive_wrenches, Contact, ContactKind, ContactModel};
 pub use force_closure::{
-    max_pivots, wrenches_force_closure, GraspAnalyzer, DANTZIG_PIVOTS, FEASIBLE_TOL, PIVOT_TOL,
-    RANK_REL_TOL, REDUCED_COST_TOL, ZERO_WRENCH_REL_TOL,
+    max_pivots, wrenches_force_closure, GraspAnalyzer, DANTZIG_PIVOTS, FEASIBLE_TOL, PIVOT_TOL, RANK_REL_TOL,
+    REDUCED_COST_TOL, ZERO_WRENCH_REL_TOL,
 };
 pub use hull::{AFFINE_REL_TOL, JOGGLE_REL, MAX_POINTS, PLANE_PIVOT_REL_TOL, TOLERANCE_LADDER};
 pub use quality::wrenches_epsilon_quality;
@@ -65,25 +65,16 @@ pub(crate) mod test_support {
 
     /// Four contacts at the vertices of a regular tetrahedron on the unit sphere.
     pub fn tetrahedron() -> Vec<Contact> {
-        [
-            [1.0, 1.0, 1.0],
-            [1.0, -1.0, -1.0],
-            [-1.0, 1.0, -1.0],
-            [-1.0, -1.0, 1.0],
-        ]
-        .iter()
-        .map(|v| sphere_contact(Vector3::new(v[0], v[1], v[2])))
-        .collect()
+        [[1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, 1.0]]
+            .iter()
+            .map(|v| sphere_contact(Vector3::new(v[0], v[1], v[2])))
+            .collect()
     }
 
     /// A uniformly random unit vector.
     pub fn random_direction(rng: &mut impl Rng) -> Vector3 {
         loop {
-            let v = Vector3::new(
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-            );
+            let v = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
             let n = v.norm();
             if n > 0.1 && n <= 1.0 {
                 return v / n;
@@ -100,11 +91,7 @@ pub(crate) mod test_support {
         soft: bool,
         cone_edges: usize,
     ) -> (ContactModel, Point3, Vec<Contact>) {
-        let axes = Vector3::new(
-            rng.random_range(0.5..1.5),
-            rng.random_range(0.5..1.5),
-            rng.random_range(0.5..1.5),
-        );
+        let axes = Vector3::new(rng.random_range(0.5..1.5), rng.random_range(0.5..1.5), rng.random_range(0.5..1.5));
         let centre = Point3::from(random_direction(rng) * rng.random_range(0.0..0.1));
         let contacts = (0..n)
             .map(|_| {

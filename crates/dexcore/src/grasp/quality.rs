@@ -15,12 +15,7 @@ use crate::math::{Point3, Real, Wrench};
 impl GraspAnalyzer {
     /// Epsilon quality of the grasp (0 when it is not force closure or the input is
     /// invalid); torques about `centre`.
-    pub fn epsilon_quality(
-        &mut self,
-        model: &ContactModel,
-        centre: &Point3,
-        contacts: &[Contact],
-    ) -> Real {
+    pub fn epsilon_quality(&mut self, model: &ContactModel, centre: &Point3, contacts: &[Contact]) -> Real {
         if contacts.len() < model.min_contacts() || !self.build(model, centre, contacts) {
             return 0.0;
         }
@@ -97,8 +92,7 @@ mod tests {
         let a = SMatrix::<Real, 5, 6>::from_fn(|r, c| rows[r][c]);
         let mut normal = Vector6::<Real>::zeros();
         for j in 0..6 {
-            let minor =
-                SMatrix::<Real, 5, 5>::from_fn(|r, c| a[(r, if c < j { c } else { c + 1 })]);
+            let minor = SMatrix::<Real, 5, 5>::from_fn(|r, c| a[(r, if c < j { c } else { c + 1 })]);
             normal[j] = if j % 2 == 0 { 1.0 } else { -1.0 } * minor.determinant();
         }
         let volume: Real = rows.iter().map(|r| r.norm()).product();
@@ -108,9 +102,7 @@ mod tests {
         let normal = normal.normalize();
         let c = normal.dot(&w[idx[0]]);
         let heights = w.iter().map(|v| normal.dot(v) - c);
-        let (lo, hi) = heights.fold((Real::INFINITY, Real::NEG_INFINITY), |(l, h), x| {
-            (l.min(x), h.max(x))
-        });
+        let (lo, hi) = heights.fold((Real::INFINITY, Real::NEG_INFINITY), |(l, h), x| (l.min(x), h.max(x)));
         if hi <= tol {
             Some(c)
         } else if lo >= -tol {
@@ -125,8 +117,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(2007);
         let mut an = GraspAnalyzer::new();
         let mut wrenches = Vec::new();
-        let (mut fc, mut not_fc, mut ambiguous, mut ambiguous_lp_true, mut joggled) =
-            (0, 0, 0, 0, 0);
+        let (mut fc, mut not_fc, mut ambiguous, mut ambiguous_lp_true, mut joggled) = (0, 0, 0, 0, 0);
         let mut worst: Real = 0.0;
         for i in 0..1200 {
             // Point contacts: 3 or 4 fingers; soft fingers: 2 or 3; 4 cone edges.
@@ -181,16 +172,9 @@ mod tests {
             if bf.abs() < 1e-9 {
                 continue;
             }
-            assert_eq!(
-                an.is_force_closure(&model, &centre, &contacts),
-                bf > 0.0,
-                "grasp {i}"
-            );
+            assert_eq!(an.is_force_closure(&model, &centre, &contacts), bf > 0.0, "grasp {i}");
             let eps = an.epsilon_quality(&model, &centre, &contacts);
-            assert!(
-                (eps - bf.max(0.0)).abs() <= 1e-9 * bf.abs(),
-                "grasp {i}: {eps} vs {bf}"
-            );
+            assert!((eps - bf.max(0.0)).abs() <= 1e-9 * bf.abs(), "grasp {i}: {eps} vs {bf}");
             fc += usize::from(bf > 0.0);
         }
         assert!(fc >= 3, "{fc} force-closure grasps");
@@ -207,11 +191,8 @@ mod tests {
             })
             .collect();
         let tetra: Vec<Contact> = tetrahedron();
-        let antipodal = &equator[..1]
-            .iter()
-            .chain(&[sphere_contact(Vector3::new(-1.0, 0.0, 0.0))])
-            .copied()
-            .collect::<Vec<_>>();
+        let antipodal =
+            &equator[..1].iter().chain(&[sphere_contact(Vector3::new(-1.0, 0.0, 0.0))]).copied().collect::<Vec<_>>();
         let cases: Vec<(ContactModel, &[Contact])> = vec![
             (ContactModel::point_friction(0.8, 4, 1.0), &equator),
             (ContactModel::point_friction(0.05, 4, 1.0), &equator),
@@ -229,19 +210,9 @@ mod tests {
             primitive_wrenches(model, &c, contacts, &mut w).unwrap();
             let bf = brute_force_epsilon(&w).unwrap_or(0.0).max(0.0);
             let eps = an.epsilon_quality(model, &c, contacts);
-            println!(
-                "case {k}: ε {eps:.6e}, brute force {bf:.6e}, attempts {}",
-                an.hull.stats.attempts
-            );
-            assert!(
-                (eps - bf).abs() <= 1e-9 * bf.max(1e-3),
-                "case {k}: {eps} vs {bf}"
-            );
-            assert_eq!(
-                eps > 0.0,
-                an.is_force_closure(model, &c, contacts),
-                "case {k}"
-            );
+            println!("case {k}: ε {eps:.6e}, brute force {bf:.6e}, attempts {}", an.hull.stats.attempts);
+            assert!((eps - bf).abs() <= 1e-9 * bf.max(1e-3), "case {k}: {eps} vs {bf}");
+            assert_eq!(eps > 0.0, an.is_force_closure(model, &c, contacts), "case {k}");
         }
     }
 
@@ -251,22 +222,11 @@ mod tests {
         let tetra: Vec<Contact> = tetrahedron();
         let mut last = 0.0;
         for mu in [0.1, 0.3, 0.6, 1.0] {
-            let eps = an.epsilon_quality(
-                &ContactModel::point_friction(mu, 8, 1.0),
-                &Point3::origin(),
-                &tetra,
-            );
+            let eps = an.epsilon_quality(&ContactModel::point_friction(mu, 8, 1.0), &Point3::origin(), &tetra);
             assert!(eps > last, "mu {mu}: {eps} <= {last}");
             last = eps;
         }
-        assert_eq!(
-            an.epsilon_quality(
-                &ContactModel::point_friction(0.8, 8, 1.0),
-                &Point3::origin(),
-                &tetra[..2]
-            ),
-            0.0
-        );
+        assert_eq!(an.epsilon_quality(&ContactModel::point_friction(0.8, 8, 1.0), &Point3::origin(), &tetra[..2]), 0.0);
         assert_eq!(wrenches_epsilon_quality(&[]), 0.0);
     }
 
@@ -298,36 +258,22 @@ mod tests {
                         yes += usize::from(f(g));
                     }
                 }
-                best =
-                    best.min(start.elapsed().as_secs_f64() * 1e6 / (reps * grasps.len()) as Real);
+                best = best.min(start.elapsed().as_secs_f64() * 1e6 / (reps * grasps.len()) as Real);
             }
             println!("{label}: {best:.2} µs per grasp ({yes} true)");
         };
         time("warm-up", 50, &mut |(m, c, g)| an.is_force_closure(m, c, g));
         let mut wb = Vec::new();
-        time("primitive wrenches only", 50, &mut |(m, c, g)| {
-            primitive_wrenches(m, c, g, &mut wb).is_ok()
+        time("primitive wrenches only", 50, &mut |(m, c, g)| primitive_wrenches(m, c, g, &mut wb).is_ok());
+        time("(a) is_force_closure, 4 contacts x 8 edges", 50, &mut |(m, c, g)| an.is_force_closure(m, c, g));
+        time("(b) all_sub_grasps_force_closure (4 LPs x 24 columns)", 50, &mut |(m, c, g)| {
+            an.all_sub_grasps_force_closure(m, c, g)
         });
-        time(
-            "(a) is_force_closure, 4 contacts x 8 edges",
-            50,
-            &mut |(m, c, g)| an.is_force_closure(m, c, g),
-        );
-        time(
-            "(b) all_sub_grasps_force_closure (4 LPs x 24 columns)",
-            50,
-            &mut |(m, c, g)| an.all_sub_grasps_force_closure(m, c, g),
-        );
-        let mixed: Vec<_> = (0..200)
-            .map(|_| random_grasp(&mut rng, 4, false, 8))
-            .collect();
+        let mixed: Vec<_> = (0..200).map(|_| random_grasp(&mut rng, 4, false, 8)).collect();
         let (mut best, mut fc) = (Real::INFINITY, 0);
         for _ in 0..5 {
             let start = Instant::now();
-            fc = mixed
-                .iter()
-                .filter(|(m, c, g)| an.is_force_closure(m, c, g))
-                .count();
+            fc = mixed.iter().filter(|(m, c, g)| an.is_force_closure(m, c, g)).count();
             best = best.min(start.elapsed().as_secs_f64() * 1e6 / mixed.len() as Real);
         }
         println!("is_force_closure on random 4-contact grasps, mu in [0.1, 1): {best:.2} µs ({fc}/200 FC)");
@@ -337,10 +283,7 @@ mod tests {
             facets += an.hull.stats.facets;
             e
         });
-        println!(
-            "mean facets built per ε: {}",
-            facets / (15 * grasps.len()) as u32
-        );
+        println!("mean facets built per ε: {}", facets / (15 * grasps.len()) as u32);
         let five: Vec<_> = (0..50)
             .map(|_| {
                 let (mut model, centre, contacts) = random_grasp(&mut rng, 5, false, 8);
@@ -349,10 +292,7 @@ mod tests {
             })
             .collect();
         let start = Instant::now();
-        let fc: usize = five
-            .iter()
-            .map(|(m, c, g)| usize::from(an.epsilon_quality(m, c, g) > 0.0))
-            .sum();
+        let fc: usize = five.iter().map(|(m, c, g)| usize::from(an.epsilon_quality(m, c, g) > 0.0)).sum();
         let us = start.elapsed().as_secs_f64() * 1e6 / five.len() as Real;
         println!("epsilon_quality, 40 wrenches: {us:.1} µs per grasp ({fc} FC)");
     }
@@ -365,11 +305,7 @@ mod tests {
         let rungs = TOLERANCE_LADDER.len();
         let attempt = (an.hull.stats.attempts as usize).clamp(1, rungs + 1);
         let termination = TOLERANCE_LADDER[(attempt - 1).min(rungs - 1)].1;
-        let joggle = if attempt > rungs {
-            2.0 * JOGGLE_REL * 6.0
-        } else {
-            0.0
-        };
+        let joggle = if attempt > rungs { 2.0 * JOGGLE_REL * 6.0 } else { 0.0 };
         (termination + joggle) * scale
     }
 
@@ -377,8 +313,7 @@ mod tests {
     fn contacts(points: &[[Real; 3]], normals: &[[Real; 3]]) -> Vec<Contact> {
         let v = |a: &[Real; 3]| Vector3::new(a[0], a[1], a[2]);
         let c = points.iter().zip(normals);
-        c.map(|(p, n)| Contact::new(Point3::from(v(p)), v(n)))
-            .collect()
+        c.map(|(p, n)| Contact::new(Point3::from(v(p)), v(n))).collect()
     }
 
     /// A box grasp from a trajectory (box scene, waypoints 2147-2150) that the verifier
@@ -394,12 +329,7 @@ mod tests {
         let (y1, z1) = (-0.005_220_723_436_526_365, -0.011_116_600_999_333_97);
         let grasp = contacts(
             &[[x, y0, z0], [-x, y0, z0], [-x, y1, z1], [x, y1, z1]],
-            &[
-                [1.0, 0.0, 0.0],
-                [-1.0, 0.0, 0.0],
-                [-1.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-            ],
+            &[[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]],
         );
         let model = ContactModel::point_friction(0.8, 8, 0.043_301_270_189_221_94);
         let centre = Point3::origin();
@@ -417,10 +347,7 @@ mod tests {
         for skip in 0..4 {
             let three: Vec<Contact> = (0..4).filter(|&i| i != skip).map(|i| grasp[i]).collect();
             let sub = an.epsilon_quality(&model, &centre, &three);
-            assert!(
-                sub > 0.0 && sub <= eps,
-                "without contact {skip}: {sub} vs {eps}"
-            );
+            assert!(sub > 0.0 && sub <= eps, "without contact {skip}: {sub} vs {eps}");
         }
     }
 
@@ -460,10 +387,7 @@ mod tests {
             };
             let random_face = |rng: &mut ChaCha8Rng, axis: usize, spread: Real| {
                 let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
-                [
-                    rng.random_range(-spread..spread) * half[u],
-                    rng.random_range(-spread..spread) * half[v],
-                ]
+                [rng.random_range(-spread..spread) * half[u], rng.random_range(-spread..spread) * half[v]]
             };
             let mut points = Vec::new();
             let mut normals = Vec::new();
@@ -516,10 +440,7 @@ mod tests {
             assert_eq!(lp, bf > 0.0, "grasp {i}: LP {lp}, brute force {bf}");
             if lp {
                 fc += 1;
-                assert!(
-                    eps > 0.0,
-                    "grasp {i} ({mu}, {edges} edges): force closure, ε 0"
-                );
+                assert!(eps > 0.0, "grasp {i} ({mu}, {edges} edges): force closure, ε 0");
                 assert!(
                     (eps - bf).abs() <= hull_error_bound(&an, &w).max(1e-12 * bf),
                     "grasp {i} ({mu}, {edges} edges): ε {eps}, brute force {bf}, {:?}",
@@ -530,9 +451,7 @@ mod tests {
                 assert_eq!(eps, 0.0, "grasp {i}");
             }
         }
-        println!(
-            "FC {fc}, not FC {not_fc}, ambiguous {ambiguous}, restarted {restarted}, 8 edges {eight}"
-        );
+        println!("FC {fc}, not FC {not_fc}, ambiguous {ambiguous}, restarted {restarted}, 8 edges {eight}");
         assert!(fc > cases / 2, "FC {fc}, not FC {not_fc}");
     }
 
@@ -547,17 +466,8 @@ mod tests {
         let (y0, z0) = (0.012_304_622_221_726_93, -0.018_375_521_588_295_82);
         let (y1, z1) = (-0.005_220_723_436_526_365, -0.011_116_600_999_333_97);
         let points = [[x, y0, z0], [-x, y0, z0], [-x, y1, z1], [x, y1, z1]];
-        let normals = [
-            [1.0, 0.0, 0.0],
-            [-1.0, 0.0, 0.0],
-            [-1.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-        ];
-        let centre = Point3::new(
-            9.198_248_411_589_749e-19,
-            1.210_992_416_777_643_3e-18,
-            1.105_113_298_370_854_8e-18,
-        );
+        let normals = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]];
+        let centre = Point3::new(9.198_248_411_589_749e-19, 1.210_992_416_777_643_3e-18, 1.105_113_298_370_854_8e-18);
         let (mu, edges, torque_scale) = (0.8, 8, 0.043_301_270_189_221_94);
         let mut w = Vec::new();
         for c in contacts(&points, &normals) {
@@ -577,9 +487,6 @@ mod tests {
         let bf = brute_force_epsilon(&w).unwrap();
         println!("ε {eps:e}, brute force {bf:e}, {:?}", an.hull.stats);
         assert!(eps > 0.0 && eps <= bf, "ε {eps}, brute force {bf}");
-        assert!(
-            bf - eps <= hull_error_bound(&an, &w),
-            "ε {eps}, brute force {bf}"
-        );
+        assert!(bf - eps <= hull_error_bound(&an, &w), "ε {eps}, brute force {bf}");
     }
 }

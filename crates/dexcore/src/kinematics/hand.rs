@@ -43,9 +43,7 @@ impl Hand {
     pub fn reach_ball(&self) -> (crate::math::Point3, Real) {
         let spheres: Vec<_> = self.fingers.iter().map(Finger::reach_sphere).collect();
         let n = spheres.len() as Real;
-        let centre = crate::math::Point3::from(
-            spheres.iter().map(|(c, _)| c.coords).sum::<crate::math::Vector3>() / n,
-        );
+        let centre = crate::math::Point3::from(spheres.iter().map(|(c, _)| c.coords).sum::<crate::math::Vector3>() / n);
         let radius = spheres.iter().map(|(c, r)| (c - centre).norm() + r).fold(0.0, Real::max);
         (centre, radius)
     }

@@ -50,7 +50,11 @@ impl IkSolver {
         match finger.ik {
             IkSolver::AbductionFlexionFlexion { a0, a1, a2 } => {
                 let local = finger.base.inverse_transform_point(target);
-                match abduction_flexion_flexion(&local, a0, a1, a2).into_iter().flatten().find(|s| finger.within_limits(s, 1e-12)) {
+                match abduction_flexion_flexion(&local, a0, a1, a2)
+                    .into_iter()
+                    .flatten()
+                    .find(|s| finger.within_limits(s, 1e-12))
+                {
                     Some(sol) => {
                         q[..3].copy_from_slice(&sol);
                         true
@@ -209,9 +213,20 @@ mod tests {
         let limits = [[-0.6, 0.6], [-0.7, 1.6], [0.0, 1.9]];
         Finger {
             name: "f".into(),
-            base: Isometry3::from_parts(Vector3::new(0.045, 0.0, 0.012).into(), UnitQuaternion::from_euler_angles(0.3, -1.2, 0.4)),
-            joints: (0..3).map(|j| Joint { origin: Isometry3::translation(offsets[j], 0.0, 0.0), axis: axes[j], limits: limits[j] }).collect(),
-            links: (0..3).map(|_| LinkGeometry { a: Point3::origin(), b: Point3::new(0.05, 0.0, 0.0), radius: 0.007 }).collect(),
+            base: Isometry3::from_parts(
+                Vector3::new(0.045, 0.0, 0.012).into(),
+                UnitQuaternion::from_euler_angles(0.3, -1.2, 0.4),
+            ),
+            joints: (0..3)
+                .map(|j| Joint {
+                    origin: Isometry3::translation(offsets[j], 0.0, 0.0),
+                    axis: axes[j],
+                    limits: limits[j],
+                })
+                .collect(),
+            links: (0..3)
+                .map(|_| LinkGeometry { a: Point3::origin(), b: Point3::new(0.05, 0.0, 0.0), radius: 0.007 })
+                .collect(),
             tip: Point3::new(0.05, 0.0, 0.0),
             tip_radius: 0.007,
             ik,
@@ -257,7 +272,8 @@ mod tests {
         let tool = f.tip + Vector3::new(0.6, 0.0, 0.8) * f.tip_radius;
         for _ in 0..200 {
             let q = random_q(&f, &mut rng);
-            let mut near: Vec<Real> = q.iter().zip(&f.joints).map(|(v, j)| (v + 0.01).clamp(j.limits[0], j.limits[1])).collect();
+            let mut near: Vec<Real> =
+                q.iter().zip(&f.joints).map(|(v, j)| (v + 0.01).clamp(j.limits[0], j.limits[1])).collect();
             let target = f.tip_frame(&q) * tool;
             assert!(solve_tool_point(&f, &tool, &target, &mut near), "{q:?}");
             assert!((f.tip_frame(&near) * tool - target).norm() < 1e-8);

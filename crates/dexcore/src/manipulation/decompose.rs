@@ -18,8 +18,8 @@ use super::transfer_regrasp::{Blocked, LocalPlanner};
 use crate::config::Configuration;
 use crate::geometry::SurfacePoint;
 use crate::math::Real;
-use crate::scene::RollingLanding;
 use crate::path::{interpolate::configuration_at, PathKind, Scratch};
+use crate::scene::RollingLanding;
 
 /// GS_n distance (`gsn_distance`) below which Algorithm 5 stops splitting.
 pub const DECOMPOSITION_EPSILON: Real = 2e-3;
@@ -31,7 +31,13 @@ const MAX_DEPTH: usize = 14;
 pub const REGRASPS_PER_EDGE: usize = 400;
 
 /// Decomposes the GS_n path from `a` to `b` into segments, or `None`.
-pub fn decompose(local: &LocalPlanner, scratch: &mut Scratch, a: &Configuration, b: &Configuration, rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
+pub fn decompose(
+    local: &LocalPlanner,
+    scratch: &mut Scratch,
+    a: &Configuration,
+    b: &Configuration,
+    rng: &mut ChaCha8Rng,
+) -> Option<Vec<Segment>> {
     let saved = local.regrasp_budget.replace(REGRASPS_PER_EDGE);
     let result = match gait(local, scratch, a, b, rng) {
         Ok(segments) => Some(segments),
@@ -65,7 +71,13 @@ const GAIT_LOOKAHEAD: [Real; 4] = [1.0, 0.5, 0.25, 0.0];
 /// such as the object's own collision or a jump, or a finger that cannot be moved out of
 /// the way), the segments made and the configuration they reach.
 #[allow(clippy::result_large_err)] // returned once per GS_n edge
-fn gait(local: &LocalPlanner, scratch: &mut Scratch, a: &Configuration, b: &Configuration, rng: &mut ChaCha8Rng) -> Result<Vec<Segment>, (Vec<Segment>, Configuration)> {
+fn gait(
+    local: &LocalPlanner,
+    scratch: &mut Scratch,
+    a: &Configuration,
+    b: &Configuration,
+    rng: &mut ChaCha8Rng,
+) -> Result<Vec<Segment>, (Vec<Segment>, Configuration)> {
     let regrasp_limit = GAIT_REGRASPS_PER_FINGER * local.world.finger_count();
     let mut segments: Vec<Segment> = Vec::new();
     let mut current = a.clone();
@@ -112,7 +124,10 @@ fn gait(local: &LocalPlanner, scratch: &mut Scratch, a: &Configuration, b: &Conf
                 (current.clone(), at)
             } else {
                 let t = segments.last().expect("moved");
-                (t.configurations[((t.configurations.len() - 1) as Real * back) as usize].clone(), from + (at - from) * back)
+                (
+                    t.configurations[((t.configurations.len() - 1) as Real * back) as usize].clone(),
+                    from + (at - from) * back,
+                )
             };
             let rolled = if moved { segments.last().map(|t| &t.configurations[..]) } else { None };
             if let Some(r) = regrasp_ahead(local, scratch, a, b, &station, finger, s, rolled, rng) {
@@ -137,7 +152,15 @@ fn gait(local: &LocalPlanner, scratch: &mut Scratch, a: &Configuration, b: &Conf
 /// The end of a gait, at `b`'s pose in `current`: regrasps onto `b`'s grasp there, else
 /// (when the last transfer `moved` the object) halfway back along that transfer, cut there,
 /// followed by a transfer with `b`'s grasp, as in the thesis's regrasp-transfer sequence.
-fn arrive(local: &LocalPlanner, scratch: &mut Scratch, segments: &mut Vec<Segment>, current: &Configuration, b: &Configuration, moved: bool, rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
+fn arrive(
+    local: &LocalPlanner,
+    scratch: &mut Scratch,
+    segments: &mut Vec<Segment>,
+    current: &Configuration,
+    b: &Configuration,
+    moved: bool,
+    rng: &mut ChaCha8Rng,
+) -> Option<Vec<Segment>> {
     if let Ok(last) = local.regrasps_or_blocker(scratch, current, b, rng) {
         return Some(last);
     }
@@ -170,16 +193,31 @@ fn arrive(local: &LocalPlanner, scratch: &mut Scratch, segments: &mut Vec<Segmen
 /// farthest against the way it was rolling along `rolled`, the transfer just made
 /// ([`rolling::landings_against_rolling`], thesis 5.3).
 #[allow(clippy::too_many_arguments)]
-fn regrasp_ahead(local: &LocalPlanner, scratch: &mut Scratch, a: &Configuration, b: &Configuration, current: &Configuration, finger: usize, at: Real, rolled: Option<&[Configuration]>, rng: &mut ChaCha8Rng) -> Option<Segment> {
+fn regrasp_ahead(
+    local: &LocalPlanner,
+    scratch: &mut Scratch,
+    a: &Configuration,
+    b: &Configuration,
+    current: &Configuration,
+    finger: usize,
+    at: Real,
+    rolled: Option<&[Configuration]>,
+    rng: &mut ChaCha8Rng,
+) -> Option<Segment> {
     let world = local.world;
     let targets: Vec<SurfacePoint> = GAIT_LOOKAHEAD
         .iter()
-        .filter_map(|ahead| configuration_at(&world.surface, a, b, PathKind::Gsn, at + (1.0 - at) * ahead).contacts[finger])
+        .filter_map(|ahead| {
+            configuration_at(&world.surface, a, b, PathKind::Gsn, at + (1.0 - at) * ahead).contacts[finger]
+        })
         .filter(|target| !current.contacts[finger].is_some_and(|c| (c.point - target.point).norm() < 1e-9))
         .collect();
     if world.rolling && world.rolling_landing == RollingLanding::AgainstRolling {
         if let Some(direction) = rolled.and_then(|t| rolling::rolling_direction(world, finger, t)) {
-            for target in rolling::landings_against_rolling(world, current, finger, &direction, &targets).into_iter().take(rolling::AGAINST_ROLLING_TRIES) {
+            for target in rolling::landings_against_rolling(world, current, finger, &direction, &targets)
+                .into_iter()
+                .take(rolling::AGAINST_ROLLING_TRIES)
+            {
                 if let Some(segment) = local.regrasp_onto_stable(scratch, current, finger, &target, rng) {
                     return Some(segment);
                 }
@@ -193,7 +231,15 @@ fn regrasp_ahead(local: &LocalPlanner, scratch: &mut Scratch, a: &Configuration,
 /// the piece this one halves, when this is its first half (same start `a`): a finger stuck
 /// twice in a row near `a` stays stuck down to epsilon (over seeds 0-19 of the bundled
 /// scenes, 34 such pieces, none decomposed), so the piece fails at once.
-fn split(local: &LocalPlanner, scratch: &mut Scratch, a: &Configuration, b: &Configuration, rng: &mut ChaCha8Rng, depth: usize, stuck: Option<usize>) -> Option<Vec<Segment>> {
+fn split(
+    local: &LocalPlanner,
+    scratch: &mut Scratch,
+    a: &Configuration,
+    b: &Configuration,
+    rng: &mut ChaCha8Rng,
+    depth: usize,
+    stuck: Option<usize>,
+) -> Option<Vec<Segment>> {
     if local.deadline.is_some_and(|d| std::time::Instant::now() >= d) {
         return None;
     }
@@ -231,7 +277,6 @@ fn gsn_distance(local: &LocalPlanner, a: &Configuration, b: &Configuration) -> R
     world.metric.distance(&a.object_pose, &b.object_pose) + slide / world.surface.characteristic_length()
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -243,7 +288,8 @@ mod tests {
     use rand::SeedableRng;
 
     fn sphere() -> (Scene, World) {
-        let scene = Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml")).unwrap();
+        let scene =
+            Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml")).unwrap();
         let world = World::new(&scene);
         (scene, world)
     }

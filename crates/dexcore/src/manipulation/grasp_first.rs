@@ -153,16 +153,23 @@ impl GraspFirstMap {
     pub fn new(world: &World) -> Self {
         let reach = world.reach_map();
         let workspaces: Vec<_> = (0..world.finger_count()).map(|f| reach.full_workspace(f).eroded(1)).collect();
-        let corners = workspaces.iter().map(|w| w.occupied().into_iter().map(|v| w.voxel_corner(v)).collect()).collect();
+        let corners =
+            workspaces.iter().map(|w| w.occupied().into_iter().map(|v| w.voxel_corner(v)).collect()).collect();
         let bases = world.hand.fingers.iter().map(|f| f.reach_sphere().0).collect();
-        let mut map = GraspFirstMap { library: StableGrasps { fingers: world.finger_count(), contacts: Vec::new() }, corners, workspaces, bases };
+        let mut map = GraspFirstMap {
+            library: StableGrasps { fingers: world.finger_count(), contacts: Vec::new() },
+            corners,
+            workspaces,
+            bases,
+        };
         // Sets the hand can seldom place waste whole searches: a quarter of the bulb's
         // attempts found no placement. Keeping a stable set only when one search of its own
         // places it weights the library by how often its sets can be placed.
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(0x6a5f_2008);
         let mut out = Vec::new();
         let searchable = map.searchable(world);
-        let library = StableGrasps::kept(world, |set| !searchable || map.place(world, set, &mut rng, &mut out).is_some());
+        let library =
+            StableGrasps::kept(world, |set| !searchable || map.place(world, set, &mut rng, &mut out).is_some());
         map.library = library;
         map
     }
@@ -214,7 +221,13 @@ impl GraspFirstMap {
     }
 
     /// The search of [`GraspFirstMap::draw`] for the contact set `set`.
-    fn place(&self, world: &World, set: &[SurfacePoint], rng: &mut impl Rng, out: &mut Vec<SurfacePoint>) -> Option<Isometry3> {
+    fn place(
+        &self,
+        world: &World,
+        set: &[SurfacePoint],
+        rng: &mut impl Rng,
+        out: &mut Vec<SurfacePoint>,
+    ) -> Option<Isometry3> {
         let n = world.finger_count();
         let mut assignment = [usize::MAX; MAX_FINGERS];
         let (step_sin, step_cos) = (std::f64::consts::TAU / SPIN_STEPS as Real).sin_cos();
@@ -223,7 +236,11 @@ impl GraspFirstMap {
             let local = [0, 1].map(|k| tip_centre(&set[contacts[k]], world.hand.fingers[fingers[k]].tip_radius));
             let first = self.random_tip(fingers[0], rng);
             let toward = self.random_tip(fingers[1], rng);
-            let (Some(u), Some(axis)) = ((toward - first).try_normalize(1e-12), (local[1] - local[0]).try_normalize(1e-12)) else { continue };
+            let (Some(u), Some(axis)) =
+                ((toward - first).try_normalize(1e-12), (local[1] - local[0]).try_normalize(1e-12))
+            else {
+                continue;
+            };
             if !self.workspaces[fingers[1]].contains(&(first + u * (local[1] - local[0]).norm())) {
                 continue;
             }
@@ -232,7 +249,8 @@ impl GraspFirstMap {
             let local_frame = Matrix3::from_rows(&[axis.transpose(), l2.transpose(), l3.transpose()]);
             // The two contacts in that frame, points from the first fingertip centre: each
             // spin tests their facing with a few products, the rotation built only after.
-            let framed = [0, 1].map(|k| (local_frame * (set[contacts[k]].point - local[0]), local_frame * set[contacts[k]].normal));
+            let framed = [0, 1]
+                .map(|k| (local_frame * (set[contacts[k]].point - local[0]), local_frame * set[contacts[k]].normal));
             let (w2, w3) = crate::math::orthonormal_basis(&u);
             let (sin, cos) = (rng.random::<Real>() * std::f64::consts::TAU).sin_cos();
             let (mut a, mut b) = (w2 * cos + w3 * sin, w3 * cos - w2 * sin);
@@ -240,10 +258,13 @@ impl GraspFirstMap {
                 let (spun_a, spun_b) = (a, b);
                 (a, b) = (a * step_cos + b * step_sin, b * step_cos - a * step_sin);
                 let world_of = |v: &Vector3| u * v.x + spun_a * v.y + spun_b * v.z;
-                if !(0..2).all(|k| self.facing(fingers[k], &(first.coords + world_of(&framed[k].0)), &world_of(&framed[k].1))) {
+                if !(0..2)
+                    .all(|k| self.facing(fingers[k], &(first.coords + world_of(&framed[k].0)), &world_of(&framed[k].1)))
+                {
                     continue;
                 }
-                let rotation = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[u, spun_a, spun_b]) * local_frame);
+                let rotation =
+                    Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[u, spun_a, spun_b]) * local_frame);
                 let position = first.coords - rotation * local[0].coords;
                 let placement = Placement { map: self, world, rotation: &rotation, position: &position, set };
                 assignment[..n].fill(usize::MAX);
@@ -257,7 +278,10 @@ impl GraspFirstMap {
                 if !world.checker.object_surely_meets_mesh(|p| Point3::from(rotation * p.coords + position)) {
                     out.clear();
                     out.extend(assignment[..n].iter().map(|&c| set[c]));
-                    return Some(Isometry3::from_parts(position.into(), UnitQuaternion::from_rotation_matrix(&rotation)));
+                    return Some(Isometry3::from_parts(
+                        position.into(),
+                        UnitQuaternion::from_rotation_matrix(&rotation),
+                    ));
                 }
             }
         }
@@ -347,9 +371,9 @@ pub fn place_all(world: &World, pose: &Isometry3, contacts: &[SurfacePoint]) -> 
 mod tests {
     use super::*;
     use crate::grasp::test_support::hull_epsilon;
+    use crate::manipulation::GraspGenerator;
     use crate::path::Scratch;
     use crate::scene::{Sampler, Scene};
-    use crate::manipulation::GraspGenerator;
 
     fn world(name: &str) -> World {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenes/{name}.toml"));
@@ -364,11 +388,15 @@ mod tests {
             assert_eq!(library.len(), LIBRARY_SIZE, "{name}");
             let centre = world.surface.centroid();
             for i in 0..library.len() {
-                let set: Vec<Contact> = library.set(i).iter().map(|c| Contact { point: c.point, normal: c.normal }).collect();
+                let set: Vec<Contact> =
+                    library.set(i).iter().map(|c| Contact { point: c.point, normal: c.normal }).collect();
                 for lifted in 0..set.len() {
                     let mut sub = set.clone();
                     sub.remove(lifted);
-                    assert!(hull_epsilon(&world.planning_model, &centre, &sub) > 0.0, "{name}: set {i} without finger {lifted}");
+                    assert!(
+                        hull_epsilon(&world.planning_model, &centre, &sub) > 0.0,
+                        "{name}: set {i} without finger {lifted}"
+                    );
                 }
             }
         }
@@ -435,8 +463,16 @@ mod tests {
         };
         let (grasp_first, pose_first) = (valid(Sampler::GraspFirst), valid(Sampler::PoseFirst));
         // Measured (`dex bench sphere --grasp-gen`): 26% and 0.3% of attempts.
-        assert!(grasp_first.len() >= 10 * pose_first.len().max(1), "grasp first {} vs pose first {}", grasp_first.len(), pose_first.len());
+        assert!(
+            grasp_first.len() >= 10 * pose_first.len().max(1),
+            "grasp first {} vs pose first {}",
+            grasp_first.len(),
+            pose_first.len()
+        );
         // Deterministic for a seed.
-        assert_eq!(valid(Sampler::GraspFirst).iter().map(|q| q.object_pose).collect::<Vec<_>>(), grasp_first.iter().map(|q| q.object_pose).collect::<Vec<_>>());
+        assert_eq!(
+            valid(Sampler::GraspFirst).iter().map(|q| q.object_pose).collect::<Vec<_>>(),
+            grasp_first.iter().map(|q| q.object_pose).collect::<Vec<_>>()
+        );
     }
 }

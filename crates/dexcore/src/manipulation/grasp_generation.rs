@@ -16,10 +16,10 @@ use rand::Rng;
 
 use super::grasp_first::place_all;
 use super::object_path::ObjectPath;
+use super::pose_zone::PoseZone;
 use crate::config::Configuration;
 use crate::geometry::{BallRegion, SurfacePoint};
 use crate::math::{Isometry3, Real, UnitQuaternion};
-use super::pose_zone::PoseZone;
 use crate::path::{Invalid, Scratch, World};
 use crate::scene::Sampler;
 
@@ -133,7 +133,17 @@ impl<'w> GraspGenerator<'w> {
     #[must_use]
     pub fn new(world: &'w World) -> Self {
         let n = world.finger_count();
-        GraspGenerator { world, zone: world.pose_zone(), regions: vec![BallRegion::default(); n], regions_for: vec![None; n], guide: None, focus: None, sampler: Sampler::PoseFirst, drawn: Vec::new(), stats: GenerationStats::default() }
+        GraspGenerator {
+            world,
+            zone: world.pose_zone(),
+            regions: vec![BallRegion::default(); n],
+            regions_for: vec![None; n],
+            guide: None,
+            focus: None,
+            sampler: Sampler::PoseFirst,
+            drawn: Vec::new(),
+            stats: GenerationStats::default(),
+        }
     }
 
     /// Draws the poses away from the object path with `sampler` from now on (the thesis's
@@ -324,7 +334,13 @@ impl<'w> GraspGenerator<'w> {
 
     /// Places finger `first` (and, with the antipodal heuristic, `partner` at the exit point
     /// of `first`'s inward normal), trying a few contacts.
-    fn place_contacts(&mut self, config: &mut Configuration, first: usize, partner: Option<usize>, rng: &mut impl Rng) -> Result<(), Rejection> {
+    fn place_contacts(
+        &mut self,
+        config: &mut Configuration,
+        first: usize,
+        partner: Option<usize>,
+        rng: &mut impl Rng,
+    ) -> Result<(), Rejection> {
         let mut saw_candidate = false;
         for _ in 0..CONTACT_TRIES {
             let Some(c1) = self.sample_reachable_contact(&config.object_pose, first, rng) else {

@@ -81,7 +81,12 @@ impl Roadmap<'_> {
     /// One exploration step with an object path: a new path if the gap stalled, else a
     /// random GS_n configuration (on the path for part of them), inserted, and carried along
     /// the path.
-    pub(super) fn explore_guided(&mut self, generator: &mut GraspGenerator, rng: &mut ChaCha8Rng, scratch: &mut Scratch) {
+    pub(super) fn explore_guided(
+        &mut self,
+        generator: &mut GraspGenerator,
+        rng: &mut ChaCha8Rng,
+        scratch: &mut Scratch,
+    ) {
         let gap = self.path_gap();
         if self.stalled(gap, generator) {
             self.replan(generator, gap, rng, scratch);
@@ -136,7 +141,13 @@ impl Roadmap<'_> {
     /// Plans a new object path away from the gap's stretch of the current one (its own
     /// stream drawn from `rng`) and guides sampling along it; when none is found the current
     /// path stays, for another [`REPLAN_ATTEMPTS`].
-    fn replan(&mut self, generator: &mut GraspGenerator, gap: Option<(Real, Real)>, rng: &mut ChaCha8Rng, scratch: &mut Scratch) {
+    fn replan(
+        &mut self,
+        generator: &mut GraspGenerator,
+        gap: Option<(Real, Real)>,
+        rng: &mut ChaCha8Rng,
+        scratch: &mut Scratch,
+    ) {
         self.guidance.replans += 1;
         self.guidance.gap_since = generator.stats.guided_attempts;
         let (Some(old), Some((a, b))) = (generator.guide(), gap) else { return };
@@ -144,7 +155,11 @@ impl Roadmap<'_> {
         let mut plan_rng = ChaCha8Rng::seed_from_u64(rng.random());
         let budget = Budget { iterations: OBJECT_PATH_ITERATIONS, deadline: self.local.deadline };
         let (start, goal) = (self.nodes[0].object_pose, self.nodes[1].object_pose);
-        let Some(path) = plan_object_path(self.world, generator.zone(), &avoid, &start, &goal, &budget, &mut plan_rng).path else { return };
+        let Some(path) =
+            plan_object_path(self.world, generator.zone(), &avoid, &start, &goal, &budget, &mut plan_rng).path
+        else {
+            return;
+        };
         self.start_guidance(&path, rng, scratch);
         generator.set_guide(Some(path));
     }
@@ -154,7 +169,15 @@ impl Roadmap<'_> {
     /// and by GS_n paths to the other components it sees; then, where a finger blocked,
     /// regrasps that finger upstream and transfers on (a finger gait along the path, up to
     /// [`PATH_GAIT_REGRASPS`] regrasps).
-    pub fn transfer_along(&mut self, path: &ObjectPath, n: usize, from: Real, to: Real, rng: &mut ChaCha8Rng, scratch: &mut Scratch) {
+    pub fn transfer_along(
+        &mut self,
+        path: &ObjectPath,
+        n: usize,
+        from: Real,
+        to: Real,
+        rng: &mut ChaCha8Rng,
+        scratch: &mut Scratch,
+    ) {
         let (mut n, mut from) = (n, from);
         for regrasps in 0..=PATH_GAIT_REGRASPS {
             let Some(carried) = self.transfer_once(path, n, from, to, rng, scratch) else { return };
@@ -175,7 +198,15 @@ impl Roadmap<'_> {
 
     /// One transfer of [`Self::transfer_along`], or `None` when it is too short to be worth
     /// a node.
-    fn transfer_once(&mut self, path: &ObjectPath, n: usize, from: Real, to: Real, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> Option<Carried> {
+    fn transfer_once(
+        &mut self,
+        path: &ObjectPath,
+        n: usize,
+        from: Real,
+        to: Real,
+        rng: &mut ChaCha8Rng,
+        scratch: &mut Scratch,
+    ) -> Option<Carried> {
         let q = self.nodes[n].clone();
         let (configurations, reached) = transfer_along(self.world, scratch, path, &q, from, to, &self.local.resolution);
         let tip = configurations.last().cloned()?;
@@ -188,7 +219,12 @@ impl Roadmap<'_> {
         self.guidance.path_at[t] = Some(reached);
         let w = self.pose_distance(&q, &self.nodes[t]) + TRANSFER_EDGE_COST;
         // `t` is the newer node: the motion runs from the lower index to the higher.
-        let edge = self.graph.add_edge(n, t, w, Edge::Manipulation(vec![Segment { kind: SegmentKind::Transfer, configurations }]));
+        let edge = self.graph.add_edge(
+            n,
+            t,
+            w,
+            Edge::Manipulation(vec![Segment { kind: SegmentKind::Transfer, configurations }]),
+        );
         self.connect_seen(t, seen);
         Some(Carried { tip: t, edge, from, reached })
     }
@@ -199,7 +235,15 @@ impl Roadmap<'_> {
     /// follow carry it back across its room): at the tip, else, where the finger is too
     /// near the edge of its room to back off, halfway along the transfer from `n`. The
     /// landed node and its arc length.
-    fn regrasp_upstream(&mut self, path: &ObjectPath, n: usize, carried: &Carried, to: Real, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> Option<(usize, Real)> {
+    fn regrasp_upstream(
+        &mut self,
+        path: &ObjectPath,
+        n: usize,
+        carried: &Carried,
+        to: Real,
+        rng: &mut ChaCha8Rng,
+        scratch: &mut Scratch,
+    ) -> Option<(usize, Real)> {
         let tip = self.nodes[carried.tip].clone();
         let towards = if to > carried.reached { 1.0 } else { -1.0 };
         let mut next = tip.clone();
@@ -212,7 +256,9 @@ impl Roadmap<'_> {
             (_, _, _, Edge::Manipulation(segments)) if self.world.rolling => Some(segments[0].configurations.clone()),
             _ => None,
         };
-        if let Some(regrasp) = self.regrasp_at(path, &tip, carried.reached, towards, finger, rolled.as_deref(), rng, scratch) {
+        if let Some(regrasp) =
+            self.regrasp_at(path, &tip, carried.reached, towards, finger, rolled.as_deref(), rng, scratch)
+        {
             return Some((self.add_regrasp(carried.tip, regrasp, carried.reached), carried.reached));
         }
         // The halfway sample's arc length, taken as half the transfer's (its samples are
@@ -229,7 +275,12 @@ impl Roadmap<'_> {
         let w = self.pose_distance(&self.nodes[n], &halfway) + TRANSFER_EDGE_COST;
         let h = self.add_node(halfway);
         self.guidance.path_at[h] = Some(at);
-        self.graph.add_edge(n, h, w, Edge::Manipulation(vec![Segment { kind: SegmentKind::Transfer, configurations: to_halfway }]));
+        self.graph.add_edge(
+            n,
+            h,
+            w,
+            Edge::Manipulation(vec![Segment { kind: SegmentKind::Transfer, configurations: to_halfway }]),
+        );
         Some((self.add_regrasp(h, regrasp, at), at))
     }
 
@@ -238,7 +289,17 @@ impl Roadmap<'_> {
     /// fingertip farthest against the way it was rolling along `rolled`, the transfer that
     /// brought `held` there ([`rolling::landings_against_rolling`], thesis 5.3).
     #[allow(clippy::too_many_arguments)]
-    fn regrasp_at(&self, path: &ObjectPath, held: &Configuration, at: Real, towards: Real, finger: usize, rolled: Option<&[Configuration]>, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> Option<Segment> {
+    fn regrasp_at(
+        &self,
+        path: &ObjectPath,
+        held: &Configuration,
+        at: Real,
+        towards: Real,
+        finger: usize,
+        rolled: Option<&[Configuration]>,
+        rng: &mut ChaCha8Rng,
+        scratch: &mut Scratch,
+    ) -> Option<Segment> {
         let point = held.object_pose * held.contacts[finger]?.point;
         let target = |ahead: &Real| {
             let later = path.at((at + towards * ahead).clamp(0.0, path.length()));
@@ -248,12 +309,18 @@ impl Roadmap<'_> {
             if let Some(direction) = rolled.and_then(|t| rolling::rolling_direction(self.world, finger, t)) {
                 let targets: Vec<_> = PATH_GAIT_LOOKAHEAD.iter().map(target).collect();
                 let landings = rolling::landings_against_rolling(self.world, held, finger, &direction, &targets);
-                if let Some(r) = landings.iter().take(rolling::AGAINST_ROLLING_TRIES).find_map(|t| self.local.regrasp_onto_stable(scratch, held, finger, t, rng)) {
+                if let Some(r) = landings
+                    .iter()
+                    .take(rolling::AGAINST_ROLLING_TRIES)
+                    .find_map(|t| self.local.regrasp_onto_stable(scratch, held, finger, t, rng))
+                {
                     return Some(r);
                 }
             }
         }
-        PATH_GAIT_LOOKAHEAD.iter().find_map(|ahead| self.local.regrasp_onto_stable(scratch, held, finger, &target(ahead), rng))
+        PATH_GAIT_LOOKAHEAD
+            .iter()
+            .find_map(|ahead| self.local.regrasp_onto_stable(scratch, held, finger, &target(ahead), rng))
     }
 
     /// Adds the node where `regrasp` from node `t` lands, at arc length `at`, joined to `t`.
@@ -290,7 +357,8 @@ mod tests {
 
     #[test]
     fn the_gait_along_the_path_carries_the_start_farther_than_one_transfer_by_single_finger_regrasps() {
-        let scene = Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml")).unwrap();
+        let scene =
+            Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml")).unwrap();
         let world = World::new(&scene);
         let mut scratch = Scratch::default();
         let mut generator = GraspGenerator::new(&world);
@@ -298,7 +366,10 @@ mod tests {
         let goal = endpoint_configuration(&world, &scene.goal, &mut generator, &mut scratch, 0, 2).unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         let budget = Budget { iterations: OBJECT_PATH_ITERATIONS, deadline: None };
-        let path = plan_object_path(&world, generator.zone(), &[], &start.object_pose, &goal.object_pose, &budget, &mut rng).path.unwrap();
+        let path =
+            plan_object_path(&world, generator.zone(), &[], &start.object_pose, &goal.object_pose, &budget, &mut rng)
+                .path
+                .unwrap();
         let res = Resolution::default();
         let (_, one_transfer) = transfer_along(&world, &mut scratch, &path, &start, 0.0, path.length(), &res);
 
@@ -308,7 +379,11 @@ mod tests {
             .filter(|&i| roadmap.graph.connected(0, i))
             .filter_map(|i| roadmap.guidance.path_at[i])
             .fold(0.0, Real::max);
-        assert!(carried > 2.0 * one_transfer, "carried to {carried}, one transfer to {one_transfer} of {}", path.length());
+        assert!(
+            carried > 2.0 * one_transfer,
+            "carried to {carried}, one transfer to {one_transfer} of {}",
+            path.length()
+        );
 
         let mut regrasps = 0;
         for e in 0..roadmap.graph.edge_count() {

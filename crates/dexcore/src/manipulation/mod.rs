@@ -27,6 +27,6 @@ pub mod solve;
 pub mod transfer_regrasp;
 
 pub use grasp_generation::{GenerationStats, GraspGenerator};
-pub use solution::{Segment, SegmentKind, Solution, SolveStats, SolveStatus};
 pub use roadmap::Method;
+pub use solution::{Segment, SegmentKind, Solution, SolveStats, SolveStatus};
 pub use solve::{solve, SolveOptions};

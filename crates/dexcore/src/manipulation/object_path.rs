@@ -73,7 +73,14 @@ impl<'a> FreeObject<'a> {
     /// The free object of `world`, positions in `zone`, away from the poses of `avoid`, as
     /// reachable as `start` and `goal`.
     #[must_use]
-    pub fn new(world: &'a World, zone: &'a PoseZone, avoid: &'a [Isometry3], resolution: Resolution, start: &Isometry3, goal: &Isometry3) -> Self {
+    pub fn new(
+        world: &'a World,
+        zone: &'a PoseZone,
+        avoid: &'a [Isometry3],
+        resolution: Resolution,
+        start: &Isometry3,
+        goal: &Isometry3,
+    ) -> Self {
         let reach = world.reach_map().thresholds(world, start, goal);
         let first_leaf = vec![0; reach.len()];
         FreeObject { world, zone, resolution, avoid, reach, first_leaf, suspect: None }
@@ -146,7 +153,8 @@ impl MotionProblem for FreeObject<'_> {
     fn check_motion(&mut self, from: &Isometry3, to: &Isometry3) -> bool {
         let n = (pose_steps(self.world, from, to, &self.resolution).ceil() as usize).max(1);
         let order = bisection_order(n);
-        let samples = || order[1..].iter().chain(&order[..1]).map(|&i| interpolate_pose(from, to, i as Real / n as Real));
+        let samples =
+            || order[1..].iter().chain(&order[..1]).map(|&i| interpolate_pose(from, to, i as Real / n as Real));
         let known = self.suspect;
         if let Some(f) = known {
             if !samples().all(|p| self.finger_reaches(&p, f)) {
@@ -214,7 +222,14 @@ impl ObjectPath {
     /// Poses every `spacing` along the path between arc lengths `from` and `to`, both
     /// included, leaving out those within `keep_clear` of the path's ends.
     #[must_use]
-    pub fn stretch(&self, from: Real, to: Real, spacing: Real, keep_clear: Real, metric: &PoseMetric) -> Vec<Isometry3> {
+    pub fn stretch(
+        &self,
+        from: Real,
+        to: Real,
+        spacing: Real,
+        keep_clear: Real,
+        metric: &PoseMetric,
+    ) -> Vec<Isometry3> {
         let (first, last) = (self.at(0.0), self.at(self.length()));
         let n = ((to - from).abs() / spacing).ceil().max(1.0) as usize;
         (0..=n)
@@ -240,7 +255,15 @@ impl ObjectPath {
 /// length `to`, as far as its grasp stays valid (a transfer path, 2.2.2, checked at `res`):
 /// the configurations, `q` first, and the arc length reached.
 #[must_use]
-pub fn transfer_along(world: &World, scratch: &mut Scratch, path: &ObjectPath, q: &Configuration, from: Real, to: Real, res: &Resolution) -> (Vec<Configuration>, Real) {
+pub fn transfer_along(
+    world: &World,
+    scratch: &mut Scratch,
+    path: &ObjectPath,
+    q: &Configuration,
+    from: Real,
+    to: Real,
+    res: &Resolution,
+) -> (Vec<Configuration>, Real) {
     let mut out = vec![q.clone()];
     let mut at = from;
     for target_at in path.breakpoints(from, to) {
@@ -273,7 +296,15 @@ pub struct ObjectPathResult {
 /// Plans the object alone from `start` to `goal`, away from the poses of `avoid`: RRT-connect
 /// within `budget`, then `smooth`.
 #[must_use]
-pub fn plan_object_path(world: &World, zone: &PoseZone, avoid: &[Isometry3], start: &Isometry3, goal: &Isometry3, budget: &Budget, rng: &mut ChaCha8Rng) -> ObjectPathResult {
+pub fn plan_object_path(
+    world: &World,
+    zone: &PoseZone,
+    avoid: &[Isometry3],
+    start: &Isometry3,
+    goal: &Isometry3,
+    budget: &Budget,
+    rng: &mut ChaCha8Rng,
+) -> ObjectPathResult {
     let mut problem = FreeObject::new(world, zone, avoid, Resolution::default(), start, goal);
     let deep = Budget { iterations: budget.iterations.min(DEEP_REACH_ITERATIONS), deadline: budget.deadline };
     let mut r = rrt_connect(&mut problem, start, goal, &deep, rng);
@@ -283,7 +314,8 @@ pub fn plan_object_path(world: &World, zone: &PoseZone, avoid: &[Isometry3], sta
         problem.reach.iter_mut().for_each(|m| *m = 0);
         r = rrt_connect(&mut problem, start, goal, budget, rng);
     }
-    let path = (r.status == PlannerStatus::ExactSolution).then(|| ObjectPath::new(smooth(&mut problem, r.path, rng), &world.metric));
+    let path = (r.status == PlannerStatus::ExactSolution)
+        .then(|| ObjectPath::new(smooth(&mut problem, r.path, rng), &world.metric));
     ObjectPathResult { status: r.status, path, iterations: r.iterations, nodes: r.nodes }
 }
 
@@ -328,7 +360,8 @@ mod tests {
             "hand = \"thesis4\"\n[object]\nshape = {object}\n[contact]\nmu = 0.8\n\
              [start]\nobject_pose = {start}\ncontacts = \"auto\"\n[goal]\nobject_pose = {goal}\ncontacts = \"auto\"\n{obstacles}"
         );
-        Scene::from_toml(&text, &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/test.toml")).expect("test scene")
+        Scene::from_toml(&text, &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/test.toml"))
+            .expect("test scene")
     }
 
     /// A round peg (radius 12 mm, 70 mm long) from beside the bulb task's socket, tilted, to
@@ -394,7 +427,9 @@ mod tests {
             ([0.0, 0.033, 0.09], [0.035, 0.002, 0.025]),
             ([0.0, -0.033, 0.09], [0.035, 0.002, 0.025]),
         ] {
-            cage += &format!("[[obstacle]]\nshape = {{ type = \"box\", half_extents = {h:?} }}\npose = {{ position = {c:?} }}\n");
+            cage += &format!(
+                "[[obstacle]]\nshape = {{ type = \"box\", half_extents = {h:?} }}\npose = {{ position = {c:?} }}\n"
+            );
         }
         let sphere = "{ type = \"sphere\", radius = 0.02 }";
         let caged = scene(sphere, "{ position = [0.0, 0.06, 0.09] }", "{ position = [0.0, 0.0, 0.09] }", &cage);

@@ -33,16 +33,24 @@ impl PoseZone {
         use rand::SeedableRng;
         let reach = world.surface.characteristic_length();
         let centroid = world.surface.centroid();
-        let inradius = if world.surface.contains(&centroid) { world.surface.distance_to_surface(&centroid) } else { 0.0 };
+        let inradius =
+            if world.surface.contains(&centroid) { world.surface.distance_to_surface(&centroid) } else { 0.0 };
         let voxel = reach / VOXELS_PER_RADIUS;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5eed_2007);
-        let tips: Vec<Vec<Point3>> = world.hand.fingers.iter().map(|f| {
-            let mut q = vec![0.0; f.joints.len()];
-            (0..WORKSPACE_SAMPLES).map(|_| {
-                f.sample_joints(&mut rng, &mut q);
-                f.tip_centre(&q)
-            }).collect()
-        }).collect();
+        let tips: Vec<Vec<Point3>> = world
+            .hand
+            .fingers
+            .iter()
+            .map(|f| {
+                let mut q = vec![0.0; f.joints.len()];
+                (0..WORKSPACE_SAMPLES)
+                    .map(|_| {
+                        f.sample_joints(&mut rng, &mut q);
+                        f.tip_centre(&q)
+                    })
+                    .collect()
+            })
+            .collect();
         let radius = |f: usize| reach + world.hand.fingers[f].tip_radius;
         let mut lower = Point3::new(Real::MAX, Real::MAX, Real::MAX);
         let mut upper = Point3::new(Real::MIN, Real::MIN, Real::MIN);
@@ -102,7 +110,11 @@ impl PoseZone {
             return None;
         }
         let c = self.cells[rng.random_range(0..self.cells.len())];
-        let offset = Vector3::new(rng.random::<Real>() + c[0] as Real, rng.random::<Real>() + c[1] as Real, rng.random::<Real>() + c[2] as Real);
+        let offset = Vector3::new(
+            rng.random::<Real>() + c[0] as Real,
+            rng.random::<Real>() + c[1] as Real,
+            rng.random::<Real>() + c[2] as Real,
+        );
         Some(self.origin + offset * self.voxel)
     }
 }
@@ -162,7 +174,11 @@ impl Bits {
         for i in 0..grid.dims[0] {
             for j in 0..grid.dims[1] {
                 let column = self.column(grid, i, j);
-                cells.extend((0..grid.dims[2]).filter(|&k| column[k / 64] >> (k % 64) & 1 == 1).map(|k| [i as u32, j as u32, k as u32]));
+                cells.extend(
+                    (0..grid.dims[2])
+                        .filter(|&k| column[k / 64] >> (k % 64) & 1 == 1)
+                        .map(|k| [i as u32, j as u32, k as u32]),
+                );
             }
         }
         cells
@@ -173,7 +189,11 @@ impl Bits {
 fn window(column: &[u64], start: isize) -> u64 {
     let word = |w: isize| usize::try_from(w).ok().and_then(|w| column.get(w)).copied().unwrap_or(!0);
     let (w, r) = (start.div_euclid(64), start.rem_euclid(64) as u32);
-    if r == 0 { word(w) } else { (word(w) >> r) | (word(w + 1) << (64 - r)) }
+    if r == 0 {
+        word(w)
+    } else {
+        (word(w) >> r) | (word(w + 1) << (64 - r))
+    }
 }
 
 /// Sets the bits of `mask`, shifted to start at bit `start`, in `column` (clipped to it).
@@ -321,7 +341,10 @@ fn mark_shell(tips: &[Point3], stencils: &mut Stencils, grid: &Grid, marked: &mu
     let (r_min, r_max) = (stencils.r_min, stencils.r_max);
     let mut located: Vec<(u64, &Point3)> = tips.iter().map(|p| (locate(grid, p), p)).collect();
     located.sort_unstable_by_key(|t| t.0);
-    let groups: Vec<_> = located.chunk_by(|x, y| x.0 >> 3 == y.0 >> 3).map(|g| (key_cell(g[0].0), g.iter().fold(0, |set, t| set | 1 << (t.0 & 7)), g)).collect();
+    let groups: Vec<_> = located
+        .chunk_by(|x, y| x.0 >> 3 == y.0 >> 3)
+        .map(|g| (key_cell(g[0].0), g.iter().fold(0, |set, t| set | 1 << (t.0 & 7)), g))
+        .collect();
     for (cell, set, _) in &groups {
         for w in stencils.union(*set).iter().filter(|w| w.inner != 0) {
             if let Some((i, j)) = column_of(grid, cell, w) {
@@ -338,7 +361,11 @@ fn mark_shell(tips: &[Point3], stencils: &mut Stencils, grid: &Grid, marked: &mu
             while open != 0 {
                 let bit = open.trailing_zeros();
                 open &= open - 1;
-                let centre = Point3::new(grid.centre(i as isize, 0), grid.centre(j as isize, 1), grid.centre(start + bit as isize, 2));
+                let centre = Point3::new(
+                    grid.centre(i as isize, 0),
+                    grid.centre(j as isize, 1),
+                    grid.centre(start + bit as isize, 2),
+                );
                 if group.iter().any(|t| (r_min..=r_max).contains(&(centre - t.1).norm())) {
                     set_window(column, start, 1 << bit);
                 }
@@ -364,7 +391,11 @@ mod tests {
             for i in 0..grid.dims[0] {
                 for j in 0..grid.dims[1] {
                     for k in 0..grid.dims[2] {
-                        let c = Point3::new(grid.centre(i as isize, 0), grid.centre(j as isize, 1), grid.centre(k as isize, 2));
+                        let c = Point3::new(
+                            grid.centre(i as isize, 0),
+                            grid.centre(j as isize, 1),
+                            grid.centre(k as isize, 2),
+                        );
                         let d = (c - p).norm();
                         if d >= r_min && d <= r_max {
                             marked[grid.index(i, j, k)] = true;

@@ -74,7 +74,8 @@ impl Workspace {
         upper += Vector3::repeat(2.0 * WORKSPACE_VOXEL);
         let dims: [usize; 3] = std::array::from_fn(|k| ((upper[k] - lower[k]) / WORKSPACE_VOXEL).ceil() as usize + 1);
         let extent = dims.map(|d| d as Real);
-        let mut w = Workspace { lower, dims, extent, cells: vec![false; dims[0] * dims[1] * dims[2]], distance: Vec::new() };
+        let mut w =
+            Workspace { lower, dims, extent, cells: vec![false; dims[0] * dims[1] * dims[2]], distance: Vec::new() };
         for p in tips {
             let Some(c) = w.cell(p) else { continue };
             for di in 0..3 {
@@ -331,11 +332,18 @@ impl ReachMap {
         let workspaces = full
             .iter()
             .zip(&world.hand.fingers)
-            .map(|(w, f)| w.eroded((DEPTH_FRACTION * f.reach_sphere().1 / WORKSPACE_VOXEL).ceil() as usize).with_distances())
+            .map(|(w, f)| {
+                w.eroded((DEPTH_FRACTION * f.reach_sphere().1 / WORKSPACE_VOXEL).ceil() as usize).with_distances()
+            })
             .collect();
         let mut runs = Vec::new();
         group(&mut samples, 0, &mut runs);
-        let leaves = world.hand.fingers.iter().map(|f| runs.iter().map(|run| Self::leaf(&samples, run, f.tip_radius)).collect()).collect();
+        let leaves = world
+            .hand
+            .fingers
+            .iter()
+            .map(|f| runs.iter().map(|run| Self::leaf(&samples, run, f.tip_radius)).collect())
+            .collect();
         let spheres = world.hand.fingers.iter().map(crate::kinematics::Finger::reach_sphere).collect();
         ReachMap { samples, workspaces, full, leaves, spheres }
     }
@@ -361,7 +369,16 @@ impl ReachMap {
         // the cone bounds nothing.
         let cos = members.iter().map(|s| s.normal.dot(&axis) / s.normal.norm()).fold(1.0, Real::min) - 1e-9;
         let (cos_half_angle, sin_half_angle) = if cos > 0.0 { (cos, (1.0 - cos * cos).sqrt()) } else { (-1.0, 0.0) };
-        Leaf { samples: run.clone(), point_centre, point_radius, axis, cos_half_angle, sin_half_angle, tip_centre, tip_radius }
+        Leaf {
+            samples: run.clone(),
+            point_centre,
+            point_radius,
+            axis,
+            cos_half_angle,
+            sin_half_angle,
+            tip_centre,
+            tip_radius,
+        }
     }
 
     /// How many surface samples finger `f` may touch with the object at `pose`, counting up
@@ -377,7 +394,14 @@ impl ReachMap {
     /// nearby pose found its samples (the steps of an object path's local paths are 1 mm
     /// apart), a reachable finger usually has them in its first leaves instead of after a
     /// fifth of them.
-    pub fn reachable_samples_from(&self, world: &World, pose: &Isometry3, f: usize, enough: usize, first: &mut usize) -> usize {
+    pub fn reachable_samples_from(
+        &self,
+        world: &World,
+        pose: &Isometry3,
+        f: usize,
+        enough: usize,
+        first: &mut usize,
+    ) -> usize {
         let (centre, reach) = self.spheres[f];
         let local_centre = pose.inverse_transform_point(&centre);
         let r = world.hand.fingers[f].tip_radius;
@@ -426,7 +450,10 @@ impl ReachMap {
     /// [`Self::reachable`], each finger's scan starting at its leaf in `first` (see
     /// [`Self::reachable_samples_from`]).
     pub fn reachable_from(&self, world: &World, pose: &Isometry3, min: &[usize], first: &mut [usize]) -> bool {
-        min.iter().zip(first.iter_mut()).enumerate().all(|(f, (&m, l))| m == 0 || self.reachable_samples_from(world, pose, f, m, l) >= m)
+        min.iter()
+            .zip(first.iter_mut())
+            .enumerate()
+            .all(|(f, (&m, l))| m == 0 || self.reachable_samples_from(world, pose, f, m, l) >= m)
     }
 
     /// Per finger, the samples a pose must let it touch to be as reachable as `start` and
@@ -471,9 +498,15 @@ mod tests {
         assert_eq!(w.eroded(1).cells, eroded_brute(&w, 1).cells);
         assert_eq!(count(&w.eroded(1)), 20);
         assert_eq!(count(&w.eroded(2)), 0);
-        assert!(w.eroded(1).contains(&tips[5]) && !w.eroded(1).contains(&(tips[5] + Vector3::new(0.0, WORKSPACE_VOXEL, 0.0))));
+        assert!(
+            w.eroded(1).contains(&tips[5])
+                && !w.eroded(1).contains(&(tips[5] + Vector3::new(0.0, WORKSPACE_VOXEL, 0.0)))
+        );
         // A real finger's workspace.
-        let scene = crate::scene::Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml")).expect("bundled scene");
+        let scene = crate::scene::Scene::load(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml"),
+        )
+        .expect("bundled scene");
         let f = Workspace::of_finger(&scene.hand.fingers[0]);
         let e = f.eroded(3);
         assert_eq!(e.cells, eroded_brute(&f, 3).cells);
@@ -489,8 +522,12 @@ mod tests {
                     for l in 0..w.dims[2] {
                         let c = [i as isize, j as isize, l as isize];
                         let k = k as isize;
-                        let inside = |d: [isize; 3]| (0..3).all(|a| d[a] >= 0 && (d[a] as usize) < w.dims[a]) && w.cells[w.index([d[0] as usize, d[1] as usize, d[2] as usize])];
-                        let deep = (-k..=k).all(|x| (-k..=k).all(|y| (-k..=k).all(|z| inside([c[0] + x, c[1] + y, c[2] + z]))));
+                        let inside = |d: [isize; 3]| {
+                            (0..3).all(|a| d[a] >= 0 && (d[a] as usize) < w.dims[a])
+                                && w.cells[w.index([d[0] as usize, d[1] as usize, d[2] as usize])]
+                        };
+                        let deep = (-k..=k)
+                            .all(|x| (-k..=k).all(|y| (-k..=k).all(|z| inside([c[0] + x, c[1] + y, c[2] + z]))));
                         let idx = e.index([i, j, l]);
                         e.cells[idx] = deep;
                     }
@@ -505,7 +542,10 @@ mod tests {
         // Balls about a real finger's eroded workspace, inside its grid and beyond: whenever
         // one meets the box of a set voxel, the distance look-up must let it through.
         use rand::Rng;
-        let scene = crate::scene::Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml")).expect("bundled scene");
+        let scene = crate::scene::Scene::load(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml"),
+        )
+        .expect("bundled scene");
         let w = Workspace::of_finger(&scene.hand.fingers[0]).eroded(4).with_distances();
         let set: Vec<Point3> = w.occupied().into_iter().map(|i| w.voxel_corner(i)).collect();
         assert!(!set.is_empty());
@@ -521,7 +561,8 @@ mod tests {
             };
             let radius = rng.random_range(0.0..0.025);
             let meets = set.iter().any(|corner| {
-                let nearest = Point3::from(Vector3::from_fn(|k, _| centre[k].clamp(corner[k], corner[k] + WORKSPACE_VOXEL)));
+                let nearest =
+                    Point3::from(Vector3::from_fn(|k, _| centre[k].clamp(corner[k], corner[k] + WORKSPACE_VOXEL)));
                 (nearest - centre).norm() <= radius
             });
             let may = w.may_hold_ball(&centre, radius);
@@ -541,7 +582,10 @@ mod tests {
     #[test]
     fn a_finger_workspace_holds_the_tips_of_other_joint_values() {
         // Tips from other joint values than the map's own samples: the dilation covers them.
-        let scene = crate::scene::Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml")).expect("bundled scene");
+        let scene = crate::scene::Scene::load(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml"),
+        )
+        .expect("bundled scene");
         let finger = &scene.hand.fingers[0];
         let w = Workspace::of_finger(finger);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(99);
@@ -558,14 +602,24 @@ mod tests {
         // Random poses over the pose zone and near the start: the leaf tests only ever skip
         // samples the per-sample test rejects.
         for name in ["sphere_obstacle", "box"] {
-            let scene = crate::scene::Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenes/{name}.toml"))).expect("bundled scene");
+            let scene = crate::scene::Scene::load(
+                &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenes/{name}.toml")),
+            )
+            .expect("bundled scene");
             let world = World::new(&scene);
             let map = world.reach_map();
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
             let (mut some, mut none) = (0, 0);
             for i in 0..400 {
-                let p = if i % 2 == 0 { world.pose_zone().sample_position(&mut rng).expect("a zone") } else { Point3::from(scene.start.object_pose.translation.vector) };
-                let pose = Isometry3::from_parts(p.coords.into(), crate::manipulation::grasp_generation::random_rotation(&mut rng));
+                let p = if i % 2 == 0 {
+                    world.pose_zone().sample_position(&mut rng).expect("a zone")
+                } else {
+                    Point3::from(scene.start.object_pose.translation.vector)
+                };
+                let pose = Isometry3::from_parts(
+                    p.coords.into(),
+                    crate::manipulation::grasp_generation::random_rotation(&mut rng),
+                );
                 for f in 0..world.finger_count() {
                     let scan = |enough: usize| {
                         let finger = &world.hand.fingers[f];
@@ -573,13 +627,30 @@ mod tests {
                         let c = pose.inverse_transform_point(&centre);
                         let limit = (reach + finger.tip_radius).powi(2);
                         let (rotation, translation) = (pose.rotation.to_rotation_matrix(), pose.translation.vector);
-                        let n = map.samples.iter().filter(|s| (c - s.point).norm_squared() <= limit && (c - s.point).dot(&s.normal) > 0.0 && map.workspaces[f].contains(&(rotation * tip_over(s, finger.tip_radius) + translation))).count();
+                        let n = map
+                            .samples
+                            .iter()
+                            .filter(|s| {
+                                (c - s.point).norm_squared() <= limit
+                                    && (c - s.point).dot(&s.normal) > 0.0
+                                    && map.workspaces[f]
+                                        .contains(&(rotation * tip_over(s, finger.tip_radius) + translation))
+                            })
+                            .count();
                         n.min(enough)
                     };
                     for enough in [1, 8, SURFACE_SAMPLES] {
-                        assert_eq!(map.reachable_samples(&world, &pose, f, enough), scan(enough), "{name} finger {f} pose {pose:?}");
+                        assert_eq!(
+                            map.reachable_samples(&world, &pose, f, enough),
+                            scan(enough),
+                            "{name} finger {f} pose {pose:?}"
+                        );
                     }
-                    if scan(1) > 0 { some += 1 } else { none += 1 }
+                    if scan(1) > 0 {
+                        some += 1
+                    } else {
+                        none += 1
+                    }
                 }
             }
             assert!(some > 100 && none > 100, "{name}: {some} reaching, {none} not");
@@ -588,11 +659,19 @@ mod tests {
 
     #[test]
     fn the_pencil_is_reachable_upright_and_lying_low_not_lying_high() {
-        let scene = crate::scene::Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/pencil.toml")).expect("bundled scene");
+        let scene = crate::scene::Scene::load(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/pencil.toml"),
+        )
+        .expect("bundled scene");
         let world = World::new(&scene);
         let map = ReachMap::new(&world);
         let upright = Isometry3::translation(0.0, 0.0, 0.14);
-        let level = |z: Real| Isometry3::from_parts(crate::math::Translation3::new(0.0, 0.0, z), crate::math::UnitQuaternion::from_euler_angles(std::f64::consts::FRAC_PI_2, 0.0, 0.0));
+        let level = |z: Real| {
+            Isometry3::from_parts(
+                crate::math::Translation3::new(0.0, 0.0, z),
+                crate::math::UnitQuaternion::from_euler_angles(std::f64::consts::FRAC_PI_2, 0.0, 0.0),
+            )
+        };
         let min = map.thresholds(&world, &upright, &upright);
         assert_eq!(min, vec![REACHABLE_SAMPLES; 4], "held upright, every finger reaches deep");
         assert!(map.reachable(&world, &upright, &min));

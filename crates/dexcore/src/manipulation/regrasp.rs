@@ -44,7 +44,13 @@ pub struct FreeFinger<'a> {
 
 impl<'a> FreeFinger<'a> {
     /// The space of `finger` in `base` (whose contact for `finger` must be `None`).
-    pub fn new(world: &'a World, scratch: &'a mut Scratch, base: Configuration, finger: usize, resolution: Resolution) -> Self {
+    pub fn new(
+        world: &'a World,
+        scratch: &'a mut Scratch,
+        base: Configuration,
+        finger: usize,
+        resolution: Resolution,
+    ) -> Self {
         let dof = world.hand.fingers[finger].dof();
         let holding = base.holding();
         // The other fingers stand still: their links are placed once, here, and each query
@@ -79,7 +85,10 @@ impl<'a> FreeFinger<'a> {
         }
         self.set(q);
         self.world.finger_link_poses(&self.base.joints, self.finger, &mut self.scratch.link_poses);
-        self.world.checker.check_finger(self.finger, &self.base.object_pose, &self.scratch.link_poses, &self.holding).is_none()
+        self.world
+            .checker
+            .check_finger(self.finger, &self.base.object_pose, &self.scratch.link_poses, &self.holding)
+            .is_none()
     }
 }
 
@@ -162,7 +171,15 @@ pub struct Regrasp {
 /// The finger backing off its contact: the configurations after the touching one
 /// (`config`), finger free, its tip centre moved `distance` from where it touched, at a
 /// quarter of the position resolution.
-fn back_off(world: &World, scratch: &mut Scratch, config: &Configuration, finger: usize, contact: &SurfacePoint, distance: Real, res: &Resolution) -> Option<Vec<Configuration>> {
+fn back_off(
+    world: &World,
+    scratch: &mut Scratch,
+    config: &Configuration,
+    finger: usize,
+    contact: &SurfacePoint,
+    distance: Real,
+    res: &Resolution,
+) -> Option<Vec<Configuration>> {
     lift_directions(world, config, finger, contact)
         .into_iter()
         .find_map(|direction| back_off_along(world, scratch, config, finger, contact, &direction, distance, res))
@@ -173,7 +190,15 @@ fn back_off(world: &World, scratch: &mut Scratch, config: &Configuration, finger
 /// line: move the joints along J^T d for the lift directions d (the joint motion whose tip
 /// velocity has a positive component along d), clamped to the limits, until the tip centre
 /// is `distance` farther from the contact.
-fn lift_in_joint_space(world: &World, scratch: &mut Scratch, config: &Configuration, finger: usize, contact: &SurfacePoint, distance: Real, res: &Resolution) -> Option<Vec<Configuration>> {
+fn lift_in_joint_space(
+    world: &World,
+    scratch: &mut Scratch,
+    config: &Configuration,
+    finger: usize,
+    contact: &SurfacePoint,
+    distance: Real,
+    res: &Resolution,
+) -> Option<Vec<Configuration>> {
     let f = &world.hand.fingers[finger];
     let dof = f.dof();
     let o = world.joint_offsets[finger];
@@ -256,7 +281,16 @@ fn lift_directions(world: &World, config: &Configuration, finger: usize, contact
 
 /// [`back_off`] along one direction.
 #[allow(clippy::too_many_arguments)]
-fn back_off_along(world: &World, scratch: &mut Scratch, config: &Configuration, finger: usize, contact: &SurfacePoint, direction: &Vector3, distance: Real, res: &Resolution) -> Option<Vec<Configuration>> {
+fn back_off_along(
+    world: &World,
+    scratch: &mut Scratch,
+    config: &Configuration,
+    finger: usize,
+    contact: &SurfacePoint,
+    direction: &Vector3,
+    distance: Real,
+    res: &Resolution,
+) -> Option<Vec<Configuration>> {
     if !(direction.dot(&contact.normal) > 0.0) {
         return None;
     }
@@ -308,7 +342,16 @@ struct Clearance {
 /// The first lift distance from index `first` on at which the finger backs off both its
 /// contact in `from` and its new contact in `landing`.
 #[allow(clippy::too_many_arguments)]
-fn clearance(world: &World, scratch: &mut Scratch, from: &Configuration, landing: &Configuration, finger: usize, to_contact: &SurfacePoint, res: &Resolution, first: usize) -> Option<Clearance> {
+fn clearance(
+    world: &World,
+    scratch: &mut Scratch,
+    from: &Configuration,
+    landing: &Configuration,
+    finger: usize,
+    to_contact: &SurfacePoint,
+    res: &Resolution,
+    first: usize,
+) -> Option<Clearance> {
     let old_contact = from.contacts[finger]?;
     (first..LIFT_DISTANCES.len()).find_map(|lift| {
         let up = back_off(world, scratch, from, finger, &old_contact, LIFT_DISTANCES[lift], res)?;
@@ -324,13 +367,22 @@ fn clearance(world: &World, scratch: &mut Scratch, from: &Configuration, landing
 /// made all 222 decompositions into the goal fail in 60 s.
 #[must_use]
 pub fn can_lift(world: &World, scratch: &mut Scratch, config: &Configuration, finger: usize, res: &Resolution) -> bool {
-    config.contacts[finger].is_some_and(|contact| LIFT_DISTANCES.iter().any(|&d| back_off(world, scratch, config, finger, &contact, d, res).is_some()))
+    config.contacts[finger].is_some_and(|contact| {
+        LIFT_DISTANCES.iter().any(|&d| back_off(world, scratch, config, finger, &contact, d, res).is_some())
+    })
 }
 
 /// The checks of a regrasp of `finger` from its contact in `from` to `to_contact` that need
 /// no free motion (the others' stability, the landing, the back-offs): cheap next to the
 /// RRT, so a sequence of regrasps can be given up before any of its motions is planned.
-pub fn prepare_regrasp(world: &World, scratch: &mut Scratch, from: &Configuration, finger: usize, to_contact: &SurfacePoint, res: &Resolution) -> Result<PreparedRegrasp, RegraspFailure> {
+pub fn prepare_regrasp(
+    world: &World,
+    scratch: &mut Scratch,
+    from: &Configuration,
+    finger: usize,
+    to_contact: &SurfacePoint,
+    res: &Resolution,
+) -> Result<PreparedRegrasp, RegraspFailure> {
     if from.contacts[finger].is_none() {
         return Err(RegraspFailure::NoClearance);
     }
@@ -347,13 +399,21 @@ pub fn prepare_regrasp(world: &World, scratch: &mut Scratch, from: &Configuratio
     if world.place_holding_fingers(&mut landing).is_err() || world.check_hand(&landing, scratch, false).is_err() {
         return Err(RegraspFailure::InvalidLanding);
     }
-    let clearance = clearance(world, scratch, from, &landing, finger, to_contact, res, 0).ok_or(RegraspFailure::NoClearance)?;
+    let clearance =
+        clearance(world, scratch, from, &landing, finger, to_contact, res, 0).ok_or(RegraspFailure::NoClearance)?;
     Ok(PreparedRegrasp { from: from.clone(), finger, to_contact: *to_contact, landing, clearance })
 }
 
 /// Plans the free motion of a prepared regrasp: at its lift distance, then at the next ones
 /// with clearance while the RRT fails.
-pub fn finish_regrasp(world: &World, scratch: &mut Scratch, prepared: PreparedRegrasp, res: &Resolution, rng: &mut ChaCha8Rng, deadline: Option<std::time::Instant>) -> Result<Regrasp, RegraspFailure> {
+pub fn finish_regrasp(
+    world: &World,
+    scratch: &mut Scratch,
+    prepared: PreparedRegrasp,
+    res: &Resolution,
+    rng: &mut ChaCha8Rng,
+    deadline: Option<std::time::Instant>,
+) -> Result<Regrasp, RegraspFailure> {
     let PreparedRegrasp { from, finger, to_contact, landing, clearance: first } = prepared;
     let mut next = Some(first);
     while let Some(Clearance { lift, up, down }) = next {

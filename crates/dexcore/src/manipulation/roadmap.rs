@@ -132,7 +132,13 @@ pub struct Roadmap<'w> {
 
 impl<'w> Roadmap<'w> {
     /// A graph holding the start and the goal.
-    pub fn new(world: &'w World, local: LocalPlanner<'w>, method: Method, start: Configuration, goal: Configuration) -> Self {
+    pub fn new(
+        world: &'w World,
+        local: LocalPlanner<'w>,
+        method: Method,
+        start: Configuration,
+        goal: Configuration,
+    ) -> Self {
         let mut r = Roadmap {
             world,
             nodes: Vec::new(),
@@ -199,7 +205,13 @@ impl<'w> Roadmap<'w> {
 
     /// As [`Roadmap::insert`]; with `keep`, a configuration that sees one component is added
     /// too, joined to it.
-    pub(super) fn insert_or_keep(&mut self, q: Configuration, keep: bool, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> Option<usize> {
+    pub(super) fn insert_or_keep(
+        &mut self,
+        q: Configuration,
+        keep: bool,
+        rng: &mut ChaCha8Rng,
+        scratch: &mut Scratch,
+    ) -> Option<usize> {
         let seen = self.visible_components(&q, None, rng, scratch);
         match seen.len() {
             0 => {
@@ -221,7 +233,13 @@ impl<'w> Roadmap<'w> {
 
     /// For each component but `except`, among the nearest nodes, one that `q` sees by the
     /// method's local path, as (component, node, edge from the node to `q`).
-    pub(super) fn visible_components(&self, q: &Configuration, except: Option<usize>, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> Vec<(usize, usize, Edge)> {
+    pub(super) fn visible_components(
+        &self,
+        q: &Configuration,
+        except: Option<usize>,
+        rng: &mut ChaCha8Rng,
+        scratch: &mut Scratch,
+    ) -> Vec<(usize, usize, Edge)> {
         let near = self.nn.k_nearest(VISIBILITY_NEIGHBOURS, |i| self.pose_distance(q, &self.nodes[i]));
         let mut seen: Vec<(usize, usize, Edge)> = Vec::new(); // (component, node, edge)
         let mut tries: Vec<(usize, usize)> = Vec::new(); // (component, tries)
@@ -265,7 +283,12 @@ impl<'w> Roadmap<'w> {
     /// `n` random GS_n configurations generated on `n` threads, each from its own stream
     /// derived from one draw of `rng`: the same result for a given seed and thread count.
     /// Generation does not depend on the graph, so it can run ahead of the insertions.
-    fn generate_batch(&self, n: usize, generator: &mut GraspGenerator, rng: &mut ChaCha8Rng) -> Vec<Option<Configuration>> {
+    fn generate_batch(
+        &self,
+        n: usize,
+        generator: &mut GraspGenerator,
+        rng: &mut ChaCha8Rng,
+    ) -> Vec<Option<Configuration>> {
         let batch_seed: u64 = rng.random();
         let (world, sampler) = (self.world, generator.sampler());
         let found: Vec<(Option<Configuration>, GenerationStats)> = std::thread::scope(|s| {
@@ -376,14 +399,18 @@ impl<'w> Roadmap<'w> {
     /// The pair of nodes, one in each component, with the closest object poses, among the
     /// pairs no merge tried and not known undecomposable.
     fn closest_pair(&self, c1: usize, c2: usize) -> Option<(usize, usize)> {
-        let members = |c: usize| -> Vec<usize> { (0..self.nodes.len()).filter(|&i| self.graph.component(i) == c).collect() };
+        let members =
+            |c: usize| -> Vec<usize> { (0..self.nodes.len()).filter(|&i| self.graph.component(i) == c).collect() };
         let (m1, m2) = (members(c1), members(c2));
         let mut best: Option<(Real, usize, usize)> = None;
         for &i in &m1 {
             for &j in &m2 {
                 let d = self.pose_distance(&self.nodes[i], &self.nodes[j]);
                 let pair = (i.min(j), i.max(j));
-                if best.is_none_or(|b| d < b.0) && !self.tried_merges.contains(&pair) && !self.undecomposable.contains(&pair) {
+                if best.is_none_or(|b| d < b.0)
+                    && !self.tried_merges.contains(&pair)
+                    && !self.undecomposable.contains(&pair)
+                {
                     best = Some((d, i, j));
                 }
             }
@@ -393,7 +420,15 @@ impl<'w> Roadmap<'w> {
 
     /// Algorithm 3's loop until solved, the deadline, or the node limit; `generator` keeps
     /// the grasp-generation statistics.
-    pub fn grow(&mut self, generator: &mut GraspGenerator, alpha: &AlphaSchedule, node_limit: usize, deadline: Instant, rng: &mut ChaCha8Rng, scratch: &mut Scratch) -> bool {
+    pub fn grow(
+        &mut self,
+        generator: &mut GraspGenerator,
+        alpha: &AlphaSchedule,
+        node_limit: usize,
+        deadline: Instant,
+        rng: &mut ChaCha8Rng,
+        scratch: &mut Scratch,
+    ) -> bool {
         while !self.solved() {
             if Instant::now() >= deadline || self.nodes_generated >= node_limit {
                 return false;
@@ -401,7 +436,9 @@ impl<'w> Roadmap<'w> {
             // A round of `threads` steps: explore (probability alpha) or merge, decided first;
             // the configurations of the exploring steps are generated in parallel, then the
             // steps run in order. With one thread this is Algorithm 3's loop as written.
-            let explore = |r: &mut ChaCha8Rng, merges: usize| self.method == Method::Classical || r.random::<Real>() < alpha.value(merges);
+            let explore = |r: &mut ChaCha8Rng, merges: usize| {
+                self.method == Method::Classical || r.random::<Real>() < alpha.value(merges)
+            };
             if self.threads <= 1 || generator.guide().is_some() {
                 // (Guided exploration reads the graph between steps: serial only, for now.)
                 let t = Instant::now();

@@ -108,7 +108,14 @@ pub fn closest_contact(world: &World, centre: &Point3) -> Option<SurfacePoint> {
 /// # Errors
 /// [`Invalid::Unreachable`] when the finger cannot follow; [`Invalid::Discontinuous`] when
 /// the fingertip centre ends up inside the object (a step far too long).
-pub fn roll_finger(world: &World, f: usize, from: &Isometry3, to: &Isometry3, contact: &SurfacePoint, joints: &mut [Real]) -> Result<SurfacePoint, Invalid> {
+pub fn roll_finger(
+    world: &World,
+    f: usize,
+    from: &Isometry3,
+    to: &Isometry3,
+    contact: &SurfacePoint,
+    joints: &mut [Real],
+) -> Result<SurfacePoint, Invalid> {
     let finger = &world.hand.fingers[f];
     let dof = finger.dof();
     let o = world.joint_offsets[f];
@@ -156,7 +163,9 @@ pub fn contact_step(world: &World, a: &Configuration, b: &Configuration) -> Real
     for f in 0..world.finger_count() {
         if let (Some(ca), Some(cb)) = (&a.contacts[f], &b.contacts[f]) {
             let on_object = (ca.point - cb.point).norm();
-            let on_tip = (fingertip_point(world, f, &a.object_pose, ca, &a.joints) - fingertip_point(world, f, &b.object_pose, cb, &b.joints)).norm();
+            let on_tip = (fingertip_point(world, f, &a.object_pose, ca, &a.joints)
+                - fingertip_point(world, f, &b.object_pose, cb, &b.joints))
+            .norm();
             most = most.max(on_object).max(on_tip);
         }
     }
@@ -199,7 +208,8 @@ pub fn rolling_direction(world: &World, f: usize, transfer: &[Configuration]) ->
     let end = transfer.last()?;
     let before = &transfer[transfer.len().saturating_sub(ROLLING_DIRECTION_SAMPLES + 1)];
     let (cb, ce) = (before.contacts[f].as_ref()?, end.contacts[f].as_ref()?);
-    let moved = fingertip_point(world, f, &end.object_pose, ce, &end.joints) - fingertip_point(world, f, &before.object_pose, cb, &before.joints);
+    let moved = fingertip_point(world, f, &end.object_pose, ce, &end.joints)
+        - fingertip_point(world, f, &before.object_pose, cb, &before.joints);
     (moved.norm() > 1e-6).then(|| moved.normalize())
 }
 
@@ -212,7 +222,13 @@ pub fn rolling_direction(world: &World, f: usize, transfer: &[Configuration]) ->
 /// it ([`LANDING_SHIFTS`]); kept when the finger reaches them with the contact on its
 /// hemisphere; best first (deterministic order for equal scores).
 #[must_use]
-pub fn landings_against_rolling(world: &World, station: &Configuration, f: usize, direction: &Vector3, targets: &[SurfacePoint]) -> Vec<SurfacePoint> {
+pub fn landings_against_rolling(
+    world: &World,
+    station: &Configuration,
+    f: usize,
+    direction: &Vector3,
+    targets: &[SurfacePoint],
+) -> Vec<SurfacePoint> {
     let finger = &world.hand.fingers[f];
     let mut scored: Vec<(Real, SurfacePoint)> = Vec::new();
     for t in targets {
@@ -262,7 +278,8 @@ mod tests {
     use rand::SeedableRng;
 
     fn world(scene: &str) -> (Scene, World) {
-        let scene = Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes").join(scene)).unwrap();
+        let scene =
+            Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes").join(scene)).unwrap();
         let world = World::new(&scene);
         (scene, world)
     }
@@ -284,7 +301,9 @@ mod tests {
     /// rotation vector in the object frame, from `a` to `b`.
     fn relative_turn(world: &World, f: usize, a: &Configuration, b: &Configuration) -> Vector3 {
         let finger = &world.hand.fingers[f];
-        let rel = |c: &Configuration| c.object_pose.rotation.inverse() * finger.tip_frame(world.finger_joints(&c.joints, f)).rotation;
+        let rel = |c: &Configuration| {
+            c.object_pose.rotation.inverse() * finger.tip_frame(world.finger_joints(&c.joints, f)).rotation
+        };
         (rel(b) * rel(a).inverse()).scaled_axis()
     }
 
@@ -316,10 +335,19 @@ mod tests {
                     let u = (ca.normal + cb.normal).normalize();
                     let predicted = sphere_on_sphere_rate(r_o, r_d, &omega, &u);
                     let moved = cb.point - ca.point;
-                    assert!((moved - predicted).norm() <= 0.02 * predicted.norm() + 1e-8, "finger {f} step {k}: moved {moved:?}, eq. 5.14 gives {predicted:?}");
+                    assert!(
+                        (moved - predicted).norm() <= 0.02 * predicted.norm() + 1e-8,
+                        "finger {f} step {k}: moved {moved:?}, eq. 5.14 gives {predicted:?}"
+                    );
                     // Eq. 5.11: the same speed on the fingertip, and no slip (eq. 5.7).
-                    let on_tip = fingertip_point(&world, f, &to, &cb, &next.joints) - fingertip_point(&world, f, &q.object_pose, &ca, &q.joints);
-                    assert!((on_tip.norm() - moved.norm()).abs() <= 0.02 * moved.norm() + 1e-8, "finger {f} step {k}: {} on the tip, {} on the object", on_tip.norm(), moved.norm());
+                    let on_tip = fingertip_point(&world, f, &to, &cb, &next.joints)
+                        - fingertip_point(&world, f, &q.object_pose, &ca, &q.joints);
+                    assert!(
+                        (on_tip.norm() - moved.norm()).abs() <= 0.02 * moved.norm() + 1e-8,
+                        "finger {f} step {k}: {} on the tip, {} on the object",
+                        on_tip.norm(),
+                        moved.norm()
+                    );
                     let s = slip(&world, f, &q, &next).unwrap();
                     assert!(s < 1e-6 + 0.01 * moved.norm(), "finger {f} step {k} slips {s}");
                     *travelled += moved.norm();
@@ -369,9 +397,14 @@ mod tests {
                     // the box in the object frame against the tip centre.
                     let p = c.point.coords;
                     assert!((p.abs().max() - half).abs() < 1e-9 && p.abs().iter().all(|&x| x <= half + 1e-9), "{p:?}");
-                    let centre = next.object_pose.inverse_transform_point(&finger.tip_centre(world.finger_joints(&next.joints, f)));
+                    let centre = next
+                        .object_pose
+                        .inverse_transform_point(&finger.tip_centre(world.finger_joints(&next.joints, f)));
                     let outside = (centre.coords.abs() - Vector3::repeat(half)).map(|x| x.max(0.0)).norm();
-                    assert!((outside - finger.tip_radius).abs() < 1e-9, "finger {f}: tip centre {outside} from the box");
+                    assert!(
+                        (outside - finger.tip_radius).abs() < 1e-9,
+                        "finger {f}: tip centre {outside} from the box"
+                    );
                 }
                 // The planner's own validity (collision with its margins, the hemisphere).
                 if world.check(&next, &mut scratch).is_err() {
@@ -388,8 +421,18 @@ mod tests {
     /// its samples up to any block, and the fraction walked.
     fn turned_transfer(world: &World, a: &Configuration, roll: Real) -> (Vec<Configuration>, Real) {
         let mut b = a.clone();
-        b.object_pose = Isometry3::from_parts(a.object_pose.translation, rotation_from_rpy([roll, 0.0, 0.0]) * a.object_pose.rotation);
-        crate::path::motion::sample_until_blocked(world, &mut Scratch::default(), a, &b, PathKind::Transfer, &Resolution::default())
+        b.object_pose = Isometry3::from_parts(
+            a.object_pose.translation,
+            rotation_from_rpy([roll, 0.0, 0.0]) * a.object_pose.rotation,
+        );
+        crate::path::motion::sample_until_blocked(
+            world,
+            &mut Scratch::default(),
+            a,
+            &b,
+            PathKind::Transfer,
+            &Resolution::default(),
+        )
     }
 
     #[test]
@@ -414,7 +457,12 @@ mod tests {
         assert!(scores.windows(2).all(|w| w[0] >= w[1]), "{scores:?}");
         // The contact as it is lies where it rolled to, downstream: the best candidate lies
         // upstream of it.
-        assert!(scores[0] > upstream(&target) + 0.1, "best {} against the current contact's {}", scores[0], upstream(&target));
+        assert!(
+            scores[0] > upstream(&target) + 0.1,
+            "best {} against the current contact's {}",
+            scores[0],
+            upstream(&target)
+        );
     }
 
     #[test]
@@ -424,7 +472,8 @@ mod tests {
         let axis = fingertip_axis(finger).unwrap();
         let r = finger.tip_radius;
         assert!(on_hemisphere(finger, &(finger.tip + axis * r)));
-        let side = axis.cross(&Vector3::z()).try_normalize(1e-9).unwrap_or_else(|| axis.cross(&Vector3::x()).normalize());
+        let side =
+            axis.cross(&Vector3::z()).try_normalize(1e-9).unwrap_or_else(|| axis.cross(&Vector3::x()).normalize());
         assert!(on_hemisphere(finger, &(finger.tip + (side + axis * 0.01) * r)));
         assert!(!on_hemisphere(finger, &(finger.tip + (side - axis * 0.01) * r)));
         assert!(!on_hemisphere(finger, &(finger.tip - axis * r)));

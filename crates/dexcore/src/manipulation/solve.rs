@@ -11,8 +11,8 @@ use rand_chacha::ChaCha8Rng;
 
 use super::decompose::decompose;
 use super::grasp_generation::GraspGenerator;
-use super::regrasp::can_lift;
 use super::object_path::{plan_object_path, ObjectPath, OBJECT_PATH_ITERATIONS, OBJECT_PATH_TIME_SHARE};
+use super::regrasp::can_lift;
 use super::roadmap::{reverse_segments, Edge, Method, Roadmap};
 use super::solution::{ObjectPathStats, Segment, SegmentKind, Solution, SolveStats, SolveStatus};
 use super::transfer_regrasp::LocalPlanner;
@@ -92,7 +92,8 @@ pub fn solve_in(world: &World, scene: &Scene, options: &SolveOptions) -> Solutio
     if scene.planner.guide == Guide::ObjectPath && options.method == Method::Gsn {
         let t = Instant::now();
         let share = started + Duration::from_secs_f64(time_limit.max(0.0) * OBJECT_PATH_TIME_SHARE);
-        stats.object_path = guide_generator(world, &mut generator, &start.object_pose, &goal.object_pose, seed, share.min(deadline));
+        stats.object_path =
+            guide_generator(world, &mut generator, &start.object_pose, &goal.object_pose, seed, share.min(deadline));
         stats.time_s.object_path = t.elapsed().as_secs_f64();
     }
     let local = LocalPlanner::new(world, Resolution::default(), Some(deadline));
@@ -104,7 +105,16 @@ pub fn solve_in(world: &World, scene: &Scene, options: &SolveOptions) -> Solutio
     let interrupt = options.interrupt.clone();
     let mut smoothing = true;
     let segments = loop {
-        let solved = grow_interruptible(&mut roadmap, &mut generator, &alpha, node_limit, deadline, &mut rng, &mut scratch, interrupt.as_deref());
+        let solved = grow_interruptible(
+            &mut roadmap,
+            &mut generator,
+            &alpha,
+            node_limit,
+            deadline,
+            &mut rng,
+            &mut scratch,
+            interrupt.as_deref(),
+        );
         record_graph_stats(&mut stats, &roadmap, &generator, &alpha, endpoint_time);
         if !solved {
             let interrupted = interrupt.as_deref().is_some_and(|i| i.load(Ordering::Relaxed));
@@ -160,7 +170,10 @@ fn grow_interruptible(
         if roadmap.grow(generator, alpha, node_limit, slice_end, rng, scratch) {
             return true;
         }
-        if Instant::now() >= deadline || roadmap.nodes_generated >= node_limit || interrupt.is_some_and(|i| i.load(Ordering::Relaxed)) {
+        if Instant::now() >= deadline
+            || roadmap.nodes_generated >= node_limit
+            || interrupt.is_some_and(|i| i.load(Ordering::Relaxed))
+        {
             return false;
         }
     }
@@ -172,7 +185,14 @@ fn grow_interruptible(
 ///
 /// # Errors
 /// Why the endpoint cannot be used.
-pub fn endpoint_configuration(world: &World, endpoint: &Endpoint, generator: &mut GraspGenerator, scratch: &mut Scratch, seed: u64, stream: u64) -> Result<Configuration, String> {
+pub fn endpoint_configuration(
+    world: &World,
+    endpoint: &Endpoint,
+    generator: &mut GraspGenerator,
+    scratch: &mut Scratch,
+    seed: u64,
+    stream: u64,
+) -> Result<Configuration, String> {
     match &endpoint.contacts {
         EndpointContacts::Explicit(list) => {
             if list.len() != world.finger_count() {
@@ -194,9 +214,13 @@ pub fn endpoint_configuration(world: &World, endpoint: &Endpoint, generator: &mu
             rng.set_stream(stream);
             // Every finger must be able to lift, or regrasps into and out of it all fail.
             let res = Resolution::default();
-            let liftable = |c: &Configuration, scratch: &mut Scratch| (0..world.finger_count()).all(|f| can_lift(world, scratch, c, f, &res));
+            let liftable = |c: &Configuration, scratch: &mut Scratch| {
+                (0..world.finger_count()).all(|f| can_lift(world, scratch, c, f, &res))
+            };
             (0..ENDPOINT_ATTEMPTS)
-                .find_map(|_| generator.attempt_at(&endpoint.object_pose, &mut rng, scratch).filter(|c| liftable(c, scratch)))
+                .find_map(|_| {
+                    generator.attempt_at(&endpoint.object_pose, &mut rng, scratch).filter(|c| liftable(c, scratch))
+                })
                 .ok_or_else(|| format!("no valid grasp found at this pose in {ENDPOINT_ATTEMPTS} attempts"))
         }
     }
@@ -204,7 +228,14 @@ pub fn endpoint_configuration(world: &World, endpoint: &Endpoint, generator: &mu
 
 /// Plans the object alone from the start pose to the goal pose (its own random stream, 3)
 /// and, when a path is found, guides the generator's GS_n sampling along it.
-fn guide_generator(world: &World, generator: &mut GraspGenerator, start: &Isometry3, goal: &Isometry3, seed: u64, deadline: Instant) -> ObjectPathStats {
+fn guide_generator(
+    world: &World,
+    generator: &mut GraspGenerator,
+    start: &Isometry3,
+    goal: &Isometry3,
+    seed: u64,
+    deadline: Instant,
+) -> ObjectPathStats {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(3);
     let budget = Budget { iterations: OBJECT_PATH_ITERATIONS, deadline: Some(deadline) };
@@ -221,7 +252,13 @@ fn guide_generator(world: &World, generator: &mut GraspGenerator, start: &Isomet
     stats
 }
 
-fn record_graph_stats(stats: &mut SolveStats, roadmap: &Roadmap, generator: &GraspGenerator, alpha: &AlphaSchedule, endpoint_time: Real) {
+fn record_graph_stats(
+    stats: &mut SolveStats,
+    roadmap: &Roadmap,
+    generator: &GraspGenerator,
+    alpha: &AlphaSchedule,
+    endpoint_time: Real,
+) {
     stats.time_s.explore = endpoint_time + roadmap.explore_time;
     stats.time_s.merge = roadmap.merge_time;
     stats.nodes_generated = roadmap.nodes_generated;
@@ -240,7 +277,12 @@ fn record_graph_stats(stats: &mut SolveStats, roadmap: &Roadmap, generator: &Gra
 /// Each step draws from its own stream, derived from one draw of `rng` and the step's
 /// index, so the steps are independent: with several threads they are decomposed in
 /// parallel and the result is the serial one, whatever the thread count.
-fn decompose_steps(roadmap: &Roadmap, steps: Vec<Step>, rng: &mut ChaCha8Rng, deadline: Instant) -> Result<Vec<Segment>, Option<usize>> {
+fn decompose_steps(
+    roadmap: &Roadmap,
+    steps: Vec<Step>,
+    rng: &mut ChaCha8Rng,
+    deadline: Instant,
+) -> Result<Vec<Segment>, Option<usize>> {
     let seed: u64 = rng.random();
     let first_failure = AtomicUsize::new(usize::MAX);
     let next = AtomicUsize::new(0);
@@ -331,7 +373,11 @@ fn smooth_gsn(roadmap: &Roadmap, steps: Vec<Step>, rng: &mut ChaCha8Rng, scratch
     // A run: its nodes and, between nodes k and k+1, the graph edge if it is one.
     let mut run: Vec<Configuration> = Vec::new();
     let mut run_edges: Vec<Option<usize>> = Vec::new();
-    let flush = |run: &mut Vec<Configuration>, run_edges: &mut Vec<Option<usize>>, out: &mut Vec<Step>, rng: &mut ChaCha8Rng, scratch: &mut Scratch| {
+    let flush = |run: &mut Vec<Configuration>,
+                 run_edges: &mut Vec<Option<usize>>,
+                 out: &mut Vec<Step>,
+                 rng: &mut ChaCha8Rng,
+                 scratch: &mut Scratch| {
         if run.len() >= 2 {
             shortcut_nodes(roadmap, run, run_edges, rng, scratch);
             for (w, e) in run.windows(2).zip(run_edges.iter()) {
@@ -360,7 +406,13 @@ fn smooth_gsn(roadmap: &Roadmap, steps: Vec<Step>, rng: &mut ChaCha8Rng, scratch
     out
 }
 
-fn shortcut_nodes(roadmap: &Roadmap, run: &mut Vec<Configuration>, edges: &mut Vec<Option<usize>>, rng: &mut ChaCha8Rng, scratch: &mut Scratch) {
+fn shortcut_nodes(
+    roadmap: &Roadmap,
+    run: &mut Vec<Configuration>,
+    edges: &mut Vec<Option<usize>>,
+    rng: &mut ChaCha8Rng,
+    scratch: &mut Scratch,
+) {
     let metric = &roadmap.world.metric;
     for _ in 0..GSN_SHORTCUTS {
         if run.len() < 3 {
@@ -370,9 +422,7 @@ fn shortcut_nodes(roadmap: &Roadmap, run: &mut Vec<Configuration>, edges: &mut V
         let j = rng.random_range(i + 2..run.len());
         let direct = metric.distance(&run[i].object_pose, &run[j].object_pose);
         let along: Real = run[i..=j].windows(2).map(|w| metric.distance(&w[0].object_pose, &w[1].object_pose)).sum();
-        if direct < along
-            && gsn_path_is_valid(roadmap.world, scratch, &run[i], &run[j], &roadmap.graph_resolution)
-        {
+        if direct < along && gsn_path_is_valid(roadmap.world, scratch, &run[i], &run[j], &roadmap.graph_resolution) {
             run.drain(i + 1..j);
             edges.splice(i..j, [None]);
         }
@@ -403,7 +453,6 @@ fn merge_transfers(segments: Vec<Segment>) -> Vec<Segment> {
     out
 }
 
-
 /// Below this (m, rad), a transfer's object motion is rounding noise: the transfer is dropped
 /// (the trajectory format calls a transfer whose object does not move a violation).
 const STILL_OBJECT: Real = 1e-7;
@@ -416,7 +465,8 @@ fn object_moves(s: &Segment) -> bool {
 
 /// Whether two object poses differ by more than [`STILL_OBJECT`].
 fn poses_differ(a: &Isometry3, b: &Isometry3) -> bool {
-    (a.translation.vector - b.translation.vector).norm() > STILL_OBJECT || a.rotation.angle_to(&b.rotation) > STILL_OBJECT
+    (a.translation.vector - b.translation.vector).norm() > STILL_OBJECT
+        || a.rotation.angle_to(&b.rotation) > STILL_OBJECT
 }
 
 #[cfg(test)]
@@ -426,7 +476,8 @@ mod tests {
 
     #[test]
     fn an_auto_endpoint_grasp_lets_every_finger_lift() {
-        let scene = Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml")).expect("bundled scene");
+        let scene = Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml"))
+            .expect("bundled scene");
         let world = World::new(&scene);
         let mut scratch = Scratch::default();
         let res = Resolution::default();
@@ -434,9 +485,12 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(75);
         rng.set_stream(2);
         let mut generator = GraspGenerator::new(&world);
-        let first = (0..ENDPOINT_ATTEMPTS).find_map(|_| generator.attempt_at(&scene.goal.object_pose, &mut rng, &mut scratch)).expect("a valid grasp");
+        let first = (0..ENDPOINT_ATTEMPTS)
+            .find_map(|_| generator.attempt_at(&scene.goal.object_pose, &mut rng, &mut scratch))
+            .expect("a valid grasp");
         assert!(!can_lift(&world, &mut scratch, &first, 2, &res));
-        let goal = endpoint_configuration(&world, &scene.goal, &mut generator, &mut scratch, 75, 2).expect("an endpoint grasp");
+        let goal = endpoint_configuration(&world, &scene.goal, &mut generator, &mut scratch, 75, 2)
+            .expect("an endpoint grasp");
         assert_ne!(goal, first);
         assert!(world.check(&goal, &mut scratch).is_ok());
         assert!((0..world.finger_count()).all(|f| can_lift(&world, &mut scratch, &goal, f, &res)));

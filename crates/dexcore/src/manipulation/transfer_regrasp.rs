@@ -76,7 +76,13 @@ impl<'a> LocalPlanner<'a> {
     /// A transfer from `a` to the pose of `b` that ends on `b` itself: with rolling contacts
     /// (thesis chapter 5) the contacts roll away from `a`'s during the transfer, so the
     /// fingers are then regrasped onto `b`'s grasp; without rolling the transfer alone.
-    pub fn transfer_onto(&self, scratch: &mut Scratch, a: &Configuration, b: &Configuration, rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
+    pub fn transfer_onto(
+        &self,
+        scratch: &mut Scratch,
+        a: &Configuration,
+        b: &Configuration,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<Vec<Segment>> {
         let transfer = self.transfer(scratch, a, b)?;
         if !self.world.rolling {
             return Some(vec![transfer]);
@@ -90,16 +96,29 @@ impl<'a> LocalPlanner<'a> {
     /// A transfer from `a` toward the pose of `pose_of` keeping `a`'s grasp, as far as it
     /// goes: the segment (`None` when not even the first step is valid), the fraction of
     /// the way it covers, and why it stopped (`None` when it arrived).
-    pub fn transfer_as_far(&self, scratch: &mut Scratch, a: &Configuration, pose_of: &Configuration) -> (Option<Segment>, Real, Option<Invalid>) {
+    pub fn transfer_as_far(
+        &self,
+        scratch: &mut Scratch,
+        a: &Configuration,
+        pose_of: &Configuration,
+    ) -> (Option<Segment>, Real, Option<Invalid>) {
         let mut target = a.clone();
         target.object_pose = pose_of.object_pose;
-        let (configurations, fraction, blocked) = sample_until_blocked_by(self.world, scratch, a, &target, PathKind::Transfer, &self.resolution);
+        let (configurations, fraction, blocked) =
+            sample_until_blocked_by(self.world, scratch, a, &target, PathKind::Transfer, &self.resolution);
         let segment = (configurations.len() > 1).then_some(Segment { kind: SegmentKind::Transfer, configurations });
         (segment, fraction, blocked)
     }
 
     /// One regrasp of `finger` from `from` onto `to_contact`, the others holding.
-    pub fn regrasp_one(&self, scratch: &mut Scratch, from: &Configuration, finger: usize, to_contact: &SurfacePoint, rng: &mut ChaCha8Rng) -> Result<Segment, RegraspFailure> {
+    pub fn regrasp_one(
+        &self,
+        scratch: &mut Scratch,
+        from: &Configuration,
+        finger: usize,
+        to_contact: &SurfacePoint,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Segment, RegraspFailure> {
         if !self.spend_regrasp() {
             return Err(RegraspFailure::NoPath);
         }
@@ -111,10 +130,19 @@ impl<'a> LocalPlanner<'a> {
     /// [`Self::regrasp_one`] onto a grasp whose every sub-grasp is stable, so that any
     /// finger may lift next (the finger gaits' regrasps); `None` when that grasp is not valid
     /// at `from`'s pose or the regrasp fails.
-    pub fn regrasp_onto_stable(&self, scratch: &mut Scratch, from: &Configuration, finger: usize, to_contact: &SurfacePoint, rng: &mut ChaCha8Rng) -> Option<Segment> {
+    pub fn regrasp_onto_stable(
+        &self,
+        scratch: &mut Scratch,
+        from: &Configuration,
+        finger: usize,
+        to_contact: &SurfacePoint,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<Segment> {
         let mut station = from.clone();
         station.contacts[finger] = Some(*to_contact);
-        if self.world.place_holding_fingers(&mut station).is_err() || self.world.check_hand(&station, scratch, true).is_err() {
+        if self.world.place_holding_fingers(&mut station).is_err()
+            || self.world.check_hand(&station, scratch, true).is_err()
+        {
             return None;
         }
         self.regrasp_one(scratch, from, finger, to_contact, rng).ok()
@@ -122,13 +150,26 @@ impl<'a> LocalPlanner<'a> {
 
     /// Regrasps at `from`'s pose, finger by finger, until the grasp is `to`'s; every
     /// intermediate grasp is a valid GS_n configuration so the next finger may lift.
-    pub fn regrasps(&self, scratch: &mut Scratch, from: &Configuration, to: &Configuration, rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
+    pub fn regrasps(
+        &self,
+        scratch: &mut Scratch,
+        from: &Configuration,
+        to: &Configuration,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<Vec<Segment>> {
         self.regrasps_or_blocker(scratch, from, to, rng).ok()
     }
 
     /// [`Self::regrasps`], or why not.
-    pub fn regrasps_or_blocker(&self, scratch: &mut Scratch, from: &Configuration, to: &Configuration, rng: &mut ChaCha8Rng) -> Result<Vec<Segment>, Blocked> {
-        let moving: Vec<usize> = (0..self.world.finger_count()).filter(|&f| !same_contact(&from.contacts[f], &to.contacts[f])).collect();
+    pub fn regrasps_or_blocker(
+        &self,
+        scratch: &mut Scratch,
+        from: &Configuration,
+        to: &Configuration,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Vec<Segment>, Blocked> {
+        let moving: Vec<usize> =
+            (0..self.world.finger_count()).filter(|&f| !same_contact(&from.contacts[f], &to.contacts[f])).collect();
         if moving.is_empty() {
             return Ok(Vec::new());
         }
@@ -156,7 +197,13 @@ impl<'a> LocalPlanner<'a> {
     /// A station between two regrasps must be reachable, collision-free and force closure,
     /// and the grasp without the next finger to lift must be force closure (thesis 2.2.2:
     /// the other fingers hold while one moves); it need not have every sub-grasp stable.
-    fn stations(&self, scratch: &mut Scratch, from: &Configuration, to: &Configuration, order: &[usize]) -> Option<Vec<Configuration>> {
+    fn stations(
+        &self,
+        scratch: &mut Scratch,
+        from: &Configuration,
+        to: &Configuration,
+        order: &[usize],
+    ) -> Option<Vec<Configuration>> {
         let mut stations = vec![from.clone()];
         let mut current = from.clone();
         for (k, &f) in order.iter().enumerate() {
@@ -176,14 +223,22 @@ impl<'a> LocalPlanner<'a> {
 
     /// Every regrasp of the order is prepared (landing, back-offs) before any free motion is
     /// planned: an order that fails at its last finger's clearance costs no RRT.
-    fn regrasp_through(&self, scratch: &mut Scratch, stations: &[Configuration], order: &[usize], rng: &mut ChaCha8Rng) -> Result<Vec<Segment>, (usize, RegraspFailure)> {
+    fn regrasp_through(
+        &self,
+        scratch: &mut Scratch,
+        stations: &[Configuration],
+        order: &[usize],
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Vec<Segment>, (usize, RegraspFailure)> {
         let mut prepared = Vec::with_capacity(order.len());
         for (k, &f) in order.iter().enumerate() {
             let target = stations[k + 1].contacts[f].ok_or((f, RegraspFailure::InvalidLanding))?;
             if !self.spend_regrasp() {
                 return Err((f, RegraspFailure::NoPath));
             }
-            prepared.push(prepare_regrasp(self.world, scratch, &stations[k], f, &target, &self.resolution).map_err(|e| (f, e))?);
+            prepared.push(
+                prepare_regrasp(self.world, scratch, &stations[k], f, &target, &self.resolution).map_err(|e| (f, e))?,
+            );
         }
         let mut segments = Vec::with_capacity(order.len());
         for (p, &f) in prepared.into_iter().zip(order) {
@@ -194,12 +249,24 @@ impl<'a> LocalPlanner<'a> {
     }
 
     /// Transfer from `a` to `b`'s pose, then regrasp to `b`'s grasp.
-    pub fn transfer_then_regrasp(&self, scratch: &mut Scratch, a: &Configuration, b: &Configuration, rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
+    pub fn transfer_then_regrasp(
+        &self,
+        scratch: &mut Scratch,
+        a: &Configuration,
+        b: &Configuration,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<Vec<Segment>> {
         self.transfer_then_regrasp_or_blocker(scratch, a, b, rng).ok()
     }
 
     /// [`Self::transfer_then_regrasp`], or why not.
-    pub fn transfer_then_regrasp_or_blocker(&self, scratch: &mut Scratch, a: &Configuration, b: &Configuration, rng: &mut ChaCha8Rng) -> Result<Vec<Segment>, Blocked> {
+    pub fn transfer_then_regrasp_or_blocker(
+        &self,
+        scratch: &mut Scratch,
+        a: &Configuration,
+        b: &Configuration,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Vec<Segment>, Blocked> {
         let transfer = self.transfer(scratch, a, b).ok_or(Blocked::Other)?;
         let reached = transfer.configurations.last().ok_or(Blocked::Other)?.clone();
         let mut segments = vec![transfer];
@@ -209,19 +276,33 @@ impl<'a> LocalPlanner<'a> {
 
     /// Regrasp at `a`'s pose to `b`'s grasp, then transfer to `b`'s pose (with rolling
     /// contacts, then regrasp again onto `b`'s grasp: [`Self::transfer_onto`]).
-    pub fn regrasp_then_transfer(&self, scratch: &mut Scratch, a: &Configuration, b: &Configuration, rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
+    pub fn regrasp_then_transfer(
+        &self,
+        scratch: &mut Scratch,
+        a: &Configuration,
+        b: &Configuration,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<Vec<Segment>> {
         let mut regrasped = a.clone();
         regrasped.contacts.clone_from(&b.contacts);
         self.world.place_holding_fingers(&mut regrasped).ok()?;
         self.world.check_hand(&regrasped, scratch, true).ok()?;
         let mut segments = self.regrasps(scratch, a, &regrasped, rng)?;
-        let start = segments.last().map_or_else(|| a.clone(), |s| s.configurations.last().cloned().unwrap_or_else(|| a.clone()));
+        let start = segments
+            .last()
+            .map_or_else(|| a.clone(), |s| s.configurations.last().cloned().unwrap_or_else(|| a.clone()));
         segments.extend(self.transfer_onto(scratch, &start, b, rng)?);
         Some(segments)
     }
 
     /// Either sequence, transfer-regrasp first.
-    pub fn connect(&self, scratch: &mut Scratch, a: &Configuration, b: &Configuration, rng: &mut ChaCha8Rng) -> Option<Vec<Segment>> {
+    pub fn connect(
+        &self,
+        scratch: &mut Scratch,
+        a: &Configuration,
+        b: &Configuration,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<Vec<Segment>> {
         self.transfer_then_regrasp(scratch, a, b, rng).or_else(|| self.regrasp_then_transfer(scratch, a, b, rng))
     }
 }

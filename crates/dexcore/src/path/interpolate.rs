@@ -26,7 +26,13 @@ pub enum PathKind {
 /// Joints of holding fingers are copied from `a` (a warm start): the caller solves the IK.
 /// Free fingers' joints are interpolated linearly.
 #[must_use]
-pub fn configuration_at(surface: &Surface, a: &Configuration, b: &Configuration, kind: PathKind, s: Real) -> Configuration {
+pub fn configuration_at(
+    surface: &Surface,
+    a: &Configuration,
+    b: &Configuration,
+    kind: PathKind,
+    s: Real,
+) -> Configuration {
     let joints = a.joints.iter().zip(&b.joints).map(|(x, y)| x + (y - x) * s).collect();
     match kind {
         PathKind::Transfer => Configuration {

@@ -79,7 +79,14 @@ pub fn steps(world: &World, a: &Configuration, b: &Configuration, kind: PathKind
 /// Checks the `kind` path from `a` (assumed valid) to `b`, sample by sample from `a`, and
 /// returns the last valid configuration when it is blocked (RRT rebound, Algorithm 4).
 #[must_use]
-pub fn check_motion(world: &World, scratch: &mut Scratch, a: &Configuration, b: &Configuration, kind: PathKind, res: &Resolution) -> Motion {
+pub fn check_motion(
+    world: &World,
+    scratch: &mut Scratch,
+    a: &Configuration,
+    b: &Configuration,
+    kind: PathKind,
+    res: &Resolution,
+) -> Motion {
     walk(world, scratch, a, b, kind, res, |_| ())
 }
 
@@ -98,7 +105,13 @@ pub const REACH_PRESCREEN_SAMPLES: usize = 4;
 /// previous sample's joints), so a sample out of reach found first, at a few samples in
 /// bisection order, already blocks the walk.
 #[must_use]
-pub fn gsn_path_is_valid(world: &World, scratch: &mut Scratch, a: &Configuration, b: &Configuration, res: &Resolution) -> bool {
+pub fn gsn_path_is_valid(
+    world: &World,
+    scratch: &mut Scratch,
+    a: &Configuration,
+    b: &Configuration,
+    res: &Resolution,
+) -> bool {
     reach_prescreen(world, a, b, res) && matches!(check_motion(world, scratch, a, b, PathKind::Gsn, res), Motion::Valid)
 }
 
@@ -119,7 +132,14 @@ fn reach_prescreen(world: &World, a: &Configuration, b: &Configuration, res: &Re
 /// The samples of a valid path at resolution `res`, `a` first and `b` last, with their
 /// joints solved (the waypoints of a trajectory); `None` when the path is blocked.
 #[must_use]
-pub fn sample_motion(world: &World, scratch: &mut Scratch, a: &Configuration, b: &Configuration, kind: PathKind, res: &Resolution) -> Option<Vec<Configuration>> {
+pub fn sample_motion(
+    world: &World,
+    scratch: &mut Scratch,
+    a: &Configuration,
+    b: &Configuration,
+    kind: PathKind,
+    res: &Resolution,
+) -> Option<Vec<Configuration>> {
     let mut out = vec![a.clone()];
     match walk(world, scratch, a, b, kind, res, |c| out.push(c.clone())) {
         Motion::Valid => Some(out),
@@ -131,7 +151,14 @@ pub fn sample_motion(world: &World, scratch: &mut Scratch, a: &Configuration, b:
 /// the last valid one, with its path parameter (1 when `b` is reached): a transfer as far as
 /// it goes.
 #[must_use]
-pub fn sample_until_blocked(world: &World, scratch: &mut Scratch, a: &Configuration, b: &Configuration, kind: PathKind, res: &Resolution) -> (Vec<Configuration>, Real) {
+pub fn sample_until_blocked(
+    world: &World,
+    scratch: &mut Scratch,
+    a: &Configuration,
+    b: &Configuration,
+    kind: PathKind,
+    res: &Resolution,
+) -> (Vec<Configuration>, Real) {
     let (out, fraction, _) = sample_until_blocked_by(world, scratch, a, b, kind, res);
     (out, fraction)
 }
@@ -139,7 +166,14 @@ pub fn sample_until_blocked(world: &World, scratch: &mut Scratch, a: &Configurat
 /// [`sample_until_blocked`], and why the sample after the last valid one is invalid (`None`
 /// when `b` is reached).
 #[must_use]
-pub fn sample_until_blocked_by(world: &World, scratch: &mut Scratch, a: &Configuration, b: &Configuration, kind: PathKind, res: &Resolution) -> (Vec<Configuration>, Real, Option<Invalid>) {
+pub fn sample_until_blocked_by(
+    world: &World,
+    scratch: &mut Scratch,
+    a: &Configuration,
+    b: &Configuration,
+    kind: PathKind,
+    res: &Resolution,
+) -> (Vec<Configuration>, Real, Option<Invalid>) {
     let mut out = vec![a.clone()];
     match walk(world, scratch, a, b, kind, res, |c| out.push(c.clone())) {
         Motion::Valid => (out, 1.0, None),
@@ -186,7 +220,13 @@ struct Walker<'a> {
 impl Walker<'_> {
     /// Advances from the last valid sample to parameter `s`, halving the step (up to
     /// [`MAX_STEP_SPLITS`] times) where the joints would move faster than the resolution.
-    fn reach(&mut self, scratch: &mut Scratch, s: Real, depth: usize, visit: &mut impl FnMut(&Configuration)) -> Result<(), Invalid> {
+    fn reach(
+        &mut self,
+        scratch: &mut Scratch,
+        s: Real,
+        depth: usize,
+        visit: &mut impl FnMut(&Configuration),
+    ) -> Result<(), Invalid> {
         let mut next = configuration_at(&self.world.surface, self.a, self.b, self.kind, s);
         if !matches!(self.kind, PathKind::Regrasp { .. }) {
             // Holding fingers follow by IK, warm-started from the previous sample.
@@ -257,7 +297,6 @@ fn continuity(previous: &Configuration, next: &Configuration, res: &Resolution) 
     Ok(())
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -266,7 +305,8 @@ mod tests {
     use rand::SeedableRng;
 
     fn world() -> (Scene, World) {
-        let scene = Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml")).unwrap();
+        let scene =
+            Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml")).unwrap();
         let world = World::new(&scene);
         (scene, world)
     }
@@ -284,7 +324,8 @@ mod tests {
         let mut scratch = Scratch::default();
         let (a, b) = two_grasps(&scene, &world, &mut scratch);
         let mut samples = Vec::new();
-        let outcome = walk(&world, &mut scratch, &a, &b, PathKind::Gsn, &Resolution::default(), |c| samples.push(c.clone()));
+        let outcome =
+            walk(&world, &mut scratch, &a, &b, PathKind::Gsn, &Resolution::default(), |c| samples.push(c.clone()));
         let checked = match outcome {
             Motion::Valid => samples.len(),
             Motion::Blocked { fraction, ref last_valid, .. } => {
@@ -326,7 +367,8 @@ mod tests {
             Motion::Valid => panic!("an unstable grasp cannot be transferred"),
         }
         // The stable grasp: every sample passes the full per-sample check too.
-        let samples = sample_motion(&world, &mut scratch, &a, &up, PathKind::Transfer, &Resolution::default()).expect("a short lift is valid");
+        let samples = sample_motion(&world, &mut scratch, &a, &up, PathKind::Transfer, &Resolution::default())
+            .expect("a short lift is valid");
         for c in &samples {
             assert!(world.check(c, &mut scratch).is_ok());
         }

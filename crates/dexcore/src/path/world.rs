@@ -50,7 +50,9 @@ impl Invalid {
     #[must_use]
     pub fn finger(&self) -> Option<usize> {
         match self {
-            Invalid::Unreachable { finger } | Invalid::JointLimit { finger } | Invalid::OffFingertip { finger } => Some(*finger),
+            Invalid::Unreachable { finger } | Invalid::JointLimit { finger } | Invalid::OffFingertip { finger } => {
+                Some(*finger)
+            }
             Invalid::Collision(c) => [c.a, c.b].into_iter().find_map(|body| match body {
                 Body::Link { finger, .. } => Some(finger),
                 _ => None,
@@ -68,7 +70,9 @@ impl std::fmt::Display for Invalid {
             Invalid::Collision(c) => write!(f, "{} collides with {}", c.a, c.b),
             Invalid::Unstable => write!(f, "grasp is not force closure"),
             Invalid::Discontinuous => write!(f, "the motion jumps between two samples"),
-            Invalid::OffFingertip { finger } => write!(f, "finger {finger}'s contact lies off its hemispherical fingertip"),
+            Invalid::OffFingertip { finger } => {
+                write!(f, "finger {finger}'s contact lies off its hemispherical fingertip")
+            }
         }
     }
 }
@@ -317,7 +321,13 @@ impl World {
         self.check_parts(config, scratch, Stability::Known(true), false)
     }
 
-    fn check_parts(&self, config: &Configuration, scratch: &mut Scratch, stability: Stability, object: bool) -> Result<(), Invalid> {
+    fn check_parts(
+        &self,
+        config: &Configuration,
+        scratch: &mut Scratch,
+        stability: Stability,
+        object: bool,
+    ) -> Result<(), Invalid> {
         for (f, finger) in self.hand.fingers.iter().enumerate() {
             if !finger.within_limits(self.finger_joints(&config.joints, f), 1e-9) {
                 return Err(Invalid::JointLimit { finger: f });
@@ -368,7 +378,12 @@ impl World {
     ///
     /// # Errors
     /// As [`World::place_and_check`].
-    pub fn place_and_check_known_stability(&self, config: &mut Configuration, scratch: &mut Scratch, stable: bool) -> Result<(), Invalid> {
+    pub fn place_and_check_known_stability(
+        &self,
+        config: &mut Configuration,
+        scratch: &mut Scratch,
+        stable: bool,
+    ) -> Result<(), Invalid> {
         self.place_holding_fingers(config)?;
         self.check_parts(config, scratch, Stability::Known(stable), true)
     }
@@ -436,7 +451,12 @@ impl World {
 
     /// Reports reachability, collision and stability of an endpoint with explicit contacts.
     #[must_use]
-    pub fn endpoint_report(&self, pose: &Isometry3, contacts: &[(usize, SurfacePoint)], scratch: &mut Scratch) -> EndpointReport {
+    pub fn endpoint_report(
+        &self,
+        pose: &Isometry3,
+        contacts: &[(usize, SurfacePoint)],
+        scratch: &mut Scratch,
+    ) -> EndpointReport {
         let mut config = self.endpoint_configuration(pose, contacts);
         let mut unreachable = Vec::new();
         for (f, c) in contacts {
@@ -450,10 +470,26 @@ impl World {
         let grasp: Vec<Contact> = contacts.iter().map(|(_, c)| Contact { point: c.point, normal: c.normal }).collect();
         let centre = self.surface.centroid();
         let force_closure = scratch.force_closure.is_force_closure(&self.contact_model, &centre, &grasp);
-        let epsilon = if force_closure { scratch.force_closure.epsilon_quality(&self.contact_model, &centre, &grasp) } else { 0.0 };
+        let epsilon = if force_closure {
+            scratch.force_closure.epsilon_quality(&self.contact_model, &centre, &grasp)
+        } else {
+            0.0
+        };
         let sub_grasps_force_closure = (contacts.len() == self.finger_count())
             .then(|| scratch.force_closure.all_sub_grasps_force_closure(&self.contact_model, &centre, &grasp));
-        let valid = if unreachable.is_empty() { self.check(&config, scratch) } else { Err(Invalid::Unreachable { finger: unreachable[0] }) };
-        EndpointReport { configuration: config, unreachable, collision, force_closure, epsilon, sub_grasps_force_closure, valid }
+        let valid = if unreachable.is_empty() {
+            self.check(&config, scratch)
+        } else {
+            Err(Invalid::Unreachable { finger: unreachable[0] })
+        };
+        EndpointReport {
+            configuration: config,
+            unreachable,
+            collision,
+            force_closure,
+            epsilon,
+            sub_grasps_force_closure,
+            valid,
+        }
     }
 }

@@ -67,7 +67,12 @@ impl NearestNeighbors {
         self.indexed = self.len;
     }
 
-    fn build(&mut self, items: &mut [usize], distance: &impl Fn(usize, usize) -> Real, scratch: &mut Vec<(Real, usize)>) -> Option<usize> {
+    fn build(
+        &mut self,
+        items: &mut [usize],
+        distance: &impl Fn(usize, usize) -> Real,
+        scratch: &mut Vec<(Real, usize)>,
+    ) -> Option<usize> {
         if items.is_empty() {
             return None;
         }
@@ -122,7 +127,8 @@ impl NearestNeighbors {
                 offer(node.item, d, &mut best);
                 let bound = if best.len() == k { best[k - 1].1 } else { Real::INFINITY };
                 // Visit the nearer side last so it is popped first.
-                let (near, far) = if d < node.radius { (node.inside, node.outside) } else { (node.outside, node.inside) };
+                let (near, far) =
+                    if d < node.radius { (node.inside, node.outside) } else { (node.outside, node.inside) };
                 let far_possible = if d < node.radius { d + bound >= node.radius } else { d - bound <= node.radius };
                 if far_possible {
                     if let Some(f) = far {

@@ -83,7 +83,13 @@ pub struct RrtResult<S> {
 }
 
 /// Plans from `start` to `goal`.
-pub fn rrt_connect<P: MotionProblem>(problem: &mut P, start: &P::State, goal: &P::State, budget: &Budget, rng: &mut ChaCha8Rng) -> RrtResult<P::State> {
+pub fn rrt_connect<P: MotionProblem>(
+    problem: &mut P,
+    start: &P::State,
+    goal: &P::State,
+    budget: &Budget,
+    rng: &mut ChaCha8Rng,
+) -> RrtResult<P::State> {
     let fail = |status| RrtResult { status, path: Vec::new(), nodes: 0, iterations: 0 };
     if !problem.is_valid(start) {
         return fail(PlannerStatus::InvalidStart);
@@ -92,7 +98,12 @@ pub fn rrt_connect<P: MotionProblem>(problem: &mut P, start: &P::State, goal: &P
         return fail(PlannerStatus::InvalidGoal);
     }
     if problem.check_motion(start, goal) {
-        return RrtResult { status: PlannerStatus::ExactSolution, path: vec![start.clone(), goal.clone()], nodes: 2, iterations: 0 };
+        return RrtResult {
+            status: PlannerStatus::ExactSolution,
+            path: vec![start.clone(), goal.clone()],
+            nodes: 2,
+            iterations: 0,
+        };
     }
     let mut a = Tree::new(start.clone(), problem);
     let mut b = Tree::new(goal.clone(), problem);
@@ -100,7 +111,12 @@ pub fn rrt_connect<P: MotionProblem>(problem: &mut P, start: &P::State, goal: &P
     let mut a_is_start = true;
     for it in 0..budget.iterations {
         if budget.expired() {
-            return RrtResult { status: PlannerStatus::Timeout, path: Vec::new(), nodes: a.states.len() + b.states.len(), iterations: it };
+            return RrtResult {
+                status: PlannerStatus::Timeout,
+                path: Vec::new(),
+                nodes: a.states.len() + b.states.len(),
+                iterations: it,
+            };
         }
         if a.states.len() > b.states.len() {
             std::mem::swap(&mut a, &mut b);
@@ -120,10 +136,20 @@ pub fn rrt_connect<P: MotionProblem>(problem: &mut P, start: &P::State, goal: &P
             if !a_is_start {
                 from_a.reverse();
             }
-            return RrtResult { status: PlannerStatus::ExactSolution, path: from_a, nodes: a.states.len() + b.states.len(), iterations: it + 1 };
+            return RrtResult {
+                status: PlannerStatus::ExactSolution,
+                path: from_a,
+                nodes: a.states.len() + b.states.len(),
+                iterations: it + 1,
+            };
         }
     }
-    RrtResult { status: PlannerStatus::IterationLimit, path: Vec::new(), nodes: a.states.len() + b.states.len(), iterations: budget.iterations }
+    RrtResult {
+        status: PlannerStatus::IterationLimit,
+        path: Vec::new(),
+        nodes: a.states.len() + b.states.len(),
+        iterations: budget.iterations,
+    }
 }
 
 #[cfg(test)]

@@ -14,7 +14,12 @@ pub fn path_length<P: MotionProblem>(problem: &P, path: &[P::State]) -> Real {
 
 /// Shortcuts `path` in place with `attempts` random tries between waypoints; returns the
 /// number of shortcuts taken.
-pub fn shortcut<P: MotionProblem>(problem: &mut P, path: &mut Vec<P::State>, attempts: usize, rng: &mut ChaCha8Rng) -> usize {
+pub fn shortcut<P: MotionProblem>(
+    problem: &mut P,
+    path: &mut Vec<P::State>,
+    attempts: usize,
+    rng: &mut ChaCha8Rng,
+) -> usize {
     let mut taken = 0;
     for _ in 0..attempts {
         if path.len() < 3 {

@@ -63,7 +63,9 @@ pub(crate) fn pose_from_spec(spec: &PoseSpec, checks: &Checks, field: &str) -> R
             let quat = Quaternion::new(q[0], q[1], q[2], q[3]);
             let norm = quat.norm();
             if (norm - 1.0).abs() > 1e-3 {
-                return Err(checks.invalid(format!("{field}.quaternion"), format!("must have unit norm, has norm {norm}")));
+                return Err(
+                    checks.invalid(format!("{field}.quaternion"), format!("must have unit norm, has norm {norm}"))
+                );
             }
             UnitQuaternion::new_normalize(quat)
         }
@@ -120,7 +122,13 @@ fn shape_kind(spec: &ShapeSpec, checks: &Checks, field: &str, dir: &Path) -> Res
 }
 
 /// Builds the collision shape of a body.
-pub(crate) fn shape_from_spec(spec: &ShapeSpec, checks: &Checks, field: &str, dir: &Path, tolerance: Real) -> Result<BodyShape> {
+pub(crate) fn shape_from_spec(
+    spec: &ShapeSpec,
+    checks: &Checks,
+    field: &str,
+    dir: &Path,
+    tolerance: Real,
+) -> Result<BodyShape> {
     let kind = shape_kind(spec, checks, field, dir)?;
     BodyShape::new(kind, tolerance).map_err(|reason| checks.invalid(field, reason))
 }
@@ -342,7 +350,8 @@ impl Scene {
             None => {
                 let path = dir.join(&spec.hand);
                 if !path.exists() {
-                    return Err(checks.invalid("hand", format!("no built-in hand `{}` and no file {}", spec.hand, path.display())));
+                    return Err(checks
+                        .invalid("hand", format!("no built-in hand `{}` and no file {}", spec.hand, path.display())));
                 }
                 load_hand(&path)?
             }
@@ -369,15 +378,36 @@ impl Scene {
         let rolling_landing = match spec.contact.rolling_landing.as_deref() {
             None | Some("against_rolling") => RollingLanding::AgainstRolling,
             Some("path") => RollingLanding::Path,
-            Some(other) => return Err(checks.invalid("contact.rolling_landing", format!("unknown landing `{other}`, expected against_rolling or path"))),
+            Some(other) => {
+                return Err(checks.invalid(
+                    "contact.rolling_landing",
+                    format!("unknown landing `{other}`, expected against_rolling or path"),
+                ))
+            }
         };
         if spec.contact.rolling_landing.is_some() && !rolling {
-            return Err(checks.invalid("contact.rolling_landing", "applies to rolling contacts only (set rolling = true)"));
+            return Err(
+                checks.invalid("contact.rolling_landing", "applies to rolling contacts only (set rolling = true)")
+            );
         }
-        let name = spec.name.clone().unwrap_or_else(|| {
-            file.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
-        });
-        Ok(Scene { name, description: spec.description, file: file.to_path_buf(), hand, object, obstacles, contact_model, start, goal, planner, rolling, rolling_landing })
+        let name = spec
+            .name
+            .clone()
+            .unwrap_or_else(|| file.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned()));
+        Ok(Scene {
+            name,
+            description: spec.description,
+            file: file.to_path_buf(),
+            hand,
+            object,
+            obstacles,
+            contact_model,
+            start,
+            goal,
+            planner,
+            rolling,
+            rolling_landing,
+        })
     }
 }
 
@@ -429,7 +459,8 @@ fn contact_model_from_spec(spec: &SceneSpec, checks: &Checks, torque_scale: Real
         "point_friction" => ContactKind::PointFriction,
         "soft_finger" => ContactKind::SoftFinger,
         other => {
-            return Err(checks.invalid("contact.model", format!("unknown model `{other}`, expected point_friction or soft_finger")))
+            return Err(checks
+                .invalid("contact.model", format!("unknown model `{other}`, expected point_friction or soft_finger")))
         }
     };
     checks.positive("contact.mu", c.mu)?;
@@ -461,7 +492,8 @@ fn endpoint_from_spec(
             for (i, c) in list.iter().enumerate() {
                 let cf = format!("{field}.contacts[{i}]");
                 if c.finger >= fingers {
-                    return Err(checks.invalid(format!("{cf}.finger"), format!("no finger {} (the hand has {fingers})", c.finger)));
+                    return Err(checks
+                        .invalid(format!("{cf}.finger"), format!("no finger {} (the hand has {fingers})", c.finger)));
                 }
                 if out.iter().any(|(f, _)| *f == c.finger) {
                     return Err(checks.invalid(format!("{cf}.finger"), format!("finger {} is given twice", c.finger)));
@@ -473,7 +505,9 @@ fn endpoint_from_spec(
                 if off > CONTACT_ON_SURFACE_TOLERANCE {
                     return Err(checks.invalid(
                         format!("{cf}.point"),
-                        format!("point is {off:.4} m from the object surface (at most {CONTACT_ON_SURFACE_TOLERANCE} m)"),
+                        format!(
+                            "point is {off:.4} m from the object surface (at most {CONTACT_ON_SURFACE_TOLERANCE} m)"
+                        ),
                     ));
                 }
                 out.push((c.finger, on_surface));
@@ -493,7 +527,14 @@ fn endpoint_from_spec(
 }
 
 fn planner_from_spec(spec: &SceneSpec, checks: &Checks) -> Result<PlannerParams> {
-    let p = spec.planner.clone().unwrap_or(super::spec::PlannerSpec { alpha: None, time_limit: None, node_limit: None, seed: None, guide: None, sampler: None });
+    let p = spec.planner.clone().unwrap_or(super::spec::PlannerSpec {
+        alpha: None,
+        time_limit: None,
+        node_limit: None,
+        seed: None,
+        guide: None,
+        sampler: None,
+    });
     let alpha = match p.alpha.unwrap_or(AlphaSpec::Fixed(0.8)) {
         AlphaSpec::Fixed(a) => {
             check_probability(checks, "planner.alpha", a)?;
@@ -597,14 +638,22 @@ kinematics = { kind = "chain", joints = [ { axis = [0.0, 0.0, 1.0], limits = [-1
         let plain = Scene::from_toml(&text.replace("rolling = true", ""), &dir.join("scene.toml")).map(|s| s.rolling);
         std::fs::remove_dir_all(&dir).ok();
         assert!(matches!(plain, Ok(false)), "{plain:?}");
-        assert!(e.contains("contact.rolling") && e.contains("`needle`") && e.contains("tip_radius > 0") && e.contains("scene.toml"), "{e}");
+        assert!(
+            e.contains("contact.rolling")
+                && e.contains("`needle`")
+                && e.contains("tip_radius > 0")
+                && e.contains("scene.toml"),
+            "{e}"
+        );
         // Where gaits re-land a finger: against the rolling by default, with rolling only.
         assert_eq!(load(&rolling).unwrap().rolling_landing, RollingLanding::AgainstRolling);
         let path = rolling.replace("rolling = true", "rolling = true\nrolling_landing = \"path\"");
         assert_eq!(load(&path).unwrap().rolling_landing, RollingLanding::Path);
         let e = load(&path.replace("\"path\"", "\"upstream\"")).unwrap_err().to_string();
         assert!(e.contains("contact.rolling_landing") && e.contains("unknown landing `upstream`"), "{e}");
-        let e = load(&sphere_text().replace("cone_edges = 8", "cone_edges = 8\nrolling_landing = \"path\"")).unwrap_err().to_string();
+        let e = load(&sphere_text().replace("cone_edges = 8", "cone_edges = 8\nrolling_landing = \"path\""))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("contact.rolling_landing") && e.contains("rolling contacts only"), "{e}");
     }
 
@@ -654,7 +703,10 @@ kinematics = { kind = "chain", joints = [ { axis = [0.0, 0.0, 1.0], limits = [-1
         let e = load(&sphere_text().replacen("contacts = \"auto\"", &off, 1)).unwrap_err().to_string();
         assert!(e.contains("start.contacts[0].point") && e.contains("from the object surface"), "{e}");
         let twice = contacts.replace("finger = 1", "finger = 0");
-        assert!(load(&sphere_text().replacen("contacts = \"auto\"", &twice, 1)).unwrap_err().to_string().contains("given twice"));
+        assert!(load(&sphere_text().replacen("contacts = \"auto\"", &twice, 1))
+            .unwrap_err()
+            .to_string()
+            .contains("given twice"));
         let unknown_hand = sphere_text().replace("hand = \"thesis4\"", "hand = \"nohand\"");
         assert!(load(&unknown_hand).unwrap_err().to_string().contains("no built-in hand `nohand`"));
     }

@@ -5,14 +5,13 @@ use std::path::Path;
 use super::build::{pose_from_spec, shape_from_spec, Checks};
 use super::spec::{FingerKindSpec, FingerSpec, HandSpec, RingSpec};
 use super::toml_error::parse_toml;
-use crate::error::{Error, Result};
 use crate::collision::MAX_LINKS;
+use crate::error::{Error, Result};
 use crate::kinematics::{Finger, Hand, IkSolver, Joint, LinkGeometry, Palm, MAX_DOF, MAX_FINGERS};
 use crate::math::{Isometry3, Matrix3, Point3, Real, UnitQuaternion, UnitVector3, Vector3};
 
 /// Built-in hand files, by name.
-pub const BUILTIN_HANDS: &[(&str, &str)] =
-    &[("thesis4", include_str!("../../../../scenes/hands/thesis4.toml"))];
+pub const BUILTIN_HANDS: &[(&str, &str)] = &[("thesis4", include_str!("../../../../scenes/hands/thesis4.toml"))];
 
 /// Tolerance of meshed hand shapes (m).
 const HAND_MESH_TOLERANCE: Real = 2e-5;
@@ -57,11 +56,15 @@ pub fn load_hand_text(text: &str, file: &Path, dir: &Path) -> Result<Hand> {
         fingers.push(explicit_finger(f, i, &checks)?);
     }
     if !(2..=MAX_FINGERS).contains(&fingers.len()) {
-        return Err(checks.invalid("finger", format!("a hand needs 2 to {MAX_FINGERS} fingers, found {}", fingers.len())));
+        return Err(
+            checks.invalid("finger", format!("a hand needs 2 to {MAX_FINGERS} fingers, found {}", fingers.len()))
+        );
     }
     let links: usize = fingers.iter().map(|f| f.links.len()).sum();
     if links > MAX_LINKS {
-        return Err(checks.invalid("finger", format!("a hand may have at most {MAX_LINKS} links in all, found {links}")));
+        return Err(
+            checks.invalid("finger", format!("a hand may have at most {MAX_LINKS} links in all, found {links}"))
+        );
     }
     Ok(Hand { name: spec.name, palm, fingers })
 }
@@ -107,7 +110,13 @@ fn check_limits(limits: &[[Real; 2]], checks: &Checks, field: &str) -> Result<()
     Ok(())
 }
 
-fn finger_from_kind(kind: &FingerKindSpec, name: String, base: Isometry3, checks: &Checks, field: &str) -> Result<Finger> {
+fn finger_from_kind(
+    kind: &FingerKindSpec,
+    name: String,
+    base: Isometry3,
+    checks: &Checks,
+    field: &str,
+) -> Result<Finger> {
     match kind {
         FingerKindSpec::AbductionFlexionFlexion { lengths, link_radii, limits } => {
             checks.finite(&format!("{field}.lengths"), lengths)?;
@@ -145,7 +154,10 @@ fn finger_from_kind(kind: &FingerKindSpec, name: String, base: Isometry3, checks
         }
         FingerKindSpec::Chain { joints, links, tip, tip_radius } => {
             if joints.is_empty() || joints.len() > MAX_DOF {
-                return Err(checks.invalid(format!("{field}.joints"), format!("need 1 to {MAX_DOF} joints, found {}", joints.len())));
+                return Err(checks.invalid(
+                    format!("{field}.joints"),
+                    format!("need 1 to {MAX_DOF} joints, found {}", joints.len()),
+                ));
             }
             if links.len() != joints.len() {
                 return Err(checks.invalid(
@@ -161,7 +173,11 @@ fn finger_from_kind(kind: &FingerKindSpec, name: String, base: Isometry3, checks
                 checks.finite(&format!("{jf}.axis"), &spec.axis)?;
                 let axis = UnitVector3::try_new(Vector3::from(spec.axis), 1e-9)
                     .ok_or_else(|| checks.invalid(format!("{jf}.axis"), "axis has zero length"))?;
-                built.push(Joint { origin: pose_from_spec(&spec.origin, checks, &format!("{jf}.origin"))?, axis, limits: spec.limits });
+                built.push(Joint {
+                    origin: pose_from_spec(&spec.origin, checks, &format!("{jf}.origin"))?,
+                    axis,
+                    limits: spec.limits,
+                });
             }
             let mut geometry = Vec::new();
             for (l, spec) in links.iter().enumerate() {

@@ -10,6 +10,8 @@ mod hand;
 pub mod spec;
 mod toml_error;
 
-pub use build::{AlphaSchedule, Endpoint, EndpointContacts, Guide, ObjectModel, PlannerParams, RollingLanding, Sampler, Scene};
+pub use build::{
+    AlphaSchedule, Endpoint, EndpointContacts, Guide, ObjectModel, PlannerParams, RollingLanding, Sampler, Scene,
+};
 pub use hand::{builtin_hand, load_hand, BUILTIN_HANDS};
 pub use toml_error::parse_toml;

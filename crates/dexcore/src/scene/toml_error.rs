@@ -12,12 +12,7 @@ use crate::error::{Error, Result};
 pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, file: &Path) -> Result<T> {
     toml::from_str(text).map_err(|e| {
         let (line, column) = e.span().map_or((1, 1), |span| line_column(text, span.start));
-        Error::Parse {
-            file: file.to_path_buf(),
-            line,
-            column,
-            message: e.message().trim().replace('\n', " "),
-        }
+        Error::Parse { file: file.to_path_buf(), line, column, message: e.message().trim().replace('\n', " ") }
     })
 }
 

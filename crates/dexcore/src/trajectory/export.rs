@@ -1,8 +1,8 @@
 //! Writing a solution as a self-contained `dexcore-trajectory/1` file.
 
 use super::format::{
-    ContactJson, ContactModelJson, EndpointJson, FingerJson, LinkJson, MeshJson, ObjectJson, PlacedMeshJson, PoseJson, SegmentJson,
-    TrajectoryFile, WaypointJson, FORMAT,
+    ContactJson, ContactModelJson, EndpointJson, FingerJson, LinkJson, MeshJson, ObjectJson, PlacedMeshJson, PoseJson,
+    SegmentJson, TrajectoryFile, WaypointJson, FORMAT,
 };
 use crate::collision::BodyShape;
 use crate::geometry::{primitives, TriangleMesh};
@@ -84,7 +84,13 @@ fn endpoint_json(e: &Endpoint) -> EndpointJson {
 ///
 /// # Errors
 /// When a body cannot be meshed finely enough.
-pub fn export(scene: &Scene, world: &World, solution: &Solution, seed: u64, options: ExportOptions) -> crate::Result<TrajectoryFile> {
+pub fn export(
+    scene: &Scene,
+    world: &World,
+    solution: &Solution,
+    seed: u64,
+    options: ExportOptions,
+) -> crate::Result<TrajectoryFile> {
     let m = &scene.contact_model;
     let fingers = scene
         .hand
@@ -92,7 +98,11 @@ pub fn export(scene: &Scene, world: &World, solution: &Solution, seed: u64, opti
         .iter()
         .map(|f| {
             Ok(FingerJson {
-                links: f.links.iter().map(|g| Ok(LinkJson { mesh: mesh_json(&link_mesh(g)?) })).collect::<crate::Result<_>>()?,
+                links: f
+                    .links
+                    .iter()
+                    .map(|g| Ok(LinkJson { mesh: mesh_json(&link_mesh(g)?) }))
+                    .collect::<crate::Result<_>>()?,
                 tip_link: f.tip_link(),
                 tip_radius: f.tip_radius,
                 joint_limits: f.joints.iter().map(|j| j.limits).collect(),
@@ -121,7 +131,9 @@ pub fn export(scene: &Scene, world: &World, solution: &Solution, seed: u64, opti
                     .contacts
                     .iter()
                     .enumerate()
-                    .filter_map(|(f, c)| c.map(|c| ContactJson { finger: f, point: c.point.coords.into(), normal: c.normal.into() }))
+                    .filter_map(|(f, c)| {
+                        c.map(|c| ContactJson { finger: f, point: c.point.coords.into(), normal: c.normal.into() })
+                    })
                     .collect(),
             });
         }

@@ -163,7 +163,11 @@ fn mesh_body(m: &MeshJson, what: &str, report: &mut Report) -> Option<MeshBody> 
     let (lo, hi) = vertices.iter().fold((vertices[0], vertices[0]), |(lo, hi), v| (lo.inf(v), hi.sup(v)));
     let centre = nalgebra::center(&lo, &hi);
     let radius = vertices.iter().map(|v| (v - centre).norm()).fold(0.0, Real::max);
-    match TriMesh::with_flags(vertices, m.triangles.clone(), TriMeshFlags::ORIENTED | TriMeshFlags::MERGE_DUPLICATE_VERTICES) {
+    match TriMesh::with_flags(
+        vertices,
+        m.triangles.clone(),
+        TriMeshFlags::ORIENTED | TriMeshFlags::MERGE_DUPLICATE_VERTICES,
+    ) {
         Ok(shape) => Some(MeshBody { shape, centre, radius }),
         Err(e) => {
             report.add(None, Rule::Structure, format!("{what}: mesh rejected: {e:?}"), None);
@@ -237,7 +241,12 @@ fn check_structure(file: &TrajectoryFile, report: &mut Report) -> bool {
     let mut expected_first = 0;
     for (s, seg) in file.segments.iter().enumerate() {
         if seg.first != expected_first || seg.last < seg.first || seg.last >= file.waypoints.len() {
-            report.add(None, Rule::Structure, format!("segment {s} spans {}..{} but should start at {expected_first}", seg.first, seg.last), None);
+            report.add(
+                None,
+                Rule::Structure,
+                format!("segment {s} spans {}..{} but should start at {expected_first}", seg.first, seg.last),
+                None,
+            );
             return false;
         }
         if seg.kind != "transfer" && seg.kind != "regrasp" {
@@ -253,12 +262,20 @@ fn check_structure(file: &TrajectoryFile, report: &mut Report) -> bool {
     for (i, w) in file.waypoints.iter().enumerate() {
         let seg = &file.segments[w.segment.min(file.segments.len() - 1)];
         if w.segment >= file.segments.len() || i < seg.first || i > seg.last {
-            report.add(Some(i), Rule::Structure, format!("waypoint says segment {} but lies outside it", w.segment), None);
+            report.add(
+                Some(i),
+                Rule::Structure,
+                format!("waypoint says segment {} but lies outside it", w.segment),
+                None,
+            );
             ok = false;
         }
         let sizes_ok = w.joints.len() == n
             && w.link_poses.len() == n
-            && (0..n).all(|f| w.joints[f].len() == file.fingers[f].joint_limits.len() && w.link_poses[f].len() == file.fingers[f].links.len());
+            && (0..n).all(|f| {
+                w.joints[f].len() == file.fingers[f].joint_limits.len()
+                    && w.link_poses[f].len() == file.fingers[f].links.len()
+            });
         if !sizes_ok {
             report.add(Some(i), Rule::Structure, "joints or link poses do not match the fingers", None);
             return false;
@@ -278,11 +295,21 @@ fn check_start_goal(file: &TrajectoryFile, report: &mut Report) {
         let dx = (got.translation.vector - want.translation.vector).norm();
         let dr = rotation_between(&got, &want);
         if dx > ENDPOINT_TOLERANCE || dr > ENDPOINT_TOLERANCE {
-            report.add(Some(i), Rule::StartGoal, format!("object pose differs from the {label} by {dx:.2e} m, {dr:.2e} rad"), Some(dx.max(dr)));
+            report.add(
+                Some(i),
+                Rule::StartGoal,
+                format!("object pose differs from the {label} by {dx:.2e} m, {dr:.2e} rad"),
+                Some(dx.max(dr)),
+            );
         }
         if let Some(contacts) = &end.contacts {
             if !same_contacts(contacts, &file.waypoints[i].contacts, ENDPOINT_TOLERANCE) {
-                report.add(Some(i), Rule::StartGoal, format!("contacts differ from the {label}'s explicit contacts"), None);
+                report.add(
+                    Some(i),
+                    Rule::StartGoal,
+                    format!("contacts differ from the {label}'s explicit contacts"),
+                    None,
+                );
             }
         }
     }
@@ -296,7 +323,9 @@ fn same_contacts(a: &[ContactJson], b: &[ContactJson], tol: Real) -> bool {
     };
     let (a, b) = (key(a), key(b));
     a.len() == b.len()
-        && a.iter().zip(&b).all(|(x, y)| x.finger == y.finger && (Vector3::from(x.point) - Vector3::from(y.point)).norm() <= tol)
+        && a.iter()
+            .zip(&b)
+            .all(|(x, y)| x.finger == y.finger && (Vector3::from(x.point) - Vector3::from(y.point)).norm() <= tol)
 }
 
 fn check_joint_limits(file: &TrajectoryFile, report: &mut Report) {
@@ -305,7 +334,12 @@ fn check_joint_limits(file: &TrajectoryFile, report: &mut Report) {
             for (j, (&v, lim)) in q.iter().zip(&file.fingers[f].joint_limits).enumerate() {
                 let out = (lim[0] - v).max(v - lim[1]);
                 if !(out <= CONSTANT_TOLERANCE) {
-                    report.add(Some(i), Rule::JointLimits, format!("finger {f} joint {j} = {v} outside [{}, {}]", lim[0], lim[1]), Some(out));
+                    report.add(
+                        Some(i),
+                        Rule::JointLimits,
+                        format!("finger {f} joint {j} = {v} outside [{}, {}]", lim[0], lim[1]),
+                        Some(out),
+                    );
                 }
             }
         }
@@ -332,14 +366,25 @@ fn state_at(file: &TrajectoryFile, i: usize) -> State {
         holding[c.finger] = true;
         contacts[c.finger] = Some(object * Point3::from(c.point));
     }
-    State { object, links: w.link_poses.iter().map(|l| l.iter().map(pose).collect()).collect(), holding, contacts, must_touch: true }
+    State {
+        object,
+        links: w.link_poses.iter().map(|l| l.iter().map(pose).collect()).collect(),
+        holding,
+        contacts,
+        must_touch: true,
+    }
 }
 
 fn midway(a: &State, b: &State) -> State {
     let mid = |p: &Isometry3, q: &Isometry3| p.lerp_slerp(q, 0.5);
     State {
         object: mid(&a.object, &b.object),
-        links: a.links.iter().zip(&b.links).map(|(la, lb)| la.iter().zip(lb).map(|(p, q)| mid(p, q)).collect()).collect(),
+        links: a
+            .links
+            .iter()
+            .zip(&b.links)
+            .map(|(la, lb)| la.iter().zip(lb).map(|(p, q)| mid(p, q)).collect())
+            .collect(),
         holding: a.holding.iter().zip(&b.holding).map(|(x, y)| *x && *y).collect(),
         contacts: vec![None; a.contacts.len()],
         must_touch: false,
@@ -368,7 +413,8 @@ fn in_contact(a: &MeshBody, pa: &Isometry3, b: &MeshBody, pb: &Isometry3) -> boo
 }
 
 fn check_state(file: &TrajectoryFile, bodies: &Bodies, s: &State, at: usize, label: &str, report: &mut Report) {
-    let mut hit = |what: String, amount: Option<Real>| report.add(Some(at), Rule::Collision, format!("{label}{what}"), amount);
+    let mut hit =
+        |what: String, amount: Option<Real>| report.add(Some(at), Rule::Collision, format!("{label}{what}"), amount);
     if in_contact(&bodies.object, &s.object, &bodies.palm, &bodies.palm_pose) {
         hit("object touches the palm".into(), None);
     }
@@ -383,7 +429,16 @@ fn check_state(file: &TrajectoryFile, bodies: &Bodies, s: &State, at: usize, lab
             let name = format!("finger {f} link {k}");
             let tip = s.holding[f] && k == file.fingers[f].tip_link;
             if tip {
-                tip_against_object(link, lp, &bodies.object, &s.object, s.contacts[f].as_ref(), s.must_touch, &name, &mut hit);
+                tip_against_object(
+                    link,
+                    lp,
+                    &bodies.object,
+                    &s.object,
+                    s.contacts[f].as_ref(),
+                    s.must_touch,
+                    &name,
+                    &mut hit,
+                );
             } else if in_contact(link, lp, &bodies.object, &s.object) {
                 hit(format!("{name} touches the object"), None);
             }
@@ -460,7 +515,14 @@ fn check_collisions(file: &TrajectoryFile, bodies: &Bodies, report: &mut Report)
                         check_state(file, bodies, &s, i, "", &mut part);
                         if i > 0 {
                             let p = state_at(file, i - 1);
-                            check_state(file, bodies, &midway(&p, &s), i, "halfway from the previous waypoint: ", &mut part);
+                            check_state(
+                                file,
+                                bodies,
+                                &midway(&p, &s),
+                                i,
+                                "halfway from the previous waypoint: ",
+                                &mut part,
+                            );
                         }
                     }
                     part.violations
@@ -482,14 +544,24 @@ fn check_contacts(file: &TrajectoryFile, bodies: &Bodies, report: &mut Report) {
             let tip = &bodies.links[c.finger][finger.tip_link];
             let off = tip.shape.distance_to_point(&tip_pose, &world_point, false);
             if off > TOUCH_TOLERANCE + MESH_DEVIATION {
-                report.add(Some(i), Rule::Contact, format!("finger {} contact point is {off:.2e} m from its tip surface", c.finger), Some(off));
+                report.add(
+                    Some(i),
+                    Rule::Contact,
+                    format!("finger {} contact point is {off:.2e} m from its tip surface", c.finger),
+                    Some(off),
+                );
             }
             if let Some(centre) = finger.tip_centre {
                 let n = (object.rotation * Vector3::from(c.normal)).normalize();
                 let expected = world_point + n * finger.tip_radius;
                 let miss = (expected - tip_pose * Point3::from(centre)).norm();
                 if miss > TOUCH_TOLERANCE {
-                    report.add(Some(i), Rule::Contact, format!("finger {} tip centre is {miss:.2e} m from point + radius * normal", c.finger), Some(miss));
+                    report.add(
+                        Some(i),
+                        Rule::Contact,
+                        format!("finger {} tip centre is {miss:.2e} m from point + radius * normal", c.finger),
+                        Some(miss),
+                    );
                 }
             }
         }
@@ -530,7 +602,12 @@ fn check_stability(file: &TrajectoryFile, report: &mut Report) {
     let mut last: Option<(Vec<ContactJson>, bool)> = None;
     for (i, w) in file.waypoints.iter().enumerate() {
         if w.contacts.len() < least {
-            report.add(Some(i), Rule::Stability, format!("{} contacts, at least {least} needed", w.contacts.len()), None);
+            report.add(
+                Some(i),
+                Rule::Stability,
+                format!("{} contacts, at least {least} needed", w.contacts.len()),
+                None,
+            );
             continue;
         }
         // Consecutive waypoints of a transfer share their grasp: test it once.
@@ -555,13 +632,25 @@ fn check_segments(file: &TrajectoryFile, report: &mut Report) {
             } else {
                 for i in range.clone() {
                     if !same_contacts(&file.waypoints[i].contacts, &first.contacts, CONSTANT_TOLERANCE) {
-                        report.add(Some(i), Rule::Transfer, format!("segment {s}: the grasp changes during a transfer"), None);
+                        report.add(
+                            Some(i),
+                            Rule::Transfer,
+                            format!("segment {s}: the grasp changes during a transfer"),
+                            None,
+                        );
                     }
                 }
             }
             let (a, b) = (pose(&first.object_pose), pose(&file.waypoints[seg.last].object_pose));
-            if (a.translation.vector - b.translation.vector).norm() <= CONSTANT_TOLERANCE && rotation_between(&a, &b) <= CONSTANT_TOLERANCE {
-                report.add(Some(seg.first), Rule::Transfer, format!("segment {s}: the object does not move during a transfer"), None);
+            if (a.translation.vector - b.translation.vector).norm() <= CONSTANT_TOLERANCE
+                && rotation_between(&a, &b) <= CONSTANT_TOLERANCE
+            {
+                report.add(
+                    Some(seg.first),
+                    Rule::Transfer,
+                    format!("segment {s}: the object does not move during a transfer"),
+                    None,
+                );
             }
         } else {
             check_regrasp(file, s, report);
@@ -590,7 +679,12 @@ fn check_rolling_transfer(file: &TrajectoryFile, s: usize, report: &mut Report) 
     };
     for i in seg.first + 1..=seg.last {
         if fingers(i) != holding {
-            report.add(Some(i), Rule::Transfer, format!("segment {s}: the fingers holding change during a transfer"), None);
+            report.add(
+                Some(i),
+                Rule::Transfer,
+                format!("segment {s}: the fingers holding change during a transfer"),
+                None,
+            );
             continue;
         }
         for c in &file.waypoints[i].contacts {
@@ -634,13 +728,24 @@ fn check_regrasp(file: &TrajectoryFile, s: usize, report: &mut Report) {
     };
     let first = &file.waypoints[seg.first];
     let object = pose(&first.object_pose);
-    let others = |w: &super::format::WaypointJson| w.contacts.iter().filter(|c| c.finger != finger).copied().collect::<Vec<_>>();
+    let others =
+        |w: &super::format::WaypointJson| w.contacts.iter().filter(|c| c.finger != finger).copied().collect::<Vec<_>>();
     let holds = |w: &super::format::WaypointJson| w.contacts.iter().any(|c| c.finger == finger);
     if !holds(first) || !holds(&file.waypoints[seg.last]) {
-        report.add(Some(seg.first), Rule::Regrasp, format!("segment {s}: finger {finger} must hold at the segment's start and end"), None);
+        report.add(
+            Some(seg.first),
+            Rule::Regrasp,
+            format!("segment {s}: finger {finger} must hold at the segment's start and end"),
+            None,
+        );
     }
     if seg.last - seg.first < 2 {
-        report.add(Some(seg.first), Rule::Regrasp, format!("segment {s}: finger {finger} never leaves the object"), None);
+        report.add(
+            Some(seg.first),
+            Rule::Regrasp,
+            format!("segment {s}: finger {finger} never leaves the object"),
+            None,
+        );
     }
     for i in seg.first..=seg.last {
         let w = &file.waypoints[i];
@@ -650,15 +755,30 @@ fn check_regrasp(file: &TrajectoryFile, s: usize, report: &mut Report) {
             report.add(Some(i), Rule::Regrasp, format!("segment {s}: the object moves during a regrasp"), Some(moved));
         }
         if i > seg.first && i < seg.last && holds(w) {
-            report.add(Some(i), Rule::Regrasp, format!("segment {s}: finger {finger} is listed as holding while it moves"), None);
+            report.add(
+                Some(i),
+                Rule::Regrasp,
+                format!("segment {s}: finger {finger} is listed as holding while it moves"),
+                None,
+            );
         }
         if !same_contacts(&others(w), &others(first), CONSTANT_TOLERANCE) {
-            report.add(Some(i), Rule::Regrasp, format!("segment {s}: a contact other than finger {finger}'s changes"), None);
+            report.add(
+                Some(i),
+                Rule::Regrasp,
+                format!("segment {s}: a contact other than finger {finger}'s changes"),
+                None,
+            );
         }
         for (f, q) in w.joints.iter().enumerate() {
             let changed = q.iter().zip(&first.joints[f]).map(|(a, b)| (a - b).abs()).fold(0.0, Real::max);
             if f != finger && changed > CONSTANT_TOLERANCE {
-                report.add(Some(i), Rule::Regrasp, format!("segment {s}: finger {f} moves during finger {finger}'s regrasp"), Some(changed));
+                report.add(
+                    Some(i),
+                    Rule::Regrasp,
+                    format!("segment {s}: finger {f} moves during finger {finger}'s regrasp"),
+                    Some(changed),
+                );
             }
         }
     }
@@ -670,7 +790,12 @@ fn check_continuity(file: &TrajectoryFile, report: &mut Report) {
         for (f, (qa, qb)) in a.joints.iter().zip(&b.joints).enumerate() {
             for (j, (x, y)) in qa.iter().zip(qb).enumerate() {
                 if (x - y).abs() > MAX_JOINT_STEP + CONSTANT_TOLERANCE {
-                    report.add(Some(i), Rule::Continuity, format!("finger {f} joint {j} steps by {:.4} rad", (x - y).abs()), Some((x - y).abs()));
+                    report.add(
+                        Some(i),
+                        Rule::Continuity,
+                        format!("finger {f} joint {j} steps by {:.4} rad", (x - y).abs()),
+                        Some((x - y).abs()),
+                    );
                 }
             }
         }
@@ -698,7 +823,16 @@ fn check_kinematics(file: &TrajectoryFile, report: &mut Report) {
     };
     for (f, finger) in file.fingers.iter().enumerate() {
         if finger.links.len() != finger.joint_limits.len() {
-            report.add(None, Rule::Kinematics, format!("finger {f} has {} links for {} joints: link k must be moved by joint k", finger.links.len(), finger.joint_limits.len()), None);
+            report.add(
+                None,
+                Rule::Kinematics,
+                format!(
+                    "finger {f} has {} links for {} joints: link k must be moved by joint k",
+                    finger.links.len(),
+                    finger.joint_limits.len()
+                ),
+                None,
+            );
             continue;
         }
         for k in 0..finger.links.len() {
@@ -732,4 +866,3 @@ fn check_kinematics(file: &TrajectoryFile, report: &mut Report) {
         }
     }
 }
-
