@@ -14,6 +14,14 @@ pub enum Error {
         /// The operating-system error.
         source: std::io::Error,
     },
+    /// A file is not one the library reads: not a regular file, too large, not text.
+    #[error("{}: {reason}", path.display())]
+    File {
+        /// The file.
+        path: PathBuf,
+        /// Why it is refused.
+        reason: String,
+    },
     /// A TOML file is not well-formed or does not match the schema.
     #[error("{}:{line}:{column}: {message}", file.display())]
     Parse {

@@ -6,6 +6,7 @@
 //!
 //! - [`math`]: scalar and geometric aliases.
 //! - [`error`]: the error type.
+//! - [`files`]: reading input files (regular files only, capped in size).
 //! - [`geometry`]: meshes, primitives, object surfaces: sampling, projection, rays (3.3).
 //! - [`kinematics`]: fingers, hand, forward and inverse kinematics (2.1.2-2.1.3).
 //! - [`collision`]: the checker over palm, links, object and obstacles (2.2.1).
@@ -27,6 +28,7 @@ pub mod bench;
 pub mod collision;
 pub mod config;
 pub mod error;
+pub mod files;
 pub mod geometry;
 pub mod grasp;
 pub mod kinematics;

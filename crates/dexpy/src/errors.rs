@@ -3,6 +3,7 @@
 //! | core error | Python exception | attributes |
 //! |---|---|---|
 //! | `Error::Io` | `FileNotFoundError` / `OSError` | `file` (not `filename`, which would change the message) |
+//! | `Error::File` | `OSError` | `file`, `reason` (not a regular file, over its size cap, not text) |
 //! | `Error::Parse` | `SceneError` (a `ValueError`) | `file`, `line`, `column`, `reason` |
 //! | `Error::Invalid` | `SceneError` | `file`, `field`, `reason` |
 //! | `Error::Mesh` | `SceneError` | `file`, `reason` |
@@ -87,6 +88,15 @@ pub fn py_err(e: dexcore::Error) -> PyErr {
             };
             Python::attach(|py| {
                 let _ = err.value(py).setattr("file", filename);
+            });
+            err
+        }
+        dexcore::Error::File { path, reason } => {
+            let err = PyOSError::new_err(message);
+            Python::attach(|py| {
+                let value = err.value(py);
+                let _ = value.setattr("file", path.display().to_string());
+                let _ = value.setattr("reason", reason.as_str());
             });
             err
         }

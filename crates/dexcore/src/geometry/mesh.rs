@@ -377,7 +377,7 @@ pub fn load_mesh(path: &Path, scale: Real) -> Result<TriangleMesh> {
         }
         None => return Err(Error::mesh(path, "no file extension (expected .obj or .stl)")),
     };
-    let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+    let bytes = crate::files::read_bytes(path, crate::files::FileKind::Mesh)?;
     Ok(parse(&bytes, path)?.scaled(scale))
 }
 

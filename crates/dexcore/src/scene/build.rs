@@ -332,7 +332,7 @@ impl Scene {
     /// # Errors
     /// Any [`Error`] naming the file, the field (or line and column) and the reason.
     pub fn load(path: &Path) -> Result<Scene> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.into(), source })?;
+        let text = crate::files::read_text(path, crate::files::FileKind::Scene)?;
         Scene::from_toml(&text, path)
     }
 

@@ -6,7 +6,7 @@ use super::build::{pose_from_spec, shape_from_spec, Checks};
 use super::spec::{FingerKindSpec, FingerSpec, HandSpec, RingSpec};
 use super::toml_error::parse_toml;
 use crate::collision::MAX_LINKS;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::kinematics::{Finger, Hand, IkSolver, Joint, LinkGeometry, Palm, MAX_DOF, MAX_FINGERS};
 use crate::math::{Isometry3, Matrix3, Point3, Real, UnitQuaternion, UnitVector3, Vector3};
 
@@ -30,9 +30,10 @@ pub fn builtin_hand(name: &str) -> Option<Result<Hand>> {
 /// Loads a hand file.
 ///
 /// # Errors
-/// [`Error::Io`], [`Error::Parse`] or [`Error::Invalid`] naming the file and field.
+/// [`crate::Error::File`], [`crate::Error::Io`], [`crate::Error::Parse`] or [`crate::Error::Invalid`] naming the file
+/// and field.
 pub fn load_hand(path: &Path) -> Result<Hand> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.into(), source })?;
+    let text = crate::files::read_text(path, crate::files::FileKind::Hand)?;
     load_hand_text(&text, path, path.parent().unwrap_or(Path::new(".")))
 }
 
