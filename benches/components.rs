@@ -6,9 +6,10 @@ use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dexcore::grasp::{Contact, GraspAnalyzer};
+use dexcore::manipulation::PlanningWorld;
 use dexcore::manipulation::{solve, GraspGenerator, SolveOptions};
 use dexcore::math::{Point3, Real, Vector3};
-use dexcore::path::{check_motion, PathKind, Resolution, Scratch, World};
+use dexcore::path::{check_motion, PathKind, Resolution, Scratch};
 use dexcore::scene::Sampler;
 use dexcore::Scene;
 use rand::SeedableRng;
@@ -50,14 +51,14 @@ fn force_closure(c: &mut Criterion) {
 }
 
 /// A valid grasp configuration of the sphere scene with its object meshed to ~2000 triangles.
-fn grasped() -> (Scene, World, dexcore::config::Configuration) {
+fn grasped() -> (Scene, PlanningWorld, dexcore::config::Configuration) {
     let s = scene(|t| {
         t.replace(
             "shape = { type = \"sphere\", radius = 0.035 }",
             "shape = { type = \"sphere\", radius = 0.035 }\ntolerance = 1.2e-4",
         )
     });
-    let world = World::new(&s);
+    let world = PlanningWorld::new(&s);
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let mut scratch = Scratch::default();
     let config = {

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use dexcore::bench::{grasp_generation, run_scene, BenchSettings, RunRecord, Summary};
 use dexcore::manipulation::Method;
-use dexcore::path::World;
+use dexcore::manipulation::PlanningWorld;
 use dexcore::scene::{Guide, Sampler};
 use dexcore::Scene;
 
@@ -100,7 +100,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     let mut records: Vec<RunRecord> = Vec::new();
     let mut summaries: Vec<Summary> = Vec::new();
     for scene in &scenes {
-        let world = World::new(scene);
+        let world = PlanningWorld::new(scene);
         let mut means: Vec<(Method, Summary)> = Vec::new();
         for &method in &args.method {
             for &alpha in &alphas {
@@ -194,7 +194,7 @@ fn run_grasp_gen(args: &BenchArgs, scenes: &[Scene]) -> Result<(), Failure> {
     for (scene, sampler) in scenes.iter().flat_map(|s| samplers.iter().map(move |&m| (s, m))) {
         let mut scene = scene.clone();
         scene.planner.sampler = Some(sampler);
-        let world = World::new(&scene);
+        let world = PlanningWorld::new(&scene);
         let r = grasp_generation(&scene, &world, args.runs as usize, args.seed_base);
         let s = &r.stats;
         out!(

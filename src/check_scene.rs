@@ -2,7 +2,8 @@
 
 use dexcore::manipulation::solve::endpoint_configuration;
 use dexcore::manipulation::GraspGenerator;
-use dexcore::path::{Scratch, World};
+use dexcore::manipulation::PlanningWorld;
+use dexcore::path::Scratch;
 use dexcore::scene::{Endpoint, EndpointContacts};
 use dexcore::Scene;
 
@@ -12,7 +13,7 @@ use crate::{resolve_scene, Failure};
 pub fn run(name: &str) -> Result<(), Failure> {
     let path = resolve_scene(name)?;
     let scene = Scene::load(&path)?;
-    let world = World::new(&scene);
+    let world = PlanningWorld::new(&scene);
     out!("scene {} ({})", scene.name, path.display());
     if let Some(d) = &scene.description {
         out!("  {}", d.trim());
@@ -65,7 +66,7 @@ pub fn run(name: &str) -> Result<(), Failure> {
 
 /// Prints one endpoint; returns what makes it unusable, if anything.
 fn report_endpoint(
-    world: &World,
+    world: &PlanningWorld,
     label: &str,
     endpoint: &Endpoint,
     scratch: &mut Scratch,

@@ -5,8 +5,8 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use dexcore::manipulation::solve::solve_in;
+use dexcore::manipulation::PlanningWorld;
 use dexcore::manipulation::{Method, SolveOptions, SolveStatus};
-use dexcore::path::World;
 use dexcore::scene::{Guide, Sampler};
 use dexcore::trajectory::{export, ExportOptions};
 use dexcore::Scene;
@@ -69,7 +69,7 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
             return Err(Failure::input(format!("--alpha must lie strictly between 0 and 1, got {a}")));
         }
     }
-    let world = World::new(&scene);
+    let world = PlanningWorld::new(&scene);
     let seed = args.seed.unwrap_or(scene.planner.seed);
     let interrupt = Arc::new(AtomicBool::new(false));
     let options = SolveOptions {

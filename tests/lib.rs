@@ -2,5 +2,7 @@
 
 mod bad_input;
 mod common;
+mod motion;
 mod rolling;
+mod rolling_model;
 mod solve_verify;

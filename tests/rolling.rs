@@ -50,7 +50,7 @@ fn sphere_rolling_is_solved_over_seeds_and_every_trajectory_verifies_with_rollin
         let (most, total) = rolled(&f);
         assert!(total > 1e-3 && most > 0.0, "seed {seed}: contacts moved {total} m in all");
         assert!(
-            most <= dexcore::manipulation::rolling::ROLLING_CONTACT_STEP + 1e-12,
+            most <= dexcore::contact::rolling::ROLLING_CONTACT_STEP + 1e-12,
             "seed {seed}: a contact stepped {most} m"
         );
     }

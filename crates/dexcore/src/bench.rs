@@ -13,11 +13,12 @@ use std::time::Instant;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::manipulation::grasp_generation::GraspGenerator;
+use crate::manipulation::sampling::grasp_generation::GraspGenerator;
 use crate::manipulation::solve::solve_in;
+use crate::manipulation::PlanningWorld;
 use crate::manipulation::{GenerationStats, Method, SolveOptions, SolveStatus};
 use crate::math::Real;
-use crate::path::{Scratch, World};
+use crate::path::Scratch;
 use crate::Scene;
 
 /// What to run on one scene.
@@ -78,7 +79,7 @@ pub struct RunRecord {
 #[must_use]
 pub fn run_scene(
     scene: &Scene,
-    world: &World,
+    world: &PlanningWorld,
     settings: &BenchSettings,
     on_done: &(dyn Fn() + Sync),
 ) -> Vec<RunRecord> {
@@ -90,7 +91,7 @@ pub fn run_scene(
 #[must_use]
 pub fn run_scene_interruptible(
     scene: &Scene,
-    world: &World,
+    world: &PlanningWorld,
     settings: &BenchSettings,
     on_done: &(dyn Fn() + Sync),
     interrupt: Option<&Arc<AtomicBool>>,
@@ -263,7 +264,7 @@ const ATTEMPTS_PER_VALID: usize = 1_000_000;
 /// `pose_first`) from `seed` and reports their mean cost and the rejections. What the
 /// sampler reads is built first and timed apart.
 #[must_use]
-pub fn grasp_generation(scene: &Scene, world: &World, runs: usize, seed: u64) -> GenerationReport {
+pub fn grasp_generation(scene: &Scene, world: &PlanningWorld, runs: usize, seed: u64) -> GenerationReport {
     let sampler = scene.planner.sampler();
     let setup = Instant::now();
     let _ = world.pose_zone();

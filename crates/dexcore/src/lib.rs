@@ -12,9 +12,10 @@
 //! - [`collision`]: the checker over palm, links, object and obstacles (2.2.1).
 //! - [`grasp`]: friction cones, force closure, grasp quality (2.1.4).
 //! - [`config`]: poses, configurations, metrics (2.1.1, 3.2.3).
+//! - [`contact`]: rolling contacts (chapter 5).
 //! - [`path`]: transfer, regrasp and GS_n paths and their validity (2.2.2, 3.1).
-//! - [`manipulation`]: the method of chapter 3: grasp generation, manipulation graph; rolling
-//!   contacts (chapter 5, [`manipulation::rolling`]).
+//! - [`manipulation`]: the method of chapter 3: sampling, the manipulation graph, local
+//!   methods and decomposition, the whole solve.
 //! - [`planner`]: generic planners: RRT rebound, roadmaps, nearest neighbours, smoothing (1.4-1.5).
 //! - [`scene`]: TOML scenes and hand files.
 //! - [`trajectory`]: trajectory files: export and independent verification.
@@ -27,6 +28,7 @@
 pub mod bench;
 pub mod collision;
 pub mod config;
+pub mod contact;
 pub mod error;
 pub mod files;
 pub mod geometry;

@@ -10,8 +10,8 @@ use dexcore::bench::{
     grasp_generation as core_grasp_generation, run_scene_interruptible, BenchSettings, RunRecord, Summary,
 };
 use dexcore::manipulation::Method;
+use dexcore::manipulation::PlanningWorld;
 use dexcore::math::Real;
-use dexcore::path::World;
 use dexcore::Scene;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -45,7 +45,7 @@ fn to_dict<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Boun
     json_to_py(py, &v)
 }
 
-fn load_scenes(py: Python<'_>, scenes: &[Bound<'_, PyAny>]) -> PyResult<Vec<(Arc<Scene>, Arc<World>)>> {
+fn load_scenes(py: Python<'_>, scenes: &[Bound<'_, PyAny>]) -> PyResult<Vec<(Arc<Scene>, Arc<PlanningWorld>)>> {
     scenes
         .iter()
         .map(|s| {
@@ -57,7 +57,7 @@ fn load_scenes(py: Python<'_>, scenes: &[Bound<'_, PyAny>]) -> PyResult<Vec<(Arc
             let scene = Arc::new(py.detach(|| Scene::load(&path)).map_err(py_err)?);
             let world = {
                 let scene = scene.clone();
-                Arc::new(py.detach(move || World::new(&scene)))
+                Arc::new(py.detach(move || PlanningWorld::new(&scene)))
             };
             Ok((scene, world))
         })

@@ -7,8 +7,8 @@ use std::sync::{Arc, OnceLock};
 use dexcore::collision::BodyShape;
 use dexcore::geometry::SurfacePoint;
 use dexcore::kinematics::Finger;
+use dexcore::manipulation::PlanningWorld;
 use dexcore::math::{Isometry3, Point3, Real};
-use dexcore::path::World;
 use dexcore::scene::{AlphaSchedule, Endpoint, EndpointContacts, Guide};
 use dexcore::trajectory::export::{link_mesh, BODY_MESH_TOLERANCE};
 use dexcore::trajectory::format::MeshJson;
@@ -27,7 +27,7 @@ use crate::errors::py_err;
 #[pyclass(name = "Scene", module = "dexcore", frozen)]
 pub struct PyScene {
     pub(crate) scene: Arc<Scene>,
-    world: OnceLock<Arc<World>>,
+    world: OnceLock<Arc<PlanningWorld>>,
 }
 
 impl PyScene {
@@ -36,12 +36,12 @@ impl PyScene {
     }
 
     /// The collision world of the scene, built once on first use.
-    pub(crate) fn world(&self, py: Python<'_>) -> Arc<World> {
+    pub(crate) fn world(&self, py: Python<'_>) -> Arc<PlanningWorld> {
         if let Some(w) = self.world.get() {
             return w.clone();
         }
         let scene = self.scene.clone();
-        let built = py.detach(move || Arc::new(World::new(&scene)));
+        let built = py.detach(move || Arc::new(PlanningWorld::new(&scene)));
         self.world.get_or_init(|| built).clone()
     }
 }

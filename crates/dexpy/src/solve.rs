@@ -7,9 +7,9 @@ use std::sync::{Arc, OnceLock};
 use std::time::Duration;
 
 use dexcore::manipulation::solve::solve_in;
+use dexcore::manipulation::PlanningWorld;
 use dexcore::manipulation::{Method, Solution, SolveOptions, SolveStatus};
 use dexcore::math::Real;
-use dexcore::path::World;
 use dexcore::trajectory::format::TrajectoryFile;
 use dexcore::trajectory::{export, ExportOptions};
 use dexcore::Scene;
@@ -116,7 +116,7 @@ pub(crate) fn parse_method(method: &str) -> PyResult<Method> {
 #[pyclass(name = "Planner", module = "dexcore", frozen)]
 pub struct PyPlanner {
     scene: Arc<Scene>,
-    world: Arc<World>,
+    world: Arc<PlanningWorld>,
     seed: u64,
     alpha: Option<Real>,
     time_limit: Option<Real>,
@@ -217,7 +217,7 @@ impl PyPlanner {
 #[pyclass(name = "Solution", module = "dexcore", frozen)]
 pub struct PySolution {
     scene: Arc<Scene>,
-    world: Arc<World>,
+    world: Arc<PlanningWorld>,
     seed: u64,
     solution: Solution,
     /// The exported file (wall-clock times kept), built on first use.

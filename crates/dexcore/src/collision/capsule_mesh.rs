@@ -248,7 +248,7 @@ mod tests {
         // Long segments reaching into the ball from far away, tips grazing the surface:
         // the clipped query against every triangle, one by one.
         let mesh = crate::geometry::primitives::sphere(1.0, 1e-2).unwrap();
-        let tri = crate::collision::body::parry_trimesh(&mesh).unwrap();
+        let tri = crate::geometry::body_shape::parry_trimesh(&mesh).unwrap();
         let tester = CapsuleMeshTester::new(tri.clone());
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(8);
         let (mut hits, mut misses) = (0, 0);
@@ -283,7 +283,7 @@ mod tests {
     #[test]
     fn capsule_mesh_test_agrees_with_parry_intersection() {
         let mesh = crate::geometry::primitives::sphere(1.0, 1e-2).unwrap();
-        let tri = crate::collision::body::parry_trimesh(&mesh).unwrap();
+        let tri = crate::geometry::body_shape::parry_trimesh(&mesh).unwrap();
         let tester = CapsuleMeshTester::new(tri.clone());
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let id = crate::math::Isometry3::identity();

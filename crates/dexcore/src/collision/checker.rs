@@ -17,10 +17,10 @@ use parry3d_f64::shape::{Capsule, Shape, SharedShape};
 
 use std::sync::Arc;
 
-use super::body::{BodyShape, ShapeKind};
 use super::mesh_mesh::{MeshObstacle, MeshTree};
 use super::segment::segment_segment_distance_squared;
-use crate::kinematics::Hand;
+use crate::geometry::{BodyShape, ShapeKind};
+use crate::kinematics::{Hand, MAX_LINKS};
 use crate::math::{Isometry3, Point3, Real, Vector3};
 
 /// Free space every non-contact pair keeps (metres).
@@ -34,8 +34,6 @@ const LINK_BALL_SLACK: Real = 1e-9;
 /// Slack (m) on the closed-form cylinder bounds, far above the rounding of the segment
 /// distance and far below any clearance the planner asks for.
 const CYLINDER_BOUND_SLACK: Real = 1e-9;
-/// Largest number of links the stack buffers hold (hand files are checked against it).
-pub const MAX_LINKS: usize = 64;
 /// Hands of at most this many links place their world capsules in a stack buffer (the
 /// thesis hand has 12).
 const STACK_LINKS: usize = 16;
@@ -352,6 +350,24 @@ impl CollisionChecker {
     /// tessellation tolerance inside the ball), are still tested against the mesh.
     pub fn use_exact_ball(&mut self, radius: Real) {
         self.object_ball = Some(radius);
+    }
+
+    /// The checker of `hand` holding an object of surface `surface` (object frame) and
+    /// collision shape `shape`, among `obstacles`; `exact_ball` is the object's radius when
+    /// it is a sphere ([`Self::use_exact_ball`]).
+    #[must_use]
+    pub fn for_object(
+        hand: &Hand,
+        shape: SharedShape,
+        surface: &crate::geometry::Surface,
+        exact_ball: Option<Real>,
+        obstacles: &[(BodyShape, Isometry3)],
+    ) -> Self {
+        let mut checker = Self::new(hand, shape, surface.centroid(), surface.characteristic_length(), obstacles);
+        if let Some(radius) = exact_ball {
+            checker.use_exact_ball(radius);
+        }
+        checker
     }
 
     /// Number of links over all fingers (the length of the flat `link_poses` slices).
@@ -694,7 +710,6 @@ fn intersects_with_margin(p1: &Isometry3, s1: &dyn Shape, p2: &Isometry3, s2: &d
 
 #[cfg(test)]
 mod tests {
-    use super::super::body::ShapeKind;
     use super::*;
     use crate::scene::Scene;
     use std::path::Path;
@@ -737,6 +752,18 @@ mod tests {
         assert!(disagree < 200, "{disagree} disagreements");
     }
 
+    /// The checker a scene's world builds.
+    fn checker_of(scene: &Scene) -> CollisionChecker {
+        let object = &scene.object;
+        CollisionChecker::for_object(
+            &scene.hand,
+            object.body.shape.clone(),
+            &object.surface,
+            object.exact_ball,
+            &scene.obstacles,
+        )
+    }
+
     fn sphere_scene() -> Scene {
         Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml")).expect("bundled scene")
     }
@@ -755,8 +782,8 @@ mod tests {
     fn object_check_filters_agree_with_the_exact_mesh_test() {
         use rand::{Rng, SeedableRng};
         let scene = sphere_scene();
-        let w = crate::path::World::new(&scene);
-        let c = &w.checker;
+        let checker = checker_of(&scene);
+        let c = &checker;
         assert!((c.object_inner_radius - 0.035).abs() < 1e-4, "inner radius {}", c.object_inner_radius);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
         let (mut hits, mut misses) = (0, 0);
@@ -766,8 +793,7 @@ mod tests {
                 rng.random_range(-0.06..0.06),
                 rng.random_range(-0.06..0.06),
             );
-            let pose =
-                Isometry3::from_parts(t.into(), crate::manipulation::grasp_generation::random_rotation(&mut rng));
+            let pose = Isometry3::from_parts(t.into(), crate::config::random_rotation(&mut rng));
             let exact = intersects_with_margin(&pose, &*c.object, &c.palm.pose, &*c.palm.shape, CLEARANCE_MARGIN);
             assert_eq!(c.check_object(&pose).is_some(), exact, "pose {pose:?}");
             if exact {
@@ -787,8 +813,8 @@ mod tests {
         use rand::{Rng, SeedableRng};
         let scene =
             Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/bulb.toml")).expect("bundled scene");
-        let w = crate::path::World::new(&scene);
-        let c = &w.checker;
+        let checker = checker_of(&scene);
+        let c = &checker;
         // The globe's ball (30 mm), then the cap's (12 mm).
         let balls = &c.object_inner_balls;
         assert!(balls.len() >= 2 && balls[0].1 > 0.029 && balls[1].1 > 0.011, "{balls:?}");
@@ -800,8 +826,7 @@ mod tests {
                 rng.random_range(-0.04..0.04),
                 rng.random_range(0.06..0.15),
             );
-            let pose =
-                Isometry3::from_parts(t.into(), crate::manipulation::grasp_generation::random_rotation(&mut rng));
+            let pose = Isometry3::from_parts(t.into(), crate::config::random_rotation(&mut rng));
             let statics = std::iter::once(&c.palm).chain(&c.obstacles);
             let exact = statics.into_iter().any(|p| c.object_within(&pose, p, CLEARANCE_MARGIN));
             if c.object_surely_meets_mesh(|p| pose * p) {
@@ -827,8 +852,8 @@ mod tests {
         use rand::{Rng, SeedableRng};
         let scene = Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere_obstacle.toml"))
             .expect("bundled scene");
-        let w = crate::path::World::new(&scene);
-        let c = &w.checker;
+        let checker = checker_of(&scene);
+        let c = &checker;
         let pillar = &c.obstacles[0];
         assert!(pillar.span > 2.0 * c.object_radius && c.object_inner_radius > 0.0);
         let axis = Point3::new(0.021920310216782973, 0.021920310216782973, 0.07);
@@ -842,10 +867,7 @@ mod tests {
                 rng.random_range(0.03..0.11),
             );
             let centre = axis + crate::math::Vector3::new(d * angle.cos(), d * angle.sin(), z - axis.z);
-            let pose = Isometry3::from_parts(
-                centre.coords.into(),
-                crate::manipulation::grasp_generation::random_rotation(&mut rng),
-            );
+            let pose = Isometry3::from_parts(centre.coords.into(), crate::config::random_rotation(&mut rng));
             let statics = std::iter::once(&c.palm).chain(&c.obstacles);
             let exact =
                 statics.into_iter().any(|p| intersects_with_margin(&pose, &*c.object, &p.pose, &*p.shape, margin));
@@ -873,7 +895,7 @@ mod tests {
             let body = BodyShape::new(kind, 1e-4).unwrap();
             let pose = Isometry3::from_parts(
                 crate::math::Vector3::new(0.01, -0.02, 0.03).into(),
-                crate::manipulation::grasp_generation::random_rotation(&mut rng),
+                crate::config::random_rotation(&mut rng),
             );
             let placed = Placed::new(&body, pose);
             for _ in 0..3000 {
@@ -912,7 +934,7 @@ mod tests {
             let body = BodyShape::new(kind, 1e-4).unwrap();
             let pose = Isometry3::from_parts(
                 crate::math::Vector3::new(0.01, -0.02, 0.03).into(),
-                crate::manipulation::grasp_generation::random_rotation(&mut rng),
+                crate::config::random_rotation(&mut rng),
             );
             let placed = Placed::new(&body, pose);
             let bounds = placed.cylinder.expect("a cylinder has bounds");

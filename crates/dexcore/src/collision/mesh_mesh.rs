@@ -653,7 +653,7 @@ mod tests {
                     rng.random_range(0.0..6.3),
                 )
             } else {
-                crate::manipulation::grasp_generation::random_rotation(&mut rng)
+                crate::config::random_rotation(&mut rng)
             };
             let centre =
                 Vector3::new(rng.random_range(-0.03..0.03), rng.random_range(-0.03..0.03), rng.random_range(0.04..0.2));

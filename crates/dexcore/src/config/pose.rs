@@ -8,6 +8,19 @@ pub const POSITION_WEIGHT: Real = 1.0;
 /// Weight of the orientation term (thesis: b = 0.8).
 pub const ROTATION_WEIGHT: Real = 0.8;
 
+/// A uniformly distributed rotation (Shoemake's method).
+pub fn random_rotation(rng: &mut impl rand::Rng) -> UnitQuaternion {
+    let (u1, u2, u3): (Real, Real, Real) = (rng.random(), rng.random(), rng.random());
+    let tau = std::f64::consts::TAU;
+    let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+    UnitQuaternion::new_unchecked(Quaternion::new(
+        b * (tau * u3).cos(),
+        a * (tau * u2).sin(),
+        a * (tau * u2).cos(),
+        b * (tau * u3).sin(),
+    ))
+}
+
 /// The pose distance d(p1, p2) = a L2(x1, x2) / L + b d_SO3(h1, h2), where
 /// d_SO3(h1, h2) = min(acos(h1.h2), acos(-h1.h2)) handles the quaternion double cover.
 ///

@@ -17,12 +17,17 @@
 //! - [`star`]: [`Surface::is_star_shaped`], [`Surface::star_point`],
 //!   [`Surface::star_direction`].
 //!
+//! - [`body_shape`]: [`BodyShape`], a body's collision shape (an exact parry primitive or a
+//!   triangle mesh) and the mesh it is exported with.
+//!
 //! All queries are in the object frame; poses map it to the world (see [`crate::math`]).
 
+pub mod body_shape;
 pub mod mesh;
 pub mod primitives;
 pub mod star;
 pub mod surface;
 
+pub use body_shape::{BodyShape, ShapeKind};
 pub use mesh::{load_mesh, TriangleMesh};
 pub use surface::{BallRegion, Surface, SurfacePoint};

@@ -1,8 +1,12 @@
 //! The hand: a fixed palm and its fingers (thesis 2.1.2, fig. 4.3).
 
 use super::finger::Finger;
-use crate::collision::BodyShape;
+use crate::geometry::BodyShape;
 use crate::math::{Isometry3, Real};
+
+/// Most links a hand may have over all its fingers (hand files are checked against it; the
+/// collision checker's buffers are sized by it).
+pub const MAX_LINKS: usize = 64;
 
 /// The fixed palm; its frame is the world frame of the whole problem.
 #[derive(Clone, Debug)]

@@ -12,5 +12,5 @@ mod hand;
 mod ik;
 
 pub use finger::{Finger, Joint, LinkGeometry, MAX_DOF, MAX_FINGERS};
-pub use hand::{Hand, Palm};
+pub use hand::{Hand, Palm, MAX_LINKS};
 pub use ik::IkSolver;

@@ -1,32 +1,26 @@
-//! The dexterous manipulation method of thesis chapter 3.
+//! The dexterous manipulation method of thesis chapter 3, in three parts and a driver.
 //!
-//! - [`grasp_generation`]: random GS_n configurations (3.2.2), with rejection counts;
-//!   [`grasp_first`]: contacts before the pose (beyond 3.2.2).
-//! - [`object_path`]: the object planned alone, to guide GS_n sampling (beyond 4.2.5).
-//! - [`guided`]: growing the manipulation graph along that path.
-//! - [`regrasp`]: regrasp paths, one finger by bidirectional RRT (2.2.2, 3.2.3).
-//! - [`transfer_regrasp`]: the elementary transfer-regrasp / regrasp-transfer local methods.
-//! - [`roadmap`]: the manipulation graph, Algorithm 3, with merging (Algorithm 4); also the
-//!   classical baseline of 4.2.1.
-//! - [`rolling`]: rolling contacts (chapter 5): contact kinematics and the transfer local
-//!   method of Algorithm 7.
-//! - [`decompose`]: GS_n paths into transfers and regrasps (Algorithm 5).
+//! - [`sampling`]: random GS_n configurations (3.2.2): the pose zone, the fingers'
+//!   reach, pose-first and grasp-first generation, and the object planned alone as a guide.
+//! - [`graph`]: the manipulation graph (Algorithm 3, visibility-PRM insertion), merging of
+//!   its components (Algorithm 4), the classical baseline of 4.2.1, and its growth along the
+//!   object path.
+//! - [`local`]: the local methods (3.2.3-3.2.4): regrasp paths, the transfer-regrasp and
+//!   regrasp-transfer sequences, finger gaits, and the decomposition of GS_n paths into
+//!   transfers and regrasps (Algorithm 5).
+//! - [`PlanningWorld`]: the world as the planners see it: the validity layer's
+//!   [`World`](crate::path::World), the sampling structures built on first use, and the
+//!   planner's policies.
 //! - [`solve`](mod@solve): one whole solve and its statistics; [`solution`]: what it returns.
-pub mod decompose;
-pub mod grasp_first;
-pub mod grasp_generation;
-pub mod guided;
-pub mod object_path;
-pub mod pose_zone;
-pub mod reach;
-pub mod regrasp;
-pub mod roadmap;
-pub mod rolling;
+pub mod graph;
+pub mod local;
+mod planning_world;
+pub mod sampling;
 pub mod solution;
 pub mod solve;
-pub mod transfer_regrasp;
 
-pub use grasp_generation::{GenerationStats, GraspGenerator};
-pub use roadmap::Method;
+pub use graph::roadmap::Method;
+pub use planning_world::PlanningWorld;
+pub use sampling::grasp_generation::{GenerationStats, GraspGenerator};
 pub use solution::{Segment, SegmentKind, Solution, SolveStats, SolveStatus};
 pub use solve::{solve, SolveOptions};

@@ -66,12 +66,12 @@ pub struct SolveStats {
     /// Final alpha.
     pub alpha: Real,
     /// Grasp-generation attempts and rejections.
-    pub generation: super::GenerationStats,
+    pub generation: crate::manipulation::GenerationStats,
     /// The object planned alone to guide GS_n sampling.
     pub object_path: ObjectPathStats,
 }
 
-/// How planning the object alone went (see [`super::object_path`]).
+/// How planning the object alone went (see [`crate::manipulation::sampling::object_path`]).
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct ObjectPathStats {
     /// The RRT's status (`ExactSolution` when a path guides sampling; empty when the scene

@@ -1,5 +1,5 @@
 //! One whole solve: endpoints, the object planned alone to guide sampling (beyond the
-//! thesis, [`super::object_path`]), the manipulation graph (Algorithm 3), the graph search,
+//! thesis, [`crate::manipulation::sampling::object_path`]), the manipulation graph (Algorithm 3), the graph search,
 //! GS_n smoothing, decomposition (Algorithm 5), and the statistics.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -9,16 +9,19 @@ use std::time::{Duration, Instant};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::decompose::decompose;
-use super::grasp_generation::GraspGenerator;
-use super::object_path::{plan_object_path, ObjectPath, OBJECT_PATH_ITERATIONS, OBJECT_PATH_TIME_SHARE};
-use super::regrasp::can_lift;
-use super::roadmap::{reverse_segments, Edge, Method, Roadmap};
-use super::solution::{ObjectPathStats, Segment, SegmentKind, Solution, SolveStats, SolveStatus};
-use super::transfer_regrasp::LocalPlanner;
 use crate::config::Configuration;
+use crate::manipulation::graph::roadmap::{reverse_segments, Edge, Method, Roadmap};
+use crate::manipulation::local::decompose::decompose;
+use crate::manipulation::local::local_planner::LocalPlanner;
+use crate::manipulation::local::regrasp::can_lift;
+use crate::manipulation::sampling::grasp_generation::GraspGenerator;
+use crate::manipulation::sampling::object_path::{
+    plan_object_path, ObjectPath, OBJECT_PATH_ITERATIONS, OBJECT_PATH_TIME_SHARE,
+};
+use crate::manipulation::solution::{ObjectPathStats, Segment, SegmentKind, Solution, SolveStats, SolveStatus};
+use crate::manipulation::PlanningWorld;
 use crate::math::{Isometry3, Real};
-use crate::path::{gsn_path_is_valid, Resolution, Scratch, World};
+use crate::path::{gsn_path_is_valid, Resolution, Scratch};
 use crate::planner::Budget;
 use crate::scene::{AlphaSchedule, Endpoint, EndpointContacts, Guide, Scene};
 
@@ -50,13 +53,13 @@ pub struct SolveOptions {
 /// Solves a scene.
 #[must_use]
 pub fn solve(scene: &Scene, options: &SolveOptions) -> Solution {
-    let world = World::new(scene);
+    let world = PlanningWorld::new(scene);
     solve_in(&world, scene, options)
 }
 
 /// Solves a scene in an already built world.
 #[must_use]
-pub fn solve_in(world: &World, scene: &Scene, options: &SolveOptions) -> Solution {
+pub fn solve_in(world: &PlanningWorld, scene: &Scene, options: &SolveOptions) -> Solution {
     let started = Instant::now();
     let seed = options.seed.unwrap_or(scene.planner.seed);
     let time_limit = options.time_limit.unwrap_or(scene.planner.time_limit);
@@ -186,7 +189,7 @@ fn grow_interruptible(
 /// # Errors
 /// Why the endpoint cannot be used.
 pub fn endpoint_configuration(
-    world: &World,
+    world: &PlanningWorld,
     endpoint: &Endpoint,
     generator: &mut GraspGenerator,
     scratch: &mut Scratch,
@@ -229,7 +232,7 @@ pub fn endpoint_configuration(
 /// Plans the object alone from the start pose to the goal pose (its own random stream, 3)
 /// and, when a path is found, guides the generator's GS_n sampling along it.
 fn guide_generator(
-    world: &World,
+    world: &PlanningWorld,
     generator: &mut GraspGenerator,
     start: &Isometry3,
     goal: &Isometry3,
@@ -472,13 +475,13 @@ fn poses_differ(a: &Isometry3, b: &Isometry3) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::manipulation::regrasp::can_lift;
+    use crate::manipulation::local::regrasp::can_lift;
 
     #[test]
     fn an_auto_endpoint_grasp_lets_every_finger_lift() {
         let scene = Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml"))
             .expect("bundled scene");
-        let world = World::new(&scene);
+        let world = PlanningWorld::new(&scene);
         let mut scratch = Scratch::default();
         let res = Resolution::default();
         // Seed 75's goal stream first draws a valid grasp whose third finger cannot back off.

@@ -12,5 +12,5 @@ pub mod motion;
 mod world;
 
 pub use interpolate::PathKind;
-pub use motion::{check_motion, gsn_path_is_valid, sample_motion, Motion, Resolution};
+pub use motion::{check_motion, gsn_path_is_valid, sample_motion, sample_until_blocked, Motion, Resolution};
 pub use world::{EndpointReport, Invalid, Scratch, World, PLANNING_FRICTION_MARGIN};

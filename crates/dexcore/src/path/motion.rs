@@ -4,7 +4,7 @@
 use super::interpolate::{configuration_at, PathKind};
 use super::world::{Invalid, Scratch, World};
 use crate::config::{interpolate_pose, pose::rotation_angle, Configuration};
-use crate::manipulation::rolling;
+use crate::contact::rolling;
 use crate::math::{Isometry3, Real};
 use crate::planner::bisection_order;
 
@@ -236,7 +236,7 @@ impl Walker<'_> {
         if rolling {
             // Thesis Algorithm 7: the contacts roll from the previous sample's; the grasp
             // changes, so its stability is tested at every sample (5.2.2.2).
-            next = rolling::roll(self.world, &self.previous, &next.object_pose)?;
+            next = self.world.roll(&self.previous, &next.object_pose)?;
             self.world.check(&next, scratch)?;
         } else if self.kind == PathKind::Gsn {
             self.world.place_and_check(&mut next, scratch)?;
@@ -247,7 +247,7 @@ impl Walker<'_> {
         }
         self.object_free_halfway(&next)?;
         let continuous = continuity(&self.previous, &next, self.res).and_then(|()| {
-            if rolling && rolling::contact_step(self.world, &self.previous, &next) > rolling::ROLLING_CONTACT_STEP {
+            if rolling && self.world.contact_step(&self.previous, &next) > rolling::ROLLING_CONTACT_STEP {
                 Err(Invalid::Discontinuous)
             } else {
                 Ok(())
@@ -295,102 +295,4 @@ fn continuity(previous: &Configuration, next: &Configuration, res: &Resolution) 
         }
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::manipulation::GraspGenerator;
-    use crate::scene::Scene;
-    use rand::SeedableRng;
-
-    fn world() -> (Scene, World) {
-        let scene =
-            Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml")).unwrap();
-        let world = World::new(&scene);
-        (scene, world)
-    }
-
-    fn two_grasps(scene: &Scene, world: &World, scratch: &mut Scratch) -> (Configuration, Configuration) {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
-        let mut g = GraspGenerator::new(world);
-        let mut next = || (0..20_000).find_map(|_| g.attempt_at(&scene.start.object_pose, &mut rng, scratch)).unwrap();
-        (next(), next())
-    }
-
-    #[test]
-    fn gsn_samples_stay_on_the_surface_and_are_valid() {
-        let (scene, world) = world();
-        let mut scratch = Scratch::default();
-        let (a, b) = two_grasps(&scene, &world, &mut scratch);
-        let mut samples = Vec::new();
-        let outcome =
-            walk(&world, &mut scratch, &a, &b, PathKind::Gsn, &Resolution::default(), |c| samples.push(c.clone()));
-        let checked = match outcome {
-            Motion::Valid => samples.len(),
-            Motion::Blocked { fraction, ref last_valid, .. } => {
-                assert!(fraction < 1.0);
-                assert_eq!(Some(last_valid), samples.last().or(Some(&a)));
-                samples.len()
-            }
-        };
-        assert!(checked > 10, "the path should get somewhere before any block ({checked} samples)");
-        for c in &samples[..checked] {
-            for p in c.contacts.iter().flatten() {
-                assert!(world.surface.distance_to_surface(&p.point) < 1e-9);
-            }
-            let mut copy = c.clone();
-            assert!(world.place_and_check(&mut copy, &mut scratch).is_ok());
-        }
-        for w in samples.windows(2) {
-            let dq = w[0].joints.iter().zip(&w[1].joints).map(|(x, y)| (x - y).abs()).fold(0.0, Real::max);
-            assert!(dq <= 0.02 + 1e-12, "joint step {dq}");
-        }
-    }
-
-    #[test]
-    fn a_transfer_tests_its_grasp_once_and_an_unstable_one_goes_nowhere() {
-        let (scene, world) = world();
-        let mut scratch = Scratch::default();
-        let (a, _) = two_grasps(&scene, &world, &mut scratch);
-        let mut up = a.clone();
-        up.object_pose.translation.vector.z += 0.005;
-        // Two fingers of four cannot hold the sphere: blocked before the first sample.
-        let mut weak = a.clone();
-        weak.contacts[2] = None;
-        weak.contacts[3] = None;
-        let mut weak_up = weak.clone();
-        weak_up.object_pose = up.object_pose;
-        assert!(!world.is_stable(&weak, &mut scratch));
-        match check_motion(&world, &mut scratch, &weak, &weak_up, PathKind::Transfer, &Resolution::default()) {
-            Motion::Blocked { fraction, reason, .. } => assert!(fraction == 0.0 && reason == Some(Invalid::Unstable)),
-            Motion::Valid => panic!("an unstable grasp cannot be transferred"),
-        }
-        // The stable grasp: every sample passes the full per-sample check too.
-        let samples = sample_motion(&world, &mut scratch, &a, &up, PathKind::Transfer, &Resolution::default())
-            .expect("a short lift is valid");
-        for c in &samples {
-            assert!(world.check(c, &mut scratch).is_ok());
-        }
-    }
-
-    #[test]
-    fn a_transfer_keeps_the_grasp_and_a_blocked_path_returns_its_last_valid_sample() {
-        let (scene, world) = world();
-        let mut scratch = Scratch::default();
-        let (a, _) = two_grasps(&scene, &world, &mut scratch);
-        // Down through the palm: blocked on the way, the last valid sample is above it.
-        let mut down = a.clone();
-        down.object_pose.translation.vector.z -= 0.2;
-        match check_motion(&world, &mut scratch, &a, &down, PathKind::Transfer, &Resolution::default()) {
-            Motion::Valid => panic!("a transfer through the palm cannot be valid"),
-            Motion::Blocked { last_valid, fraction, reason } => {
-                assert!(reason.is_some() && fraction < 1.0);
-                assert_eq!(last_valid.contacts, a.contacts);
-                assert!(last_valid.object_pose.translation.vector.z <= a.object_pose.translation.vector.z);
-                let mut copy = last_valid.clone();
-                assert!(world.place_and_check(&mut copy, &mut scratch).is_ok());
-            }
-        }
-    }
 }

@@ -2,12 +2,10 @@
 
 use crate::collision::{Body, Collision, CollisionChecker};
 use crate::config::{Configuration, PoseMetric};
+use crate::contact::rolling::{self, RollFailure, RollingSurface};
 use crate::geometry::{Surface, SurfacePoint};
 use crate::grasp::{Contact, ContactModel, GraspAnalyzer};
 use crate::kinematics::{Hand, MAX_DOF, MAX_FINGERS};
-use crate::manipulation::grasp_first::GraspFirstMap;
-use crate::manipulation::pose_zone::PoseZone;
-use crate::manipulation::reach::ReachMap;
 use crate::math::{Isometry3, Point3, Real};
 use crate::scene::Scene;
 
@@ -107,21 +105,12 @@ pub struct World {
     /// First flat link index of each finger.
     pub link_offsets: Vec<usize>,
     /// Rolling contacts (thesis chapter 5): transfers follow Algorithm 7
-    /// ([`crate::manipulation::rolling`]) and every contact must lie on its fingertip's
+    /// ([`crate::contact::rolling`]) and every contact must lie on its fingertip's
     /// hemisphere.
     pub rolling: bool,
     /// The object's exact sphere radius when it is a sphere (about the object frame's
     /// origin): rolling contacts are found on it rather than on its tessellation.
     pub exact_ball: Option<Real>,
-    /// Where finger gaits re-land a finger when the contacts roll.
-    pub rolling_landing: crate::scene::RollingLanding,
-    /// The zone of object positions for grasp generation, built on first use and shared by
-    /// every solve in this world (its construction costs about 0.2 s).
-    pose_zone: std::sync::OnceLock<PoseZone>,
-    /// Where each finger can touch the object, built on first use.
-    reach_map: std::sync::OnceLock<ReachMap>,
-    /// Stable contact sets and fingertip voxels for grasp-first generation, built on first use.
-    grasp_first: std::sync::OnceLock<GraspFirstMap>,
 }
 
 impl World {
@@ -129,16 +118,13 @@ impl World {
     #[must_use]
     pub fn new(scene: &Scene) -> Self {
         let surface = scene.object.surface.clone();
-        let mut checker = CollisionChecker::new(
+        let checker = CollisionChecker::for_object(
             &scene.hand,
             scene.object.body.shape.clone(),
-            surface.centroid(),
-            surface.characteristic_length(),
+            &surface,
+            scene.object.exact_ball,
             &scene.obstacles,
         );
-        if let Some(radius) = scene.object.exact_ball {
-            checker.use_exact_ball(radius);
-        }
         let mut planning_model = scene.contact_model;
         planning_model.mu *= PLANNING_FRICTION_MARGIN;
         planning_model.mu_t *= PLANNING_FRICTION_MARGIN;
@@ -162,26 +148,7 @@ impl World {
             link_offsets,
             rolling: scene.rolling,
             exact_ball: scene.object.exact_ball,
-            rolling_landing: scene.rolling_landing,
-            pose_zone: std::sync::OnceLock::new(),
-            reach_map: std::sync::OnceLock::new(),
-            grasp_first: std::sync::OnceLock::new(),
         }
-    }
-
-    /// The zone where grasp generation draws object positions (thesis 3.2.2).
-    pub fn pose_zone(&self) -> &PoseZone {
-        self.pose_zone.get_or_init(|| PoseZone::new(self))
-    }
-
-    /// The fingers' voxel workspaces against the object's surface samples.
-    pub fn reach_map(&self) -> &ReachMap {
-        self.reach_map.get_or_init(|| ReachMap::new(self))
-    }
-
-    /// The stable contact sets and fingertip voxels grasp-first generation draws from.
-    pub fn grasp_first(&self) -> &GraspFirstMap {
-        self.grasp_first.get_or_init(|| GraspFirstMap::new(self))
     }
 
     /// Number of fingers.
@@ -347,7 +314,7 @@ impl World {
                 let Some(c) = c else { continue };
                 let tip_pose = &scratch.link_poses[self.link_offsets[f] + self.hand.fingers[f].tip_link()];
                 let on_tip = tip_pose.inverse_transform_point(&(config.object_pose * c.point));
-                if !crate::manipulation::rolling::on_hemisphere(&self.hand.fingers[f], &on_tip) {
+                if !rolling::on_hemisphere(&self.hand.fingers[f], &on_tip) {
                     return Err(Invalid::OffFingertip { finger: f });
                 }
             }
@@ -386,6 +353,80 @@ impl World {
     ) -> Result<(), Invalid> {
         self.place_holding_fingers(config)?;
         self.check_parts(config, scratch, Stability::Known(stable), true)
+    }
+}
+
+/// Rolling contacts (thesis chapter 5): each holding finger's step of Algorithm 7
+/// ([`crate::contact::rolling`]), for the whole hand.
+impl World {
+    /// The object as the rolling model sees it.
+    #[must_use]
+    pub fn rolling_surface(&self) -> RollingSurface<'_> {
+        RollingSurface { surface: &self.surface, exact_ball: self.exact_ball }
+    }
+
+    /// The fingertip contact point `c_d` of finger `f` (its last link's frame) for
+    /// object-frame contact `contact` at object pose `pose`, the joints being `joints` (flat).
+    #[must_use]
+    pub fn fingertip_point(&self, f: usize, pose: &Isometry3, contact: &SurfacePoint, joints: &[Real]) -> Point3 {
+        rolling::fingertip_point(&self.hand.fingers[f], self.finger_joints(joints, f), pose, contact)
+    }
+
+    /// Algorithm 7 for every holding finger of `from`: the configuration with the object at
+    /// `to`, each contact rolled and each holding finger placed (free fingers unchanged).
+    ///
+    /// # Errors
+    /// [`Invalid::Unreachable`] naming the first finger that cannot follow;
+    /// [`Invalid::Discontinuous`] when a fingertip centre ends up inside the object.
+    pub fn roll(&self, from: &Configuration, to: &Isometry3) -> Result<Configuration, Invalid> {
+        let mut next = from.clone();
+        next.object_pose = *to;
+        let object = self.rolling_surface();
+        for f in 0..self.finger_count() {
+            if let Some(c) = &from.contacts[f] {
+                let o = self.joint_offsets[f];
+                let finger = &self.hand.fingers[f];
+                let q = &mut next.joints[o..o + finger.dof()];
+                let rolled =
+                    rolling::roll_finger(finger, &object, &from.object_pose, to, c, q).map_err(|e| match e {
+                        RollFailure::Unreachable => Invalid::Unreachable { finger: f },
+                        RollFailure::Inside => Invalid::Discontinuous,
+                    })?;
+                next.contacts[f] = Some(rolled);
+            }
+        }
+        Ok(next)
+    }
+
+    /// How far the contacts move between two configurations with the same holding fingers:
+    /// the largest displacement of a contact point on the object (object frame) or on its
+    /// fingertip (last link's frame).
+    #[must_use]
+    pub fn contact_step(&self, a: &Configuration, b: &Configuration) -> Real {
+        let mut most: Real = 0.0;
+        for f in 0..self.finger_count() {
+            if let (Some(ca), Some(cb)) = (&a.contacts[f], &b.contacts[f]) {
+                let on_object = (ca.point - cb.point).norm();
+                let on_tip = (self.fingertip_point(f, &a.object_pose, ca, &a.joints)
+                    - self.fingertip_point(f, &b.object_pose, cb, &b.joints))
+                .norm();
+                most = most.max(on_object).max(on_tip);
+            }
+        }
+        most
+    }
+
+    /// Slip of finger `f`'s contact from `a` to `b` ([`rolling::slip`]); `None` when the
+    /// finger does not hold at both.
+    #[must_use]
+    pub fn slip(&self, f: usize, a: &Configuration, b: &Configuration) -> Option<Real> {
+        let (ca, cb) = (a.contacts[f].as_ref()?, b.contacts[f].as_ref()?);
+        let finger = &self.hand.fingers[f];
+        Some(rolling::slip(
+            finger,
+            (&a.object_pose, ca, self.finger_joints(&a.joints, f)),
+            (&b.object_pose, cb, self.finger_joints(&b.joints, f)),
+        ))
     }
 }
 

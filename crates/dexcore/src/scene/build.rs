@@ -6,9 +6,9 @@ use std::sync::Arc;
 use super::hand::{builtin_hand, load_hand};
 use super::spec::{AlphaSpec, ContactsSpec, EndpointSpec, PoseSpec, SceneSpec, ShapeSpec};
 use super::toml_error::parse_toml;
-use crate::collision::{BodyShape, ShapeKind};
 use crate::error::{Error, Result};
 use crate::geometry::{load_mesh, Surface, SurfacePoint, TriangleMesh};
+use crate::geometry::{BodyShape, ShapeKind};
 use crate::grasp::{ContactKind, ContactModel};
 use crate::kinematics::Hand;
 use crate::math::{rotation_from_rpy, Isometry3, Point3, Quaternion, Real, UnitQuaternion, Vector3};
@@ -166,7 +166,7 @@ pub enum Guide {
     /// The thesis's sampling: poses uniform in the reachable zone.
     None,
     /// Part of the poses drawn along a path of the object planned alone
-    /// ([`crate::manipulation::object_path`]).
+    /// ([`crate::manipulation::sampling::object_path`]).
     ObjectPath,
 }
 
@@ -186,10 +186,10 @@ impl std::str::FromStr for Guide {
 #[serde(rename_all = "snake_case")]
 pub enum Sampler {
     /// The thesis's (3.2.2): an object pose in the zone, then contacts within reach, then
-    /// stability ([`crate::manipulation::grasp_generation`]).
+    /// stability ([`crate::manipulation::sampling::grasp_generation`]).
     PoseFirst,
     /// A stable contact set first, then a pose where the fingers reach it
-    /// ([`crate::manipulation::grasp_first`]).
+    /// ([`crate::manipulation::sampling::grasp_first`]).
     GraspFirst,
 }
 
@@ -307,7 +307,7 @@ pub struct Scene {
     /// Planner parameters.
     pub planner: PlannerParams,
     /// Rolling contacts (`[contact] rolling`, thesis chapter 5): during transfers the
-    /// fingertips roll on the object ([`crate::manipulation::rolling`]).
+    /// fingertips roll on the object ([`crate::contact::rolling`]).
     pub rolling: bool,
     /// Where the finger gaits re-land a finger when the contacts roll
     /// (`[contact] rolling_landing`).

@@ -5,8 +5,8 @@ use std::path::Path;
 use super::build::{pose_from_spec, shape_from_spec, Checks};
 use super::spec::{FingerKindSpec, FingerSpec, HandSpec, RingSpec};
 use super::toml_error::parse_toml;
-use crate::collision::MAX_LINKS;
 use crate::error::Result;
+use crate::kinematics::MAX_LINKS;
 use crate::kinematics::{Finger, Hand, IkSolver, Joint, LinkGeometry, Palm, MAX_DOF, MAX_FINGERS};
 use crate::math::{Isometry3, Matrix3, Point3, Real, UnitQuaternion, UnitVector3, Vector3};
 

@@ -4,7 +4,7 @@ use super::format::{
     ContactJson, ContactModelJson, EndpointJson, FingerJson, LinkJson, MeshJson, ObjectJson, PlacedMeshJson, PoseJson,
     SegmentJson, TrajectoryFile, WaypointJson, FORMAT,
 };
-use crate::collision::BodyShape;
+use crate::geometry::BodyShape;
 use crate::geometry::{primitives, TriangleMesh};
 use crate::grasp::ContactKind;
 use crate::kinematics::LinkGeometry;

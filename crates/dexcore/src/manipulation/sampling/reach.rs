@@ -1,5 +1,5 @@
 //! Whether the fingers can reach the object at a given pose (beyond thesis 3.2.2), for the
-//! object planned alone ([`super::object_path`]).
+//! object planned alone ([`crate::manipulation::sampling::object_path`]).
 //!
 //! The pose zone only says that the object's bounding shell meets each finger's workspace;
 //! for a long object that holds poses where no finger reaches it (the pencil lying level
@@ -606,7 +606,7 @@ mod tests {
                 &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenes/{name}.toml")),
             )
             .expect("bundled scene");
-            let world = World::new(&scene);
+            let world = crate::manipulation::PlanningWorld::new(&scene);
             let map = world.reach_map();
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
             let (mut some, mut none) = (0, 0);
@@ -616,10 +616,7 @@ mod tests {
                 } else {
                     Point3::from(scene.start.object_pose.translation.vector)
                 };
-                let pose = Isometry3::from_parts(
-                    p.coords.into(),
-                    crate::manipulation::grasp_generation::random_rotation(&mut rng),
-                );
+                let pose = Isometry3::from_parts(p.coords.into(), crate::config::random_rotation(&mut rng));
                 for f in 0..world.finger_count() {
                     let scan = |enough: usize| {
                         let finger = &world.hand.fingers[f];
@@ -663,7 +660,7 @@ mod tests {
             &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/pencil.toml"),
         )
         .expect("bundled scene");
-        let world = World::new(&scene);
+        let world = crate::manipulation::PlanningWorld::new(&scene);
         let map = ReachMap::new(&world);
         let upright = Isometry3::translation(0.0, 0.0, 0.14);
         let level = |z: Real| {

@@ -12,14 +12,13 @@
 
 use rand_chacha::ChaCha8Rng;
 
-use super::rolling;
-use super::solution::Segment;
-use super::transfer_regrasp::{Blocked, LocalPlanner};
 use crate::config::Configuration;
 use crate::geometry::SurfacePoint;
+use crate::manipulation::local::landing::regrasp_onto_targets;
+use crate::manipulation::local::local_planner::{Blocked, LocalPlanner};
+use crate::manipulation::solution::Segment;
 use crate::math::Real;
 use crate::path::{interpolate::configuration_at, PathKind, Scratch};
-use crate::scene::RollingLanding;
 
 /// GS_n distance (`gsn_distance`) below which Algorithm 5 stops splitting.
 pub const DECOMPOSITION_EPSILON: Real = 2e-3;
@@ -191,7 +190,7 @@ fn arrive(
 /// sub-grasp is stable so that any finger may lift next. With rolling contacts (and
 /// `rolling_landing = "against_rolling"`), first where the contact lands on the fingertip
 /// farthest against the way it was rolling along `rolled`, the transfer just made
-/// ([`rolling::landings_against_rolling`], thesis 5.3).
+/// ([`super::landing`], thesis 5.3).
 #[allow(clippy::too_many_arguments)]
 fn regrasp_ahead(
     local: &LocalPlanner,
@@ -212,19 +211,7 @@ fn regrasp_ahead(
         })
         .filter(|target| !current.contacts[finger].is_some_and(|c| (c.point - target.point).norm() < 1e-9))
         .collect();
-    if world.rolling && world.rolling_landing == RollingLanding::AgainstRolling {
-        if let Some(direction) = rolled.and_then(|t| rolling::rolling_direction(world, finger, t)) {
-            for target in rolling::landings_against_rolling(world, current, finger, &direction, &targets)
-                .into_iter()
-                .take(rolling::AGAINST_ROLLING_TRIES)
-            {
-                if let Some(segment) = local.regrasp_onto_stable(scratch, current, finger, &target, rng) {
-                    return Some(segment);
-                }
-            }
-        }
-    }
-    targets.iter().find_map(|target| local.regrasp_onto_stable(scratch, current, finger, target, rng))
+    regrasp_onto_targets(local, scratch, current, finger, &targets, rolled, rng)
 }
 
 /// Algorithm 5 on the piece from `a` to `b`. `stuck` is the finger that had no clearance in
@@ -282,15 +269,16 @@ mod tests {
     use super::*;
     use crate::manipulation::solution::SegmentKind;
     use crate::manipulation::GraspGenerator;
+    use crate::manipulation::PlanningWorld;
     use crate::math::{rotation_from_rpy, Isometry3};
-    use crate::path::{Invalid, Resolution, World};
+    use crate::path::{Invalid, Resolution};
     use crate::scene::Scene;
     use rand::SeedableRng;
 
-    fn sphere() -> (Scene, World) {
+    fn sphere() -> (Scene, PlanningWorld) {
         let scene =
             Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml")).unwrap();
-        let world = World::new(&scene);
+        let world = PlanningWorld::new(&scene);
         (scene, world)
     }
 

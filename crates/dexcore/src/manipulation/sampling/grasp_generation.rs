@@ -14,13 +14,14 @@
 use rand::seq::SliceRandom;
 use rand::Rng;
 
-use super::grasp_first::place_all;
-use super::object_path::ObjectPath;
-use super::pose_zone::PoseZone;
-use crate::config::Configuration;
+use crate::config::{random_rotation, Configuration};
 use crate::geometry::{BallRegion, SurfacePoint};
-use crate::math::{Isometry3, Real, UnitQuaternion};
-use crate::path::{Invalid, Scratch, World};
+use crate::manipulation::sampling::grasp_first::place_all;
+use crate::manipulation::sampling::object_path::ObjectPath;
+use crate::manipulation::sampling::pose_zone::PoseZone;
+use crate::manipulation::PlanningWorld;
+use crate::math::{Isometry3, Real};
+use crate::path::{Invalid, Scratch};
 use crate::scene::Sampler;
 
 /// Contacts tried per finger before the pose is given up.
@@ -71,19 +72,6 @@ impl GenerationStats {
     }
 }
 
-/// A uniformly distributed rotation (Shoemake's method).
-pub fn random_rotation(rng: &mut impl Rng) -> UnitQuaternion {
-    let (u1, u2, u3): (Real, Real, Real) = (rng.random(), rng.random(), rng.random());
-    let tau = std::f64::consts::TAU;
-    let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
-    UnitQuaternion::new_unchecked(crate::math::Quaternion::new(
-        b * (tau * u3).cos(),
-        a * (tau * u2).sin(),
-        a * (tau * u2).cos(),
-        b * (tau * u3).sin(),
-    ))
-}
-
 /// Share of the random object poses drawn on the object path when there is one
 /// ([`GraspGenerator::set_guide`]), exactly on it (no noise: a pose off the path may collide
 /// in a passage of a millimetre or two, and transfers start from the path). The rest are
@@ -112,7 +100,7 @@ pub struct Sample {
 
 /// Generates random GS_n configurations.
 pub struct GraspGenerator<'w> {
-    world: &'w World,
+    world: &'w PlanningWorld,
     zone: &'w PoseZone,
     /// Per finger, the surface within reach at the current attempt's pose.
     regions: Vec<BallRegion>,
@@ -131,7 +119,7 @@ pub struct GraspGenerator<'w> {
 impl<'w> GraspGenerator<'w> {
     /// A generator over `world`.
     #[must_use]
-    pub fn new(world: &'w World) -> Self {
+    pub fn new(world: &'w PlanningWorld) -> Self {
         let n = world.finger_count();
         GraspGenerator {
             world,
@@ -257,7 +245,7 @@ impl<'w> GraspGenerator<'w> {
         self.finish(config, scratch)
     }
 
-    /// One grasp-first attempt ([`super::grasp_first`]): a stable contact set, then a pose
+    /// One grasp-first attempt ([`crate::manipulation::sampling::grasp_first`]): a stable contact set, then a pose
     /// where the fingers may reach it.
     fn attempt_grasp_first(&mut self, rng: &mut impl Rng, scratch: &mut Scratch) -> Option<Configuration> {
         self.stats.attempts += 1;
@@ -274,7 +262,7 @@ impl<'w> GraspGenerator<'w> {
             self.stats.no_ik += 1;
             return None;
         };
-        // The library's sets are stable with any finger lifted, by `World::is_stable`'s test
+        // The library's sets are stable with any finger lifted, by `PlanningWorld::is_stable`'s test
         // (debug builds repeat it; a unit test runs the full check on generated ones).
         debug_assert!(world.is_stable(&config, scratch));
         if let Err(invalid) = world.check_hand_known_stable(&config, scratch) {

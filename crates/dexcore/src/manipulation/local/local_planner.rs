@@ -6,13 +6,14 @@ use std::cell::Cell;
 
 use rand_chacha::ChaCha8Rng;
 
-use super::regrasp::{finish_regrasp, prepare_regrasp, RegraspFailure};
-use super::solution::{Segment, SegmentKind};
 use crate::config::Configuration;
 use crate::geometry::SurfacePoint;
+use crate::manipulation::local::regrasp::{finish_regrasp, prepare_regrasp, RegraspFailure};
+use crate::manipulation::solution::{Segment, SegmentKind};
+use crate::manipulation::PlanningWorld;
 use crate::math::Real;
 use crate::path::motion::{sample_motion, sample_until_blocked_by};
-use crate::path::{Invalid, PathKind, Resolution, Scratch, World};
+use crate::path::{Invalid, PathKind, Resolution, Scratch};
 
 /// Regrasp orders tried before giving up (of at most n! orders).
 const MAX_ORDERS: usize = 6;
@@ -38,7 +39,7 @@ fn same_contact(a: &Option<SurfacePoint>, b: &Option<SurfacePoint>) -> bool {
 /// Context of the local methods.
 pub struct LocalPlanner<'a> {
     /// The world.
-    pub world: &'a World,
+    pub world: &'a PlanningWorld,
     /// Path resolution.
     pub resolution: Resolution,
     /// Abort time.
@@ -51,7 +52,7 @@ pub struct LocalPlanner<'a> {
 impl<'a> LocalPlanner<'a> {
     /// Local methods over `world` with an unlimited regrasp budget.
     #[must_use]
-    pub fn new(world: &'a World, resolution: Resolution, deadline: Option<std::time::Instant>) -> Self {
+    pub fn new(world: &'a PlanningWorld, resolution: Resolution, deadline: Option<std::time::Instant>) -> Self {
         LocalPlanner { world, resolution, deadline, regrasp_budget: Cell::new(usize::MAX) }
     }
 

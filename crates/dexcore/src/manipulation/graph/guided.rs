@@ -1,5 +1,5 @@
 //! Growing the manipulation graph along an object path (beyond the thesis; the path is
-//! planned in [`super::object_path`], after the remark of 4.2.5 that the bulb's path alone
+//! planned in [`crate::manipulation::sampling::object_path`], after the remark of 4.2.5 that the bulb's path alone
 //! needs a motion planner).
 //!
 //! - Part of the exploration's object poses are drawn on the path ([`GraspGenerator`]'s
@@ -23,16 +23,17 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::grasp_generation::GraspGenerator;
-use super::object_path::{plan_object_path, transfer_along, ObjectPath, AVOID_RADIUS, OBJECT_PATH_ITERATIONS};
-use super::roadmap::{Edge, Roadmap, GENERATION_ATTEMPTS};
-use super::rolling;
-use super::solution::{Segment, SegmentKind};
 use crate::config::Configuration;
+use crate::manipulation::graph::roadmap::{Edge, Roadmap, GENERATION_ATTEMPTS};
+use crate::manipulation::local::landing::regrasp_onto_targets;
+use crate::manipulation::sampling::grasp_generation::GraspGenerator;
+use crate::manipulation::sampling::object_path::{
+    plan_object_path, transfer_along, ObjectPath, AVOID_RADIUS, OBJECT_PATH_ITERATIONS,
+};
+use crate::manipulation::solution::{Segment, SegmentKind};
 use crate::math::Real;
 use crate::path::{check_motion, Motion, PathKind, Scratch};
 use crate::planner::Budget;
-use crate::scene::RollingLanding;
 
 /// Shortest transfer along the path (pose metric) worth a node of its own.
 pub const MIN_PATH_TRANSFER: Real = 0.02;
@@ -287,7 +288,7 @@ impl Roadmap<'_> {
     /// `finger` of `held` (arc length `at`) regrasped upstream. With rolling contacts (and
     /// `rolling_landing = "against_rolling"`), first where the contact lands on the
     /// fingertip farthest against the way it was rolling along `rolled`, the transfer that
-    /// brought `held` there ([`rolling::landings_against_rolling`], thesis 5.3).
+    /// brought `held` there (`local::landing`, thesis 5.3).
     #[allow(clippy::too_many_arguments)]
     fn regrasp_at(
         &self,
@@ -305,22 +306,8 @@ impl Roadmap<'_> {
             let later = path.at((at + towards * ahead).clamp(0.0, path.length()));
             self.world.surface.project(&later.inverse_transform_point(&point))
         };
-        if self.world.rolling_landing == RollingLanding::AgainstRolling {
-            if let Some(direction) = rolled.and_then(|t| rolling::rolling_direction(self.world, finger, t)) {
-                let targets: Vec<_> = PATH_GAIT_LOOKAHEAD.iter().map(target).collect();
-                let landings = rolling::landings_against_rolling(self.world, held, finger, &direction, &targets);
-                if let Some(r) = landings
-                    .iter()
-                    .take(rolling::AGAINST_ROLLING_TRIES)
-                    .find_map(|t| self.local.regrasp_onto_stable(scratch, held, finger, t, rng))
-                {
-                    return Some(r);
-                }
-            }
-        }
-        PATH_GAIT_LOOKAHEAD
-            .iter()
-            .find_map(|ahead| self.local.regrasp_onto_stable(scratch, held, finger, &target(ahead), rng))
+        let targets: Vec<_> = PATH_GAIT_LOOKAHEAD.iter().map(target).collect();
+        regrasp_onto_targets(&self.local, scratch, held, finger, &targets, rolled, rng)
     }
 
     /// Adds the node where `regrasp` from node `t` lands, at arc length `at`, joined to `t`.
@@ -349,17 +336,18 @@ struct Carried {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::manipulation::local::local_planner::LocalPlanner;
     use crate::manipulation::solve::endpoint_configuration;
-    use crate::manipulation::transfer_regrasp::LocalPlanner;
     use crate::manipulation::Method;
-    use crate::path::{Resolution, World};
+    use crate::manipulation::PlanningWorld;
+    use crate::path::Resolution;
     use crate::scene::Scene;
 
     #[test]
     fn the_gait_along_the_path_carries_the_start_farther_than_one_transfer_by_single_finger_regrasps() {
         let scene =
             Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml")).unwrap();
-        let world = World::new(&scene);
+        let world = PlanningWorld::new(&scene);
         let mut scratch = Scratch::default();
         let mut generator = GraspGenerator::new(&world);
         let start = endpoint_configuration(&world, &scene.start, &mut generator, &mut scratch, 0, 1).unwrap();

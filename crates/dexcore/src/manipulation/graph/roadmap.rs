@@ -14,7 +14,7 @@
 //! deterministic, and the same costly failure was repeated); a GS_n edge that could not be
 //! decomposed is never added again (a merge found the same pair and the same valid coarse
 //! path, and the solver failed on it forever). Exploration guided by an object path is in
-//! [`super::guided`].
+//! [`crate::manipulation::graph::guided`].
 
 use std::time::Instant;
 
@@ -24,13 +24,14 @@ use rand_chacha::ChaCha8Rng;
 
 use std::collections::BTreeSet;
 
-use super::grasp_generation::{GenerationStats, GraspGenerator};
-use super::guided::Guidance;
-use super::solution::Segment;
-use super::transfer_regrasp::LocalPlanner;
 use crate::config::{interpolate_pose, Configuration};
+use crate::manipulation::graph::guided::Guidance;
+use crate::manipulation::local::local_planner::LocalPlanner;
+use crate::manipulation::sampling::grasp_generation::{GenerationStats, GraspGenerator};
+use crate::manipulation::solution::Segment;
+use crate::manipulation::PlanningWorld;
 use crate::math::Real;
-use crate::path::{check_motion, gsn_path_is_valid, Motion, PathKind, Resolution, Scratch, World};
+use crate::path::{check_motion, gsn_path_is_valid, Motion, PathKind, Resolution, Scratch};
 use crate::planner::graph::Graph;
 use crate::planner::nearest::NearestNeighbors;
 use crate::scene::AlphaSchedule;
@@ -98,7 +99,7 @@ pub enum Edge {
 /// The manipulation graph under construction.
 pub struct Roadmap<'w> {
     /// The world.
-    pub world: &'w World,
+    pub world: &'w PlanningWorld,
     /// Node configurations (0 = start, 1 = goal).
     pub nodes: Vec<Configuration>,
     /// Edges and components.
@@ -133,7 +134,7 @@ pub struct Roadmap<'w> {
 impl<'w> Roadmap<'w> {
     /// A graph holding the start and the goal.
     pub fn new(
-        world: &'w World,
+        world: &'w PlanningWorld,
         local: LocalPlanner<'w>,
         method: Method,
         start: Configuration,

@@ -1,6 +1,6 @@
 //! Grasp-first random GS_n configurations (beyond thesis 3.2.2).
 //!
-//! The thesis's sampler ([`super::grasp_generation`]) draws the object pose first, then a
+//! The thesis's sampler ([`crate::manipulation::sampling::grasp_generation`]) draws the object pose first, then a
 //! contact within each finger's reach: in the sphere's pose zone 0.3% of its attempts give a
 //! valid configuration (no IK solution 58%, the object in the palm 18%, an unstable grasp
 //! 15%). Stability depends on the contacts alone, in the object frame, so the order can be
@@ -30,9 +30,9 @@ use crate::kinematics::MAX_FINGERS;
 use crate::math::{Isometry3, Matrix3, Point3, Real, UnitQuaternion, Vector3};
 
 type Rotation3 = nalgebra::Rotation3<Real>;
-use crate::path::World;
+use crate::manipulation::PlanningWorld;
 
-use super::reach::WORKSPACE_VOXEL;
+use crate::manipulation::sampling::reach::WORKSPACE_VOXEL;
 
 /// Stable contact sets in the library.
 pub const LIBRARY_SIZE: usize = 256;
@@ -56,7 +56,7 @@ pub const POSITION_TRIES: usize = 64;
 pub const SPIN_STEPS: usize = 8;
 
 /// Contact sets (object frame) whose every (n-1)-finger sub-grasp is force closure under the
-/// planning model: what [`World::is_stable`] asks of a grasp by all n fingers.
+/// planning model: what [`PlanningWorld::is_stable`] asks of a grasp by all n fingers.
 #[derive(Clone, Debug)]
 pub struct StableGrasps {
     fingers: usize,
@@ -69,12 +69,12 @@ impl StableGrasps {
     /// a pair where the first one's inward normal leaves the surface), and gets up to
     /// `LIBRARY_REPAIRS` single-contact moves.
     #[must_use]
-    pub fn new(world: &World) -> Self {
+    pub fn new(world: &PlanningWorld) -> Self {
         Self::kept(world, |_| true)
     }
 
     /// As [`StableGrasps::new`], keeping only the stable sets that `keep` accepts.
-    fn kept(world: &World, mut keep: impl FnMut(&[SurfacePoint]) -> bool) -> Self {
+    fn kept(world: &PlanningWorld, mut keep: impl FnMut(&[SurfacePoint]) -> bool) -> Self {
         let n = world.finger_count();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x6a5f_2007);
         let mut analyzer = crate::grasp::GraspAnalyzer::default();
@@ -142,7 +142,7 @@ pub struct GraspFirstMap {
     /// The dilated set put half the bulb's placements beyond the fingers' IK; the closing,
     /// 4% (`--grasp-gen`, 2000 runs: no-IK rejections 11427 -> 816; instructions per valid
     /// configuration, bulb 1.70 -> 1.60 M, pencil 1.35 -> 1.03 M, sphere 0.42 -> 0.29 M).
-    workspaces: Vec<super::reach::Workspace>,
+    workspaces: Vec<crate::manipulation::sampling::reach::Workspace>,
     /// Each finger's reach-sphere centre (its first joint), which contacts must face.
     bases: Vec<Point3>,
 }
@@ -150,7 +150,7 @@ pub struct GraspFirstMap {
 impl GraspFirstMap {
     /// The map of `world`.
     #[must_use]
-    pub fn new(world: &World) -> Self {
+    pub fn new(world: &PlanningWorld) -> Self {
         let reach = world.reach_map();
         let workspaces: Vec<_> = (0..world.finger_count()).map(|f| reach.full_workspace(f).eroded(1)).collect();
         let corners =
@@ -205,7 +205,7 @@ impl GraspFirstMap {
     /// anchor pair) 3.1 M instructions; a uniform rotation (one anchor, 64 tries per
     /// rotation) found a placement in 1 try of 6600 on the sphere. Needs three fingers or
     /// more.
-    pub fn draw(&self, world: &World, rng: &mut impl Rng, out: &mut Vec<SurfacePoint>) -> Option<Isometry3> {
+    pub fn draw(&self, world: &PlanningWorld, rng: &mut impl Rng, out: &mut Vec<SurfacePoint>) -> Option<Isometry3> {
         if !self.searchable(world) || self.library.is_empty() {
             return None;
         }
@@ -216,14 +216,14 @@ impl GraspFirstMap {
     }
 
     /// Whether the search can run: three fingers or more, each with some workspace.
-    fn searchable(&self, world: &World) -> bool {
+    fn searchable(&self, world: &PlanningWorld) -> bool {
         world.finger_count() >= 3 && !self.corners.iter().any(Vec::is_empty)
     }
 
     /// The search of [`GraspFirstMap::draw`] for the contact set `set`.
     fn place(
         &self,
-        world: &World,
+        world: &PlanningWorld,
         set: &[SurfacePoint],
         rng: &mut impl Rng,
         out: &mut Vec<SurfacePoint>,
@@ -313,7 +313,7 @@ fn tip_centre(contact: &SurfacePoint, tip_radius: Real) -> Point3 {
 /// A candidate object placement: rotation, position, contact set.
 struct Placement<'a> {
     map: &'a GraspFirstMap,
-    world: &'a World,
+    world: &'a PlanningWorld,
     rotation: &'a Rotation3,
     position: &'a Vector3,
     set: &'a [SurfacePoint],
@@ -357,7 +357,7 @@ impl Placement<'_> {
 /// The configuration holding `contacts` at `pose` with every finger placed by IK from
 /// mid-range; `None` when some finger has no solution.
 #[must_use]
-pub fn place_all(world: &World, pose: &Isometry3, contacts: &[SurfacePoint]) -> Option<Configuration> {
+pub fn place_all(world: &PlanningWorld, pose: &Isometry3, contacts: &[SurfacePoint]) -> Option<Configuration> {
     let mut config = Configuration {
         object_pose: *pose,
         contacts: contacts.iter().copied().map(Some).collect(),
@@ -375,9 +375,9 @@ mod tests {
     use crate::path::Scratch;
     use crate::scene::{Sampler, Scene};
 
-    fn world(name: &str) -> World {
+    fn world(name: &str) -> PlanningWorld {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenes/{name}.toml"));
-        World::new(&Scene::load(&path).expect("bundled scene"))
+        PlanningWorld::new(&Scene::load(&path).expect("bundled scene"))
     }
 
     #[test]

@@ -8,18 +8,19 @@
 //! obstacles (no fingers), with the generic bidirectional RRT ([`rrt_connect`], thesis
 //! Algorithm 2) over [`FreeObject`]; the path is then shortened (`smooth`). The roadmap
 //! draws part of its object poses along it and carries its nodes along it by transfers
-//! ([`transfer_along`], used by [`super::guided`]). The path is only a hint: every node and
+//! ([`transfer_along`], used by [`crate::manipulation::graph::guided`]). The path is only a hint: every node and
 //! edge is still a GS_n configuration or a path checked as elsewhere.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::grasp_generation::random_rotation;
-use super::pose_zone::PoseZone;
+use crate::config::random_rotation;
 use crate::config::{interpolate_pose, Configuration, PoseMetric};
+use crate::manipulation::sampling::pose_zone::PoseZone;
+use crate::manipulation::PlanningWorld;
 use crate::math::{Isometry3, Point3, Real};
 use crate::path::motion::{pose_steps, sample_until_blocked};
-use crate::path::{PathKind, Resolution, Scratch, World};
+use crate::path::{PathKind, Resolution, Scratch};
 use crate::planner::rrt_connect::rrt_connect;
 use crate::planner::shortcut::{path_length, shortcut};
 use crate::planner::{bisection_order, Budget, MotionProblem, PlannerStatus};
@@ -53,15 +54,15 @@ const SMOOTHING_GAIN: Real = 0.02;
 /// The object alone, free-flying among the palm and the obstacles: positions in the pose
 /// zone of grasp generation (where fingers can touch the object at all; a valid state stays
 /// in it), every finger reaching the object deep inside its workspace as at the endpoints
-/// ([`ReachMap`](super::reach::ReachMap)), rotations uniform, the roadmap's pose metric (eq. 3.11), and transfer-like local
+/// ([`ReachMap`](crate::manipulation::sampling::reach::ReachMap)), rotations uniform, the roadmap's pose metric (eq. 3.11), and transfer-like local
 /// paths (position linear, SLERP) checked at `resolution`, returning the last valid state.
 pub struct FreeObject<'a> {
-    world: &'a World,
+    world: &'a PlanningWorld,
     zone: &'a PoseZone,
     resolution: Resolution,
     /// Poses within [`AVOID_RADIUS`] of these are invalid (where an earlier path stalled).
     avoid: &'a [Isometry3],
-    /// Per finger, the surface samples it must reach ([`ReachMap::thresholds`](super::reach::ReachMap::thresholds)).
+    /// Per finger, the surface samples it must reach ([`ReachMap::thresholds`](crate::manipulation::sampling::reach::ReachMap::thresholds)).
     reach: Vec<usize>,
     /// Per finger, the surface-sample leaf where its last reach test found its samples.
     first_leaf: Vec<usize>,
@@ -74,7 +75,7 @@ impl<'a> FreeObject<'a> {
     /// reachable as `start` and `goal`.
     #[must_use]
     pub fn new(
-        world: &'a World,
+        world: &'a PlanningWorld,
         zone: &'a PoseZone,
         avoid: &'a [Isometry3],
         resolution: Resolution,
@@ -256,7 +257,7 @@ impl ObjectPath {
 /// the configurations, `q` first, and the arc length reached.
 #[must_use]
 pub fn transfer_along(
-    world: &World,
+    world: &PlanningWorld,
     scratch: &mut Scratch,
     path: &ObjectPath,
     q: &Configuration,
@@ -297,7 +298,7 @@ pub struct ObjectPathResult {
 /// within `budget`, then `smooth`.
 #[must_use]
 pub fn plan_object_path(
-    world: &World,
+    world: &PlanningWorld,
     zone: &PoseZone,
     avoid: &[Isometry3],
     start: &Isometry3,
@@ -376,7 +377,7 @@ mod tests {
     }
 
     fn plan(scene: &Scene, iterations: usize, seed: u64) -> ObjectPathResult {
-        let world = World::new(scene);
+        let world = PlanningWorld::new(scene);
         let zone = GraspGenerator::new(&world).zone().clone();
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let budget = Budget { iterations, deadline: None };
@@ -386,7 +387,7 @@ mod tests {
     #[test]
     fn a_peg_goes_up_a_narrow_bore_on_paths_free_when_checked_densely() {
         let scene = peg_scene();
-        let world = World::new(&scene);
+        let world = PlanningWorld::new(&scene);
         let mut solved = 0;
         for seed in 0..6 {
             let r = plan(&scene, OBJECT_PATH_ITERATIONS, seed);

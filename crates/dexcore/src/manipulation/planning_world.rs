@@ -1,0 +1,71 @@
+//! The world as the manipulation planners see it: the validity layer's [`World`] (what is a
+//! valid configuration or motion), the sampling structures built from it on first use and
+//! shared by every solve in it, and the planner's policies from the scene.
+//!
+//! The validity layer knows nothing of the planners (as OMPL keeps its space information
+//! below them); this is where the two meet. It dereferences to its [`World`], so a planning
+//! world goes wherever a world is asked for.
+
+use std::sync::OnceLock;
+
+use crate::manipulation::sampling::grasp_first::GraspFirstMap;
+use crate::manipulation::sampling::pose_zone::PoseZone;
+use crate::manipulation::sampling::reach::ReachMap;
+use crate::path::World;
+use crate::scene::{RollingLanding, Scene};
+
+/// A [`World`] with the planners' sampling structures and policies.
+pub struct PlanningWorld {
+    world: World,
+    /// Where finger gaits re-land a finger whose contact rolled (thesis 5.3).
+    pub rolling_landing: RollingLanding,
+    /// The zone of object positions for grasp generation, built on first use (about 0.2 s).
+    pose_zone: OnceLock<PoseZone>,
+    /// Where each finger can touch the object, built on first use.
+    reach_map: OnceLock<ReachMap>,
+    /// Stable contact sets and fingertip voxels for grasp-first generation, built on first use.
+    grasp_first: OnceLock<GraspFirstMap>,
+}
+
+impl PlanningWorld {
+    /// The planning world of a scene.
+    #[must_use]
+    pub fn new(scene: &Scene) -> Self {
+        PlanningWorld {
+            world: World::new(scene),
+            rolling_landing: scene.rolling_landing,
+            pose_zone: OnceLock::new(),
+            reach_map: OnceLock::new(),
+            grasp_first: OnceLock::new(),
+        }
+    }
+
+    /// The validity layer.
+    #[must_use]
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The zone where grasp generation draws object positions (thesis 3.2.2).
+    pub fn pose_zone(&self) -> &PoseZone {
+        self.pose_zone.get_or_init(|| PoseZone::new(&self.world))
+    }
+
+    /// The fingers' voxel workspaces against the object's surface samples.
+    pub fn reach_map(&self) -> &ReachMap {
+        self.reach_map.get_or_init(|| ReachMap::new(&self.world))
+    }
+
+    /// The stable contact sets and fingertip voxels grasp-first generation draws from.
+    pub fn grasp_first(&self) -> &GraspFirstMap {
+        self.grasp_first.get_or_init(|| GraspFirstMap::new(self))
+    }
+}
+
+impl std::ops::Deref for PlanningWorld {
+    type Target = World;
+
+    fn deref(&self) -> &World {
+        &self.world
+    }
+}
