@@ -2,6 +2,7 @@
 
 mod bad_input;
 mod common;
+mod layers;
 mod motion;
 mod rolling;
 mod rolling_model;

@@ -20,6 +20,25 @@
 //! - [`scene`]: TOML scenes and hand files.
 //! - [`trajectory`]: trajectory files: export and independent verification.
 //! - [`bench`](mod@bench): planner statistics over seeds, the figures of chapter 4.
+//!
+//! # Example
+//!
+//! Load a bundled scene, plan it, write its trajectory and check it as `dex verify` does:
+//!
+//! ```
+//! use dexcore::manipulation::{solve_in, PlanningWorld, SolveOptions};
+//! use dexcore::trajectory::{export, verify, ExportOptions};
+//!
+//! let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml");
+//! let scene = dexcore::Scene::load(&path)?;
+//! let world = PlanningWorld::new(&scene);
+//! let options = SolveOptions { seed: Some(0), time_limit: Some(30.0), ..SolveOptions::default() };
+//! let solution = solve_in(&world, &scene, &options);
+//! assert!(solution.solved());
+//! let file = export(&scene, &world, &solution, 0, ExportOptions { reproducible: true })?;
+//! assert!(verify(&file).is_empty());
+//! # Ok::<(), dexcore::Error>(())
+//! ```
 #![warn(missing_docs)]
 // `!(x > 0.0)` is how input checks reject NaN together with the out-of-range values, on
 // purpose; `partial_cmp` would hide that.

@@ -60,6 +60,15 @@ pub struct SurfacePoint {
     pub triangle: u32,
 }
 
+impl SurfacePoint {
+    /// The point `distance` out from the surface along the normal: where the centre of a
+    /// ball of that radius touching the surface here lies (a fingertip's centre).
+    #[must_use]
+    pub fn above(&self, distance: Real) -> Point3 {
+        self.point + self.normal * distance
+    }
+}
+
 /// A closed, outward-oriented triangle surface with the data the planner queries: a parry
 /// [`TriMesh`] (its BVH answers ball, projection and ray queries), per-triangle areas, unit
 /// normals and centres, the area CDF, the volume centroid and the bounding-sphere radius.

@@ -16,6 +16,26 @@
 //!
 //! Conventions: contacts are in the object frame with OUTWARD normals; fingers push
 //! inward. Create one [`GraspAnalyzer`] per thread and reuse it: it keeps its buffers.
+//!
+//! ```
+//! use dexcore::grasp::{Contact, ContactModel, GraspAnalyzer};
+//! use dexcore::math::{Point3, Vector3};
+//!
+//! // Three fingers 120 degrees apart on the equator of a unit ball, mu = 0.5.
+//! let contacts: Vec<Contact> = (0..3)
+//!     .map(|k| {
+//!         let a = std::f64::consts::TAU * k as f64 / 3.0;
+//!         let n = Vector3::new(a.cos(), a.sin(), 0.0);
+//!         Contact::new(Point3::from(n), n)
+//!     })
+//!     .collect();
+//! let model = ContactModel::point_friction(0.5, 8, 1.0);
+//! let mut analyzer = GraspAnalyzer::new();
+//! assert!(analyzer.is_force_closure(&model, &Point3::origin(), &contacts));
+//! assert!(analyzer.epsilon_quality(&model, &Point3::origin(), &contacts) > 0.0);
+//! // Two of them cannot hold it.
+//! assert!(!analyzer.is_force_closure(&model, &Point3::origin(), &contacts[..2]));
+//! ```
 
 mod cone;
 mod force_closure;

@@ -11,6 +11,10 @@ mod finger;
 mod hand;
 mod ik;
 
+/// How far past a joint limit a checked configuration may lie (rad): above the rounding of
+/// the IK and of path interpolation, far below any resolution of the planner or the verifier.
+pub const LIMIT_TOLERANCE: crate::math::Real = 1e-9;
+
 pub use finger::{Finger, Joint, LinkGeometry, MAX_DOF, MAX_FINGERS};
 pub use hand::{Hand, Palm, MAX_LINKS};
 pub use ik::IkSolver;

@@ -23,4 +23,4 @@ pub use graph::roadmap::Method;
 pub use planning_world::PlanningWorld;
 pub use sampling::grasp_generation::{GenerationStats, GraspGenerator};
 pub use solution::{Segment, SegmentKind, Solution, SolveStats, SolveStatus};
-pub use solve::{solve, SolveOptions};
+pub use solve::{solve, solve_in, SolveOptions};

@@ -10,7 +10,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::config::Configuration;
-use crate::manipulation::graph::roadmap::{reverse_segments, Edge, Method, Roadmap};
+use crate::manipulation::graph::roadmap::{reverse_segments, Edge, GrowLimits, Method, Roadmap};
 use crate::manipulation::local::decompose::decompose;
 use crate::manipulation::local::local_planner::LocalPlanner;
 use crate::manipulation::local::regrasp::can_lift;
@@ -22,6 +22,7 @@ use crate::manipulation::solution::{ObjectPathStats, Segment, SegmentKind, Solut
 use crate::manipulation::PlanningWorld;
 use crate::math::{Isometry3, Real};
 use crate::path::{gsn_path_is_valid, Resolution, Scratch};
+use crate::planner::shortcut::{shortcut_with, Shortcuts};
 use crate::planner::Budget;
 use crate::scene::{AlphaSchedule, Endpoint, EndpointContacts, Guide, Scene};
 
@@ -49,6 +50,15 @@ pub struct SolveOptions {
     /// seed and thread count.
     pub threads: usize,
 }
+
+/// The random streams of a solve, each derived from the seed: what one part draws never
+/// shifts another's draws (adding nodes to the graph never changes the endpoints). The
+/// graph, smoothing and decomposition draw from stream 0.
+pub const START_STREAM: u64 = 1;
+/// The goal grasp's stream ([`START_STREAM`]).
+pub const GOAL_STREAM: u64 = 2;
+/// The object path's stream ([`START_STREAM`]).
+pub const OBJECT_PATH_STREAM: u64 = 3;
 
 /// Solves a scene.
 #[must_use]
@@ -81,11 +91,11 @@ pub fn solve_in(world: &PlanningWorld, scene: &Scene, options: &SolveOptions) ->
 
     // Endpoints, each from its own stream so that adding nodes elsewhere never changes them.
     let t = Instant::now();
-    let start = match endpoint_configuration(world, &scene.start, &mut generator, &mut scratch, seed, 1) {
+    let start = match endpoint_configuration(world, &scene.start, &mut generator, &mut scratch, seed, START_STREAM) {
         Ok(c) => c,
         Err(why) => return finish(SolveStatus::InvalidStart(why), Vec::new(), stats),
     };
-    let goal = match endpoint_configuration(world, &scene.goal, &mut generator, &mut scratch, seed, 2) {
+    let goal = match endpoint_configuration(world, &scene.goal, &mut generator, &mut scratch, seed, GOAL_STREAM) {
         Ok(c) => c,
         Err(why) => return finish(SolveStatus::InvalidGoal(why), Vec::new(), stats),
     };
@@ -100,28 +110,18 @@ pub fn solve_in(world: &PlanningWorld, scene: &Scene, options: &SolveOptions) ->
         stats.time_s.object_path = t.elapsed().as_secs_f64();
     }
     let local = LocalPlanner::new(world, Resolution::default(), Some(deadline));
-    let mut roadmap = Roadmap::new(world, local, options.method, start, goal);
-    roadmap.threads = options.threads.max(1);
+    let mut roadmap = Roadmap::new(world, local, options.method, options.threads, start, goal);
     if let Some(path) = generator.guide() {
         roadmap.start_guidance(path, &mut rng, &mut scratch);
     }
-    let interrupt = options.interrupt.clone();
+    let limits = GrowLimits { node_limit, deadline, interrupt: options.interrupt.as_deref() };
     let mut smoothing = true;
     let segments = loop {
-        let solved = grow_interruptible(
-            &mut roadmap,
-            &mut generator,
-            &alpha,
-            node_limit,
-            deadline,
-            &mut rng,
-            &mut scratch,
-            interrupt.as_deref(),
-        );
+        let solved = roadmap.grow(&mut generator, &alpha, &limits, &mut rng, &mut scratch);
         record_graph_stats(&mut stats, &roadmap, &generator, &alpha, endpoint_time);
         if !solved {
-            let interrupted = interrupt.as_deref().is_some_and(|i| i.load(Ordering::Relaxed));
-            let status = if interrupted { SolveStatus::Interrupted } else { SolveStatus::NoSolutionWithinLimits };
+            let status =
+                if limits.interrupted() { SolveStatus::Interrupted } else { SolveStatus::NoSolutionWithinLimits };
             return finish(status, Vec::new(), stats);
         }
         let Some(edges) = roadmap.graph.shortest_path(0, 1) else {
@@ -156,35 +156,9 @@ pub fn solve_in(world: &PlanningWorld, scene: &Scene, options: &SolveOptions) ->
     finish(SolveStatus::Solved, segments, stats)
 }
 
-#[allow(clippy::too_many_arguments)]
-fn grow_interruptible(
-    roadmap: &mut Roadmap,
-    generator: &mut GraspGenerator,
-    alpha: &AlphaSchedule,
-    node_limit: usize,
-    deadline: Instant,
-    rng: &mut ChaCha8Rng,
-    scratch: &mut Scratch,
-    interrupt: Option<&AtomicBool>,
-) -> bool {
-    // Grow in slices so an interrupt is seen within a fraction of a second.
-    loop {
-        let slice_end = (Instant::now() + Duration::from_millis(200)).min(deadline);
-        if roadmap.grow(generator, alpha, node_limit, slice_end, rng, scratch) {
-            return true;
-        }
-        if Instant::now() >= deadline
-            || roadmap.nodes_generated >= node_limit
-            || interrupt.is_some_and(|i| i.load(Ordering::Relaxed))
-        {
-            return false;
-        }
-    }
-}
-
 /// The configuration of an endpoint: explicit contacts placed and checked, or sampled at the
-/// endpoint's pose from a stream derived from the seed (stream 1 for the start, 2 for the
-/// goal: what [`solve`] uses).
+/// endpoint's pose from a stream derived from the seed ([`START_STREAM`] and [`GOAL_STREAM`]
+/// are what [`solve`] uses).
 ///
 /// # Errors
 /// Why the endpoint cannot be used.
@@ -229,7 +203,7 @@ pub fn endpoint_configuration(
     }
 }
 
-/// Plans the object alone from the start pose to the goal pose (its own random stream, 3)
+/// Plans the object alone from the start pose to the goal pose ([`OBJECT_PATH_STREAM`])
 /// and, when a path is found, guides the generator's GS_n sampling along it.
 fn guide_generator(
     world: &PlanningWorld,
@@ -240,7 +214,7 @@ fn guide_generator(
     deadline: Instant,
 ) -> ObjectPathStats {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(3);
+    rng.set_stream(OBJECT_PATH_STREAM);
     let budget = Budget { iterations: OBJECT_PATH_ITERATIONS, deadline: Some(deadline) };
     let r = plan_object_path(world, generator.zone(), &[], start, goal, &budget, &mut rng);
     let stats = ObjectPathStats {
@@ -416,19 +390,29 @@ fn shortcut_nodes(
     rng: &mut ChaCha8Rng,
     scratch: &mut Scratch,
 ) {
-    let metric = &roadmap.world.metric;
-    for _ in 0..GSN_SHORTCUTS {
-        if run.len() < 3 {
-            return;
-        }
-        let i = rng.random_range(0..run.len() - 2);
-        let j = rng.random_range(i + 2..run.len());
-        let direct = metric.distance(&run[i].object_pose, &run[j].object_pose);
-        let along: Real = run[i..=j].windows(2).map(|w| metric.distance(&w[0].object_pose, &w[1].object_pose)).sum();
-        if direct < along && gsn_path_is_valid(roadmap.world, scratch, &run[i], &run[j], &roadmap.graph_resolution) {
-            run.drain(i + 1..j);
-            edges.splice(i..j, [None]);
-        }
+    shortcut_with(&mut GsnRun { roadmap, scratch, edges }, run, GSN_SHORTCUTS, rng);
+}
+
+/// A run of GS_n nodes as a shortcut problem: object poses measured by the pose metric,
+/// joined by GS_n paths at the graph's resolution; a shortcut replaces the graph edges it
+/// skips by none.
+struct GsnRun<'a, 'w> {
+    roadmap: &'a Roadmap<'w>,
+    scratch: &'a mut Scratch,
+    edges: &'a mut Vec<Option<usize>>,
+}
+
+impl Shortcuts<Configuration> for GsnRun<'_, '_> {
+    fn distance(&self, a: &Configuration, b: &Configuration) -> Real {
+        self.roadmap.world.metric.distance(&a.object_pose, &b.object_pose)
+    }
+
+    fn joins(&mut self, a: &Configuration, b: &Configuration) -> bool {
+        gsn_path_is_valid(self.roadmap.world, self.scratch, a, b, &self.roadmap.graph_resolution)
+    }
+
+    fn taken(&mut self, i: usize, j: usize) {
+        self.edges.splice(i..j, [None]);
     }
 }
 
@@ -486,7 +470,7 @@ mod tests {
         let res = Resolution::default();
         // Seed 75's goal stream first draws a valid grasp whose third finger cannot back off.
         let mut rng = ChaCha8Rng::seed_from_u64(75);
-        rng.set_stream(2);
+        rng.set_stream(GOAL_STREAM);
         let mut generator = GraspGenerator::new(&world);
         let first = (0..ENDPOINT_ATTEMPTS)
             .find_map(|_| generator.attempt_at(&scene.goal.object_pose, &mut rng, &mut scratch))

@@ -13,4 +13,4 @@ mod world;
 
 pub use interpolate::PathKind;
 pub use motion::{check_motion, gsn_path_is_valid, sample_motion, sample_until_blocked, Motion, Resolution};
-pub use world::{EndpointReport, Invalid, Scratch, World, PLANNING_FRICTION_MARGIN};
+pub use world::{Check, EndpointReport, Invalid, ObjectPose, Scratch, Stability, World, PLANNING_FRICTION_MARGIN};

@@ -2,7 +2,7 @@
 //! valid configuration, and the last valid one is returned when the path is blocked.
 
 use super::interpolate::{configuration_at, PathKind};
-use super::world::{Invalid, Scratch, World};
+use super::world::{Check, Invalid, ObjectPose, Scratch, Stability, World};
 use crate::config::{interpolate_pose, pose::rotation_angle, Configuration};
 use crate::contact::rolling;
 use crate::math::{Isometry3, Real};
@@ -91,11 +91,10 @@ pub fn check_motion(
 }
 
 /// Samples of a GS_n path, in bisection order, whose holding fingers [`gsn_path_is_valid`]
-/// places by IK before walking it. Over sphere seeds 0-3, 735 of 964 GS_n visibility checks
-/// were blocked by a finger out of reach, mostly after walking a fifth or more of the path
-/// with every check (stability, collision) at each sample. Measured (callgrind,
-/// `dex bench sphere --runs 4`, 4.53 G without): 2, 4, 6, 16, 48 and all samples 4.00,
-/// 3.95, 3.96, 3.99, 4.03, 4.03 G.
+/// places by IK before walking it. Most GS_n visibility checks are blocked by a finger out of
+/// reach, usually after walking part of the path with every check (stability, collision) at
+/// each sample; a few IK solves find most of those first (more samples cost more than they
+/// save, by instruction counts).
 pub const REACH_PRESCREEN_SAMPLES: usize = 4;
 
 /// Whether the GS_n path from `a` to `b` is valid at resolution `res`: as
@@ -243,7 +242,11 @@ impl Walker<'_> {
         } else {
             // The contacts are `a`'s at every sample: their stability is tested once.
             let stable = *self.stable.get_or_insert_with(|| self.world.is_stable(&next, scratch));
-            self.world.place_and_check_known_stability(&mut next, scratch, stable)?;
+            self.world.place_and_check_as(
+                &mut next,
+                scratch,
+                Check { stability: Stability::Known(stable), object: ObjectPose::Test },
+            )?;
         }
         self.object_free_halfway(&next)?;
         let continuous = continuity(&self.previous, &next, self.res).and_then(|()| {

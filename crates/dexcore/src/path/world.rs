@@ -5,7 +5,7 @@ use crate::config::{Configuration, PoseMetric};
 use crate::contact::rolling::{self, RollFailure, RollingSurface};
 use crate::geometry::{Surface, SurfacePoint};
 use crate::grasp::{Contact, ContactModel, GraspAnalyzer};
-use crate::kinematics::{Hand, MAX_DOF, MAX_FINGERS};
+use crate::kinematics::{Hand, LIMIT_TOLERANCE, MAX_DOF, MAX_FINGERS};
 use crate::math::{Isometry3, Point3, Real};
 use crate::scene::Scene;
 
@@ -248,44 +248,22 @@ impl World {
         scratch.force_closure.is_force_closure(&self.planning_model, &self.surface.centroid(), &scratch.contacts)
     }
 
-    /// Full validity of a configuration whose joints are already set: limits, collision,
-    /// stability. (Call [`World::place_holding_fingers`] first for a new pose or grasp.)
+    /// Full validity of a configuration whose joints are already set: limits, stability
+    /// ([`World::is_stable`]), collision. (Call [`World::place_holding_fingers`] first for a
+    /// new pose or grasp.)
     ///
     /// # Errors
     /// The first reason found, cheapest checks first.
     pub fn check(&self, config: &Configuration, scratch: &mut Scratch) -> Result<(), Invalid> {
-        self.check_with(config, scratch, true)
+        self.check_as(config, scratch, Check::FULL)
     }
 
-    /// As [`World::check`]; with `sub_grasps` false a full grasp need only be force closure
-    /// itself (a station between two regrasps, where the regrasp planner checks the grasp
-    /// without the finger about to lift).
+    /// As [`World::check`], leaving out what `what` says is known or not asked.
     ///
     /// # Errors
     /// The first reason found, cheapest checks first.
-    pub fn check_with(&self, config: &Configuration, scratch: &mut Scratch, sub_grasps: bool) -> Result<(), Invalid> {
-        self.check_parts(config, scratch, Stability::Test { sub_grasps }, true)
-    }
-
-    /// As [`World::check_with`] for an object pose already known to be free of the palm and
-    /// the obstacles (a regrasp's, or a grasp tried at a checked pose): that test, against
-    /// meshes the costliest, is skipped.
-    ///
-    /// # Errors
-    /// As [`World::check_with`].
-    pub fn check_hand(&self, config: &Configuration, scratch: &mut Scratch, sub_grasps: bool) -> Result<(), Invalid> {
-        self.check_parts(config, scratch, Stability::Test { sub_grasps }, false)
-    }
-
-    /// As [`World::check_hand`] for a grasp already known to be stable with any finger
-    /// lifted: the grasp-first sampler's contacts come from a library of such sets, tested
-    /// by the very test [`World::is_stable`] makes (it reads only the object-frame contacts
-    /// and the centroid).
-    ///
-    /// # Errors
-    /// As [`World::check_hand`], never [`Invalid::Unstable`].
-    pub fn check_hand_known_stable(&self, config: &Configuration, scratch: &mut Scratch) -> Result<(), Invalid> {
-        self.check_parts(config, scratch, Stability::Known(true), false)
+    pub fn check_as(&self, config: &Configuration, scratch: &mut Scratch, what: Check) -> Result<(), Invalid> {
+        self.check_parts(config, scratch, what.stability, what.object == ObjectPose::Test)
     }
 
     fn check_parts(
@@ -296,13 +274,13 @@ impl World {
         object: bool,
     ) -> Result<(), Invalid> {
         for (f, finger) in self.hand.fingers.iter().enumerate() {
-            if !finger.within_limits(self.finger_joints(&config.joints, f), 1e-9) {
+            if !finger.within_limits(self.finger_joints(&config.joints, f), LIMIT_TOLERANCE) {
                 return Err(Invalid::JointLimit { finger: f });
             }
         }
         let stable = match stability {
-            Stability::Test { sub_grasps: true } => self.is_stable(config, scratch),
-            Stability::Test { sub_grasps: false } => self.is_force_closure(config, scratch),
+            Stability::AnyFingerMayLift => self.is_stable(config, scratch),
+            Stability::HeldGrasp => self.is_force_closure(config, scratch),
             Stability::Known(stable) => stable,
         };
         if !stable {
@@ -334,25 +312,21 @@ impl World {
     /// # Errors
     /// As [`World::place_holding_fingers`] and [`World::check`].
     pub fn place_and_check(&self, config: &mut Configuration, scratch: &mut Scratch) -> Result<(), Invalid> {
-        self.place_holding_fingers(config)?;
-        self.check(config, scratch)
+        self.place_and_check_as(config, scratch, Check::FULL)
     }
 
-    /// As [`World::place_and_check`] with the result of [`World::is_stable`] for `config`
-    /// already known: along a transfer or a regrasp the contacts are fixed in the object
-    /// frame, and the force-closure test reads only them and the centroid, so one test
-    /// holds for every sample (it was a fifth of the sphere task's instructions).
+    /// Places the holding fingers, then [`World::check_as`].
     ///
     /// # Errors
-    /// As [`World::place_and_check`].
-    pub fn place_and_check_known_stability(
+    /// As [`World::place_holding_fingers`] and [`World::check_as`].
+    pub fn place_and_check_as(
         &self,
         config: &mut Configuration,
         scratch: &mut Scratch,
-        stable: bool,
+        what: Check,
     ) -> Result<(), Invalid> {
         self.place_holding_fingers(config)?;
-        self.check_parts(config, scratch, Stability::Known(stable), true)
+        self.check_as(config, scratch, what)
     }
 }
 
@@ -430,13 +404,50 @@ impl World {
     }
 }
 
-/// How [`World::check_parts`] settles the grasp's stability.
-#[derive(Clone, Copy)]
-enum Stability {
-    /// Tested: every sub-grasp ([`World::is_stable`]) or only the grasp itself.
-    Test { sub_grasps: bool },
-    /// Known from an earlier test of the same contacts.
+/// How a check settles the grasp's stability.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stability {
+    /// Tested by [`World::is_stable`]: with every finger holding, each grasp with one finger
+    /// lifted is force closure (any finger may lift next); otherwise the held grasp is.
+    AnyFingerMayLift,
+    /// Tested on the held grasp alone: a station between two regrasps, where the regrasp
+    /// planner checks the grasp without the finger about to lift.
+    HeldGrasp,
+    /// Known from an earlier test of the same contacts: along a transfer or a regrasp the
+    /// contacts are fixed in the object frame, and the test reads only them and the
+    /// centroid; the grasp-first sampler's contacts come from a library of sets that pass
+    /// [`World::is_stable`].
     Known(bool),
+}
+
+/// Whether a check tests the object against the palm and the obstacles.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ObjectPose {
+    /// Tested.
+    Test,
+    /// Known free of them (a regrasp's pose, or a grasp tried at a checked pose): that test,
+    /// against meshes the costliest, is skipped.
+    KnownFree,
+}
+
+/// What a validity check tests beyond the joint limits and the hand's collisions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Check {
+    /// The grasp's stability.
+    pub stability: Stability,
+    /// The object against the statics.
+    pub object: ObjectPose,
+}
+
+impl Check {
+    /// Everything.
+    pub const FULL: Check = Check { stability: Stability::AnyFingerMayLift, object: ObjectPose::Test };
+
+    /// At an object pose known to be free, with `stability`.
+    #[must_use]
+    pub const fn at_free_pose(stability: Stability) -> Check {
+        Check { stability, object: ObjectPose::KnownFree }
+    }
 }
 
 /// The held contacts of `config`, into a reused buffer.

@@ -101,8 +101,14 @@ impl Budget {
     /// Whether the deadline has passed.
     #[must_use]
     pub fn expired(&self) -> bool {
-        self.deadline.is_some_and(|d| std::time::Instant::now() >= d)
+        past(self.deadline)
     }
+}
+
+/// Whether `deadline` has passed (never, for `None`).
+#[must_use]
+pub fn past(deadline: Option<std::time::Instant>) -> bool {
+    deadline.is_some_and(|d| std::time::Instant::now() >= d)
 }
 
 #[cfg(test)]

@@ -108,9 +108,9 @@ impl Roadmap<'_> {
     /// The arc lengths on the path between the farthest node of the start's component and
     /// the nearest node of the goal's, in increasing order: the stretch still to cross, or,
     /// once the two components overlap along the path without being joined, the stretch
-    /// where they overlap (`None` when joined). The pencil's seed 26 overlapped after 60 000
-    /// guided attempts and stayed apart for the remaining 30 s when the overlap counted as
-    /// no gap (no focus, no replan); with it, solved in 12 s.
+    /// where they overlap (`None` when joined). Two components can overlap along the path
+    /// without joining; counting the overlap as no gap would stop the focus and the replans
+    /// exactly where they are needed.
     #[must_use]
     pub fn path_gap(&self) -> Option<(Real, Real)> {
         let (cs, cg) = (self.graph.component(0), self.graph.component(1));
@@ -191,8 +191,8 @@ impl Roadmap<'_> {
     }
 
     /// Whether node `n` is joined to the start or the goal. Only their components walk on
-    /// by regrasps: chains from other nodes filled the pencil's seed 117 graph with 8740
-    /// nodes in 440 components, and its merges took 57 s (4.9 s to solve without the gait).
+    /// by regrasps: chains from every node fill the graph with small components that the
+    /// merges then spend their time on.
     fn in_endpoint_component(&self, n: usize) -> bool {
         self.graph.connected(n, 0) || self.graph.connected(n, 1)
     }
@@ -361,7 +361,7 @@ mod tests {
         let res = Resolution::default();
         let (_, one_transfer) = transfer_along(&world, &mut scratch, &path, &start, 0.0, path.length(), &res);
 
-        let mut roadmap = Roadmap::new(&world, LocalPlanner::new(&world, res, None), Method::Gsn, start, goal);
+        let mut roadmap = Roadmap::new(&world, LocalPlanner::new(&world, res, None), Method::Gsn, 1, start, goal);
         roadmap.transfer_along(&path, 0, 0.0, path.length(), &mut rng, &mut scratch);
         let carried = (0..roadmap.nodes.len())
             .filter(|&i| roadmap.graph.connected(0, i))

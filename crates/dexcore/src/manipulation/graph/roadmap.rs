@@ -16,6 +16,7 @@
 //! path, and the solver failed on it forever). Exploration guided by an object path is in
 //! [`crate::manipulation::graph::guided`].
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use rand::seq::IndexedRandom;
@@ -99,44 +100,45 @@ pub enum Edge {
 /// The manipulation graph under construction.
 pub struct Roadmap<'w> {
     /// The world.
-    pub world: &'w PlanningWorld,
+    pub(crate) world: &'w PlanningWorld,
     /// Node configurations (0 = start, 1 = goal).
-    pub nodes: Vec<Configuration>,
+    pub(crate) nodes: Vec<Configuration>,
     /// Edges and components.
-    pub graph: Graph<Edge>,
+    pub(crate) graph: Graph<Edge>,
     nn: NearestNeighbors,
     /// Local planner settings.
-    pub local: LocalPlanner<'w>,
+    pub(crate) local: LocalPlanner<'w>,
     /// The planner building the graph.
-    pub method: Method,
+    pub(crate) method: Method,
     /// Threads of one solve (1: the serial algorithm).
-    pub threads: usize,
+    pub(crate) threads: usize,
     /// Resolution of the graph's GS_n path checks.
-    pub graph_resolution: Resolution,
+    pub(crate) graph_resolution: Resolution,
     /// Valid configurations generated.
-    pub nodes_generated: usize,
+    pub(crate) nodes_generated: usize,
     /// Merge attempts.
-    pub merge_attempts: usize,
+    pub(crate) merge_attempts: usize,
     /// Consecutive samples that did not become guards (visibility-PRM's ntry).
-    pub ntry: usize,
+    pub(crate) ntry: usize,
     /// Exploration along the object path, when there is one.
-    pub guidance: Guidance,
+    pub(crate) guidance: Guidance,
     /// Node pairs a merge tried, lower index first.
     tried_merges: BTreeSet<(usize, usize)>,
     /// Node pairs whose GS_n edge could not be decomposed, lower index first.
     undecomposable: BTreeSet<(usize, usize)>,
     /// Time in exploration and merging (s).
-    pub explore_time: Real,
+    pub(crate) explore_time: Real,
     /// Time merging (s).
-    pub merge_time: Real,
+    pub(crate) merge_time: Real,
 }
 
 impl<'w> Roadmap<'w> {
-    /// A graph holding the start and the goal.
+    /// A graph holding the start and the goal, grown on `threads` threads (0 or 1: serial).
     pub fn new(
         world: &'w PlanningWorld,
         local: LocalPlanner<'w>,
         method: Method,
+        threads: usize,
         start: Configuration,
         goal: Configuration,
     ) -> Self {
@@ -152,7 +154,7 @@ impl<'w> Roadmap<'w> {
             },
             local,
             method,
-            threads: 1,
+            threads: threads.max(1),
             nodes_generated: 0,
             merge_attempts: 0,
             ntry: 0,
@@ -419,19 +421,18 @@ impl<'w> Roadmap<'w> {
         best.map(|(_, i, j)| (i, j))
     }
 
-    /// Algorithm 3's loop until solved, the deadline, or the node limit; `generator` keeps
-    /// the grasp-generation statistics.
+    /// Algorithm 3's loop until solved or a limit is reached; `generator` keeps the
+    /// grasp-generation statistics.
     pub fn grow(
         &mut self,
         generator: &mut GraspGenerator,
         alpha: &AlphaSchedule,
-        node_limit: usize,
-        deadline: Instant,
+        limits: &GrowLimits<'_>,
         rng: &mut ChaCha8Rng,
         scratch: &mut Scratch,
     ) -> bool {
         while !self.solved() {
-            if Instant::now() >= deadline || self.nodes_generated >= node_limit {
+            if limits.reached(self.nodes_generated) {
                 return false;
             }
             // A round of `threads` steps: explore (probability alpha) or merge, decided first;
@@ -474,6 +475,34 @@ impl<'w> Roadmap<'w> {
             }
         }
         true
+    }
+}
+
+/// When Algorithm 3's loop stops short of a solution. Only ever aborts: a run that finishes
+/// is the same whatever the limits it did not reach.
+#[derive(Clone, Copy, Debug)]
+pub struct GrowLimits<'a> {
+    /// Most valid configurations generated.
+    pub node_limit: usize,
+    /// The wall-clock deadline.
+    pub deadline: Instant,
+    /// Set from elsewhere (Ctrl-C, Python's signal check) to stop.
+    pub interrupt: Option<&'a AtomicBool>,
+}
+
+impl GrowLimits<'_> {
+    /// Whether growth stops now, with `generated` valid configurations so far.
+    #[must_use]
+    pub fn reached(&self, generated: usize) -> bool {
+        generated >= self.node_limit
+            || Instant::now() >= self.deadline
+            || self.interrupt.is_some_and(|i| i.load(Ordering::Relaxed))
+    }
+
+    /// Whether the interrupt flag stopped growth.
+    #[must_use]
+    pub fn interrupted(&self) -> bool {
+        self.interrupt.is_some_and(|i| i.load(Ordering::Relaxed))
     }
 }
 

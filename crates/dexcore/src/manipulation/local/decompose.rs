@@ -18,7 +18,8 @@ use crate::manipulation::local::landing::regrasp_onto_targets;
 use crate::manipulation::local::local_planner::{Blocked, LocalPlanner};
 use crate::manipulation::solution::Segment;
 use crate::math::Real;
-use crate::path::{interpolate::configuration_at, PathKind, Scratch};
+use crate::path::{interpolate::configuration_at, Check, PathKind, Scratch, Stability};
+use crate::planner::past;
 
 /// GS_n distance (`gsn_distance`) below which Algorithm 5 stops splitting.
 pub const DECOMPOSITION_EPSILON: Real = 2e-3;
@@ -86,7 +87,7 @@ fn gait(
     let mut regrasps = 0;
     let mut stalled_on = None;
     loop {
-        if local.deadline.is_some_and(|d| std::time::Instant::now() >= d) || regrasps == regrasp_limit {
+        if past(local.deadline) || regrasps == regrasp_limit {
             return Err((segments, current));
         }
         let (transfer, fraction, blocked) = local.transfer_as_far(scratch, &current, b);
@@ -173,7 +174,7 @@ fn arrive(
     regrasped.object_pose = station.object_pose;
     let world = local.world;
     world.place_holding_fingers(&mut regrasped).ok()?;
-    world.check_hand(&regrasped, scratch, true).ok()?;
+    world.check_as(&regrasped, scratch, Check::at_free_pose(Stability::AnyFingerMayLift)).ok()?;
     let mut last = local.regrasps_or_blocker(scratch, &station, &regrasped, rng).ok()?;
     let start = last.last().and_then(|s| s.configurations.last()).unwrap_or(&station).clone();
     last.extend(local.transfer_onto(scratch, &start, b, rng)?);
@@ -216,8 +217,8 @@ fn regrasp_ahead(
 
 /// Algorithm 5 on the piece from `a` to `b`. `stuck` is the finger that had no clearance in
 /// the piece this one halves, when this is its first half (same start `a`): a finger stuck
-/// twice in a row near `a` stays stuck down to epsilon (over seeds 0-19 of the bundled
-/// scenes, 34 such pieces, none decomposed), so the piece fails at once.
+/// twice in a row near `a` stays stuck down to epsilon (halving keeps the same start), so
+/// the piece fails at once.
 fn split(
     local: &LocalPlanner,
     scratch: &mut Scratch,
@@ -227,7 +228,7 @@ fn split(
     depth: usize,
     stuck: Option<usize>,
 ) -> Option<Vec<Segment>> {
-    if local.deadline.is_some_and(|d| std::time::Instant::now() >= d) {
+    if past(local.deadline) {
         return None;
     }
     let blocked = match local.transfer_then_regrasp_or_blocker(scratch, a, b, rng) {

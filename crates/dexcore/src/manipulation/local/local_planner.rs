@@ -13,7 +13,7 @@ use crate::manipulation::solution::{Segment, SegmentKind};
 use crate::manipulation::PlanningWorld;
 use crate::math::Real;
 use crate::path::motion::{sample_motion, sample_until_blocked_by};
-use crate::path::{Invalid, PathKind, Resolution, Scratch};
+use crate::path::{Check, Invalid, PathKind, Resolution, Scratch, Stability};
 
 /// Regrasp orders tried before giving up (of at most n! orders).
 const MAX_ORDERS: usize = 6;
@@ -142,7 +142,7 @@ impl<'a> LocalPlanner<'a> {
         let mut station = from.clone();
         station.contacts[finger] = Some(*to_contact);
         if self.world.place_holding_fingers(&mut station).is_err()
-            || self.world.check_hand(&station, scratch, true).is_err()
+            || self.world.check_as(&station, scratch, Check::at_free_pose(Stability::AnyFingerMayLift)).is_err()
         {
             return None;
         }
@@ -184,9 +184,8 @@ impl<'a> LocalPlanner<'a> {
             match self.regrasp_through(scratch, &stations, &order, rng) {
                 Ok(segments) => return Ok(segments),
                 // A finger that cannot back off its contact or onto its new one in one
-                // order cannot in the others either (the other fingers barely differ):
-                // over seeds 0-19 of the bundled scenes, none of the 560 orders tried after
-                // such a failure succeeded, all failed on the same finger.
+                // order cannot in the others either (the other fingers barely differ), so
+                // no other order is tried.
                 Err((finger, RegraspFailure::NoClearance)) => return Err(Blocked::NoClearance(finger)),
                 Err(_) => {}
             }
@@ -215,8 +214,11 @@ impl<'a> LocalPlanner<'a> {
             }
             current.contacts[f] = to.contacts[f];
             self.world.place_holding_fingers(&mut current).ok()?;
-            // The pose is `from`'s, free of the palm and obstacles.
-            self.world.check_hand(&current, scratch, k + 1 == order.len()).ok()?;
+            // The pose is `from`'s, free of the palm and obstacles. The last station is the
+            // end grasp, from which any finger may lift next; before it, the regrasp planner
+            // tests the grasp without the finger about to lift.
+            let stability = if k + 1 == order.len() { Stability::AnyFingerMayLift } else { Stability::HeldGrasp };
+            self.world.check_as(&current, scratch, Check::at_free_pose(stability)).ok()?;
             stations.push(current.clone());
         }
         Some(stations)
@@ -287,7 +289,7 @@ impl<'a> LocalPlanner<'a> {
         let mut regrasped = a.clone();
         regrasped.contacts.clone_from(&b.contacts);
         self.world.place_holding_fingers(&mut regrasped).ok()?;
-        self.world.check_hand(&regrasped, scratch, true).ok()?;
+        self.world.check_as(&regrasped, scratch, Check::at_free_pose(Stability::AnyFingerMayLift)).ok()?;
         let mut segments = self.regrasps(scratch, a, &regrasped, rng)?;
         let start = segments
             .last()

@@ -8,7 +8,7 @@ use crate::config::{joint_distance, Configuration};
 use crate::geometry::SurfacePoint;
 use crate::kinematics::MAX_DOF;
 use crate::math::{Real, Vector3};
-use crate::path::{Resolution, Scratch, World};
+use crate::path::{Check, Resolution, Scratch, Stability, World};
 use crate::planner::rrt_connect::rrt_connect;
 use crate::planner::shortcut::shortcut;
 use crate::planner::{bisection_order, Budget, MotionProblem, PlannerStatus};
@@ -259,7 +259,9 @@ fn lift_in_joint_space(
 /// `scratch.link_poses` must hold the other fingers' links at `config` (the caller places
 /// every link once, [`World::link_poses`]); only the moving finger's are placed here.
 fn lifted_valid(world: &World, scratch: &mut Scratch, config: &Configuration, finger: usize, holding: &[bool]) -> bool {
-    if !world.hand.fingers[finger].within_limits(world.finger_joints(&config.joints, finger), 1e-9) {
+    if !world.hand.fingers[finger]
+        .within_limits(world.finger_joints(&config.joints, finger), crate::kinematics::LIMIT_TOLERANCE)
+    {
         return false;
     }
     world.finger_link_poses(&config.joints, finger, &mut scratch.link_poses);
@@ -363,8 +365,8 @@ fn clearance(
 
 /// Whether `finger` of `config` can back off its contact at one of [`LIFT_DISTANCES`]. A
 /// grasp where some finger cannot is left only by moving the object, and reached only by a
-/// transfer ending in it: sphere seed 75's goal grasp, whose third finger had no clearance,
-/// made all 222 decompositions into the goal fail in 60 s.
+/// transfer ending in it, so an endpoint grasp like that makes every decomposition into it
+/// fail.
 #[must_use]
 pub fn can_lift(world: &World, scratch: &mut Scratch, config: &Configuration, finger: usize, res: &Resolution) -> bool {
     config.contacts[finger].is_some_and(|contact| {
@@ -396,7 +398,9 @@ pub fn prepare_regrasp(
     // The landed grasp must be force closure; which of its sub-grasps must be too is the
     // caller's choice (the next finger to lift). Here and below the object stands at
     // `from`'s pose, known free of the palm and obstacles: only the hand is checked.
-    if world.place_holding_fingers(&mut landing).is_err() || world.check_hand(&landing, scratch, false).is_err() {
+    if world.place_holding_fingers(&mut landing).is_err()
+        || world.check_as(&landing, scratch, Check::at_free_pose(Stability::HeldGrasp)).is_err()
+    {
         return Err(RegraspFailure::InvalidLanding);
     }
     let clearance =

@@ -29,11 +29,16 @@ use crate::grasp::Contact;
 use crate::kinematics::MAX_FINGERS;
 use crate::math::{Isometry3, Matrix3, Point3, Real, UnitQuaternion, Vector3};
 
-type Rotation3 = nalgebra::Rotation3<Real>;
+use crate::manipulation::sampling::reach::WORKSPACE_VOXEL;
 use crate::manipulation::PlanningWorld;
 
-use crate::manipulation::sampling::reach::WORKSPACE_VOXEL;
+type Rotation3 = nalgebra::Rotation3<Real>;
 
+/// Fixed seeds of the library's construction (its contact sets, and the placement search
+/// that filters them): one library per world, whatever the solve's seed.
+const LIBRARY_SEED: u64 = 0x6a5f_2007;
+/// See [`LIBRARY_SEED`].
+const LIBRARY_FILTER_SEED: u64 = 0x6a5f_2008;
 /// Stable contact sets in the library.
 pub const LIBRARY_SIZE: usize = 256;
 /// Single-contact moves tried to make a drawn contact set stable before a new one is drawn.
@@ -42,13 +47,11 @@ const LIBRARY_REPAIRS: usize = 30;
 /// no stable set ends with a small library, not a hang.
 const LIBRARY_TEST_LIMIT: usize = 200_000;
 /// How far a contact's outward normal may turn away from its finger's base: the cosine of
-/// the angle between them must exceed `-FACING_SLACK` (up to 107 degrees). Measured with
-/// `dex bench SCENE --grasp-gen --runs 300`, ms per valid configuration for the sphere, box,
-/// pencil and bulb: 0 (the pose-first sampler's test), 1.7 / 1.3 / 0.8 / 16; 0.15, 0.58 /
-/// 0.36 / 0.66 / 3.0; 0.3, 0.30 / 0.26 / 0.64 / 1.25; 0.45, 0.34 / 0.28 / 0.78 / 1.1; 0.6,
-/// 0.39 / 0.34 / 0.93 / 1.5; no test, 0.46 / 0.52 / 2.4 / 4.2 (IK and collision then reject
-/// most). A fingertip reaches round onto a surface tilted away from its base; beyond that
-/// the links cross the object.
+/// the angle between them must exceed `-FACING_SLACK` (up to 107 degrees). A fingertip
+/// reaches round onto a surface tilted away from its base; beyond that the links cross the
+/// object. Chosen by the cost per valid configuration (`dex bench --grasp-gen`) over the
+/// bundled tasks: a stricter test rejects placements that work, a looser one (or none)
+/// leaves IK and collision to reject most.
 pub const FACING_SLACK: Real = 0.3;
 /// Anchor pairs tried per attempt for a pose where every finger takes a contact.
 pub const POSITION_TRIES: usize = 64;
@@ -76,7 +79,7 @@ impl StableGrasps {
     /// As [`StableGrasps::new`], keeping only the stable sets that `keep` accepts.
     fn kept(world: &PlanningWorld, mut keep: impl FnMut(&[SurfacePoint]) -> bool) -> Self {
         let n = world.finger_count();
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x6a5f_2007);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(LIBRARY_SEED);
         let mut analyzer = crate::grasp::GraspAnalyzer::default();
         let centre = world.surface.centroid();
         let mut contacts = Vec::with_capacity(LIBRARY_SIZE * n);
@@ -138,10 +141,8 @@ pub struct GraspFirstMap {
     pub library: StableGrasps,
     corners: Vec<Vec<Point3>>,
     /// Per finger, where its fingertip centre may be: the reach map's full workspace, a
-    /// dilation of the sampled voxels, eroded by one voxel (so a closing of the samples).
-    /// The dilated set put half the bulb's placements beyond the fingers' IK; the closing,
-    /// 4% (`--grasp-gen`, 2000 runs: no-IK rejections 11427 -> 816; instructions per valid
-    /// configuration, bulb 1.70 -> 1.60 M, pencil 1.35 -> 1.03 M, sphere 0.42 -> 0.29 M).
+    /// dilation of the sampled voxels, eroded by one voxel (so a closing of the samples):
+    /// the dilated set would put many placements beyond the fingers' IK.
     workspaces: Vec<crate::manipulation::sampling::reach::Workspace>,
     /// Each finger's reach-sphere centre (its first joint), which contacts must face.
     bases: Vec<Point3>,
@@ -165,7 +166,7 @@ impl GraspFirstMap {
         // Sets the hand can seldom place waste whole searches: a quarter of the bulb's
         // attempts found no placement. Keeping a stable set only when one search of its own
         // places it weights the library by how often its sets can be placed.
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(0x6a5f_2008);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(LIBRARY_FILTER_SEED);
         let mut out = Vec::new();
         let searchable = map.searchable(world);
         let library =
@@ -199,12 +200,9 @@ impl GraspFirstMap {
     /// contacts: the first fingertip centre at a random point of its workspace, the second
     /// along the direction to a random point of the second's, at the pair's distance. That
     /// fixes the object up to a spin about the pair's axis; [`SPIN_STEPS`] spins, evenly
-    /// spaced from a random one, are tried until the other fingers take the other contacts.
-    /// Earlier searches, per valid bulb configuration (callgrind): three-point registration
-    /// (the third fingertip brought nearest a random point of its workspace, one spin per
-    /// anchor pair) 3.1 M instructions; a uniform rotation (one anchor, 64 tries per
-    /// rotation) found a placement in 1 try of 6600 on the sphere. Needs three fingers or
-    /// more.
+    /// spaced from a random one, are tried until the other fingers take the other contacts
+    /// (cheaper per valid configuration than registering a third fingertip, and far more
+    /// often placed than a uniform rotation about one anchor). Needs three fingers or more.
     pub fn draw(&self, world: &PlanningWorld, rng: &mut impl Rng, out: &mut Vec<SurfacePoint>) -> Option<Isometry3> {
         if !self.searchable(world) || self.library.is_empty() {
             return None;
@@ -233,7 +231,7 @@ impl GraspFirstMap {
         let (step_sin, step_cos) = (std::f64::consts::TAU / SPIN_STEPS as Real).sin_cos();
         for _ in 0..POSITION_TRIES {
             let (fingers, contacts) = (two_distinct(n, rng), two_distinct(n, rng));
-            let local = [0, 1].map(|k| tip_centre(&set[contacts[k]], world.hand.fingers[fingers[k]].tip_radius));
+            let local = [0, 1].map(|k| set[contacts[k]].above(world.hand.fingers[fingers[k]].tip_radius));
             let first = self.random_tip(fingers[0], rng);
             let toward = self.random_tip(fingers[1], rng);
             let (Some(u), Some(axis)) =
@@ -303,11 +301,6 @@ fn two_distinct(n: usize, rng: &mut impl Rng) -> [usize; 2] {
     let a = below(r as u32, n);
     let b = below((r >> 32) as u32, n - 1);
     [a, b + usize::from(b >= a)]
-}
-
-/// Object-frame fingertip centre touching `contact`.
-fn tip_centre(contact: &SurfacePoint, tip_radius: Real) -> Point3 {
-    contact.point + contact.normal * tip_radius
 }
 
 /// A candidate object placement: rotation, position, contact set.

@@ -21,15 +21,15 @@ use crate::manipulation::sampling::object_path::ObjectPath;
 use crate::manipulation::sampling::pose_zone::PoseZone;
 use crate::manipulation::PlanningWorld;
 use crate::math::{Isometry3, Real};
-use crate::path::{Invalid, Scratch};
+use crate::path::{Check, Invalid, Scratch, Stability};
 use crate::scene::Sampler;
 
 /// Contacts tried per finger before the pose is given up.
 const CONTACT_TRIES: usize = 40;
-/// Single-contact moves tried to make a sampled grasp stable (see `stabilize`). Measured
-/// over seeds 0-9 (`dex bench sphere box --runs 10`): 0 moves, sphere 1.18 s and box 6.0 s
-/// mean; 12 moves, 1.06 s and 4.0 s; 100 moves, 2.1 s and 12.1 s: many moves find grasps at
-/// the edge of stability, whose GS_n neighbourhoods are small, so more nodes are needed.
+/// Single-contact moves tried to make a sampled grasp stable (see `stabilize`). Chosen by
+/// solve times over seeds (`dex bench sphere box`): without moves few grasps are stable;
+/// many moves find grasps at the edge of stability, whose GS_n neighbourhoods are small, so
+/// that more nodes are needed.
 const STABILITY_REPAIRS: usize = 12;
 /// Probability that an attempt uses the antipodal pairing heuristic.
 const ANTIPODAL_PROBABILITY: Real = 0.5;
@@ -76,13 +76,13 @@ impl GenerationStats {
 /// ([`GraspGenerator::set_guide`]), exactly on it (no noise: a pose off the path may collide
 /// in a passage of a millimetre or two, and transfers start from the path). The rest are
 /// drawn in the pose zone as in the thesis, so the graph still covers what the path misses.
-/// Measured on the bulb, seeds 0-19: 0 solves none in 60 s; 0.25, 0.5, 0.75 and 1 all solve
-/// the 20, in 4.4, 3.0, 4.5 and 3.4 s on average (differences within the spread over seeds).
+/// Without guided poses the bulb is not solved; any share from a quarter up solves it, about
+/// equally fast (`dex bench bulb`).
 pub const GUIDED_FRACTION: Real = 0.5;
 /// Share of the guided poses drawn in the gap, where the start's and goal's components do
 /// not reach yet along the path ([`GraspGenerator::set_focus`]): the effort goes where the
-/// graph is missing, often a stretch where grasps are rare. Bulb, seeds 0-19: 0 gives 5.9 s
-/// on average, 0.5 gives 3.0 s, 1 gives 3.5 s.
+/// graph is missing, often a stretch where grasps are rare; half balances that against the
+/// rest of the path (`dex bench bulb`: none, or all, in the gap is slower).
 pub const FOCUS_FRACTION: Real = 0.5;
 /// How far (pose metric) the gap is widened each way, so that it overlaps the components it
 /// should join.
@@ -265,7 +265,7 @@ impl<'w> GraspGenerator<'w> {
         // The library's sets are stable with any finger lifted, by `PlanningWorld::is_stable`'s test
         // (debug builds repeat it; a unit test runs the full check on generated ones).
         debug_assert!(world.is_stable(&config, scratch));
-        if let Err(invalid) = world.check_hand_known_stable(&config, scratch) {
+        if let Err(invalid) = world.check_as(&config, scratch, Check::at_free_pose(Stability::Known(true))) {
             self.reject(invalid);
             return None;
         }
@@ -280,7 +280,7 @@ impl<'w> GraspGenerator<'w> {
     /// The full check of a configuration whose object pose is free: hand collision and
     /// every sub-grasp's stability, counted.
     fn finish(&mut self, config: Configuration, scratch: &mut Scratch) -> Option<Configuration> {
-        let checked = self.world.check_hand(&config, scratch, true);
+        let checked = self.world.check_as(&config, scratch, Check::at_free_pose(Stability::AnyFingerMayLift));
         self.count(checked).then_some(config)
     }
 

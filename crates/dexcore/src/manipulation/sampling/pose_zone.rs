@@ -1,14 +1,17 @@
 //! The zone object positions are drawn in (thesis 3.2.2, "a coarse estimate of the zone the
 //! fingers reach"): voxels from which every finger's sampled fingertip workspace can touch
-//! the object's surface. Built once per [`World`] (see [`World::pose_zone`]).
+//! the object's surface. Built once per world (see [`PlanningWorld::pose_zone`](crate::manipulation::PlanningWorld::pose_zone)).
 
 use rand::Rng;
 
+use crate::manipulation::sampling::reach::fingertip_samples;
 use crate::math::{Point3, Real, Vector3};
 use crate::path::World;
 
 /// Fingertip positions sampled per finger to estimate its workspace.
 const WORKSPACE_SAMPLES: usize = 4000;
+/// The zone's own fixed seed: one zone per world, whatever the solve's seed.
+const ZONE_SEED: u64 = 0x5eed_2007;
 /// Voxels per object radius in the pose zone's grid.
 const VOXELS_PER_RADIUS: Real = 4.0;
 
@@ -36,21 +39,9 @@ impl PoseZone {
         let inradius =
             if world.surface.contains(&centroid) { world.surface.distance_to_surface(&centroid) } else { 0.0 };
         let voxel = reach / VOXELS_PER_RADIUS;
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5eed_2007);
-        let tips: Vec<Vec<Point3>> = world
-            .hand
-            .fingers
-            .iter()
-            .map(|f| {
-                let mut q = vec![0.0; f.joints.len()];
-                (0..WORKSPACE_SAMPLES)
-                    .map(|_| {
-                        f.sample_joints(&mut rng, &mut q);
-                        f.tip_centre(&q)
-                    })
-                    .collect()
-            })
-            .collect();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(ZONE_SEED);
+        let tips: Vec<Vec<Point3>> =
+            world.hand.fingers.iter().map(|f| fingertip_samples(f, WORKSPACE_SAMPLES, &mut rng)).collect();
         let radius = |f: usize| reach + world.hand.fingers[f].tip_radius;
         let mut lower = Point3::new(Real::MAX, Real::MAX, Real::MAX);
         let mut upper = Point3::new(Real::MIN, Real::MIN, Real::MIN);

@@ -11,9 +11,8 @@
 //! along the normal) in its workspace. The workspace is first eroded by [`DEPTH_FRACTION`]
 //! of the finger's reach: a fingertip at the edge of its workspace (the finger stretched
 //! out, or curled at a limit) makes grasps that are almost never found, and a path keeping a
-//! fingertip only just able to touch the object guided sampling where none was (the pencil,
-//! seed 1: 0 valid of 93 000 guided attempts along the middle 40% of its straight flip, and
-//! still almost none with the uneroded test, its path lying level at 12 cm).
+//! fingertip only just able to touch the object guided sampling where none was (the pencil
+//! flipped in place lies level high above the palm, where no grasp is found).
 //!
 //! The samples are grouped in small leaves (a ball of points, a cone of normals, a ball of
 //! fingertip centres), so a leaf facing away from the finger or out of its workspace is
@@ -31,6 +30,11 @@ pub const SURFACE_SAMPLES: usize = 1024;
 pub const REACHABLE_SAMPLES: usize = 8;
 /// Fingertip positions sampled per finger (within its joint limits) to mark its workspace.
 pub const WORKSPACE_SAMPLES: usize = 12_000;
+/// Fixed seeds of the map's samplings (the fingers' joints, the object's surface): one map
+/// per world, whatever the solve's seed.
+const WORKSPACE_SEED: u64 = 0x7ac4_2007;
+/// See [`WORKSPACE_SEED`].
+const SURFACE_SEED: u64 = 0x5a4f_2007;
 /// Side of a workspace voxel (m).
 pub const WORKSPACE_VOXEL: Real = 0.003;
 /// Largest Chebyshev distance (voxels) the workspaces record: balls of radius up to 7
@@ -40,10 +44,21 @@ const DISTANCE_CAP: u8 = 8;
 /// Slack (m) of [`Workspace::may_hold_ball`], far above the rounding of voxel indices.
 const BALL_SLACK: Real = 1e-9;
 /// How deep inside its workspace (a fraction of the finger's reach) a fingertip must be to
-/// count. Measured on the pencil, seeds 0-7 (`dex bench pencil --runs 8`), as voxels of 3 mm
-/// for the thesis hand (reach 0.11 m): 0 voxels, 6 of 8 solved; 4 (0.11), 8 of 8, mean
-/// 9.5 s; 5 (0.14), 8 of 8, 6.1 s; 6, 8 of 8, 23.7 s.
+/// count. Chosen on the pencil (`dex bench pencil`): without erosion some seeds go unsolved,
+/// deeper erosion makes the path detour and the solves slower.
 pub const DEPTH_FRACTION: Real = 0.12;
+
+/// `count` fingertip centres of `finger` (palm frame) at joint values drawn uniformly within
+/// its limits from `rng`: the sampled workspace the pose zone and the reach map are built on.
+pub fn fingertip_samples(finger: &crate::kinematics::Finger, count: usize, rng: &mut impl rand::Rng) -> Vec<Point3> {
+    let mut q = vec![0.0; finger.dof()];
+    (0..count)
+        .map(|_| {
+            finger.sample_joints(rng, &mut q);
+            finger.tip_centre(&q)
+        })
+        .collect()
+}
 
 /// A finger's fingertip workspace as a voxel set in the palm frame.
 #[derive(Clone, Debug)]
@@ -93,15 +108,8 @@ impl Workspace {
     /// The workspace of `finger`, from a fixed-seed sampling of its joint ranges.
     #[must_use]
     pub fn of_finger(finger: &crate::kinematics::Finger) -> Self {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x7ac4_2007);
-        let mut q = vec![0.0; finger.dof()];
-        let tips: Vec<Point3> = (0..WORKSPACE_SAMPLES)
-            .map(|_| {
-                finger.sample_joints(&mut rng, &mut q);
-                finger.tip_centre(&q)
-            })
-            .collect();
-        Self::from_tips(&tips)
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(WORKSPACE_SEED);
+        Self::from_tips(&fingertip_samples(finger, WORKSPACE_SAMPLES, &mut rng))
     }
 
     /// The voxels whose whole cube of side `2k + 1` about them is in the set: fingertip
@@ -234,10 +242,9 @@ impl Workspace {
 
 /// Surface samples per leaf of the tree that groups them by position
 /// ([`ReachMap::reachable_samples`] skips a leaf whose samples all face away from the
-/// finger or whose fingertip centres all miss its workspace). Measured on sphere_obstacle
-/// (`dex bench --runs 10`, callgrind, where the object path's reach tests are 45% of the
-/// instructions): 2.87 G scanning every sample; leaves of 4, 8, 16, 32 samples: 2.54, 2.12,
-/// 2.27, 3.08 G.
+/// finger or whose fingertip centres all miss its workspace). Chosen by instruction counts
+/// of the object path's reach tests (callgrind on `dex bench sphere_obstacle`): smaller
+/// leaves skip too little, larger ones too seldom.
 pub const LEAF_SAMPLES: usize = 8;
 /// Slack (m) on a leaf's ball, far above the rounding of the transform.
 const LEAF_SLACK: Real = 1e-9;
@@ -317,16 +324,11 @@ fn group(samples: &mut [SurfacePoint], offset: usize, out: &mut Vec<std::ops::Ra
     group(right, offset + mid, out);
 }
 
-/// The fingertip centre (object frame) over sample `s` for a tip of radius `r`.
-fn tip_over(s: &SurfacePoint, r: Real) -> Point3 {
-    s.point + s.normal * r
-}
-
 impl ReachMap {
     /// The map of `world` (deterministic: fixed-seed samplings).
     #[must_use]
     pub fn new(world: &World) -> Self {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5a4f_2007);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(SURFACE_SEED);
         let mut samples: Vec<SurfacePoint> = (0..SURFACE_SAMPLES).map(|_| world.surface.sample(&mut rng)).collect();
         let full: Vec<Workspace> = world.hand.fingers.iter().map(Workspace::of_finger).collect();
         let workspaces = full
@@ -362,7 +364,7 @@ impl ReachMap {
             (centre, points.iter().map(|t| (t - centre).norm()).fold(0.0, Real::max) + LEAF_SLACK)
         };
         let (point_centre, point_radius) = ball(&members.iter().map(|s| s.point).collect::<Vec<_>>());
-        let (tip_centre, tip_radius) = ball(&members.iter().map(|s| tip_over(s, r)).collect::<Vec<_>>());
+        let (tip_centre, tip_radius) = ball(&members.iter().map(|s| s.above(r)).collect::<Vec<_>>());
         let mean: Vector3 = members.iter().map(|s| s.normal).sum();
         let axis = mean.try_normalize(1e-12).unwrap_or_else(Vector3::z);
         // The widest normal, widened by a little for rounding; a right angle or more and
@@ -428,7 +430,7 @@ impl ReachMap {
                 if to_centre.norm_squared() > limit || to_centre.dot(&s.normal) <= 0.0 {
                     continue;
                 }
-                if workspace.contains(&(rotation * tip_over(s, r) + translation)) {
+                if workspace.contains(&(rotation * s.above(r) + translation)) {
                     count += 1;
                     *first = l;
                     if count >= enough {
@@ -631,7 +633,7 @@ mod tests {
                                 (c - s.point).norm_squared() <= limit
                                     && (c - s.point).dot(&s.normal) > 0.0
                                     && map.workspaces[f]
-                                        .contains(&(rotation * tip_over(s, finger.tip_radius) + translation))
+                                        .contains(&(rotation * s.above(finger.tip_radius) + translation))
                             })
                             .count();
                         n.min(enough)
