@@ -24,6 +24,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::config::Configuration;
+use crate::geometry::SurfacePoint;
 use crate::manipulation::graph::roadmap::{Edge, Roadmap, GENERATION_ATTEMPTS};
 use crate::manipulation::local::landing::regrasp_onto_targets;
 use crate::manipulation::sampling::grasp_generation::GraspGenerator;
@@ -31,6 +32,7 @@ use crate::manipulation::sampling::object_path::{
     plan_object_path, transfer_along, ObjectPath, AVOID_RADIUS, OBJECT_PATH_ITERATIONS,
 };
 use crate::manipulation::solution::{Segment, SegmentKind};
+use crate::manipulation::PlanningWorld;
 use crate::math::Real;
 use crate::path::{check_motion, Motion, PathKind, Scratch};
 use crate::planner::Budget;
@@ -257,8 +259,9 @@ impl Roadmap<'_> {
             (_, _, _, Edge::Manipulation(segments)) if self.world.rolling => Some(segments[0].configurations.clone()),
             _ => None,
         };
+        let targets = upstream_targets(self.world, path, &tip, carried.reached, towards, finger).unwrap_or_default();
         if let Some(regrasp) =
-            self.regrasp_at(path, &tip, carried.reached, towards, finger, rolled.as_deref(), rng, scratch)
+            regrasp_onto_targets(&self.local, scratch, &tip, finger, &targets, rolled.as_deref(), rng)
         {
             return Some((self.add_regrasp(carried.tip, regrasp, carried.reached), carried.reached));
         }
@@ -269,7 +272,8 @@ impl Roadmap<'_> {
         let half = segments[0].configurations.len() / 2;
         let halfway = segments[0].configurations[half].clone();
         let rolled = rolled.as_ref().map(|c| &c[..=half]);
-        let regrasp = self.regrasp_at(path, &halfway, at, towards, finger, rolled, rng, scratch)?;
+        let targets = upstream_targets(self.world, path, &halfway, at, towards, finger)?;
+        let regrasp = regrasp_onto_targets(&self.local, scratch, &halfway, finger, &targets, rolled, rng)?;
         // The transfer's first half is copied only once the regrasp from its end is found.
         let (_, _, _, Edge::Manipulation(segments)) = self.graph.edge(carried.edge) else { return None };
         let to_halfway = segments[0].configurations[..=half].to_vec();
@@ -283,31 +287,6 @@ impl Roadmap<'_> {
             Edge::Manipulation(vec![Segment { kind: SegmentKind::Transfer, configurations: to_halfway }]),
         );
         Some((self.add_regrasp(h, regrasp, at), at))
-    }
-
-    /// `finger` of `held` (arc length `at`) regrasped upstream. With rolling contacts (and
-    /// `rolling_landing = "against_rolling"`), first where the contact lands on the
-    /// fingertip farthest against the way it was rolling along `rolled`, the transfer that
-    /// brought `held` there (`local::landing`, thesis 5.3).
-    #[allow(clippy::too_many_arguments)]
-    fn regrasp_at(
-        &self,
-        path: &ObjectPath,
-        held: &Configuration,
-        at: Real,
-        towards: Real,
-        finger: usize,
-        rolled: Option<&[Configuration]>,
-        rng: &mut ChaCha8Rng,
-        scratch: &mut Scratch,
-    ) -> Option<Segment> {
-        let point = held.object_pose * held.contacts[finger]?.point;
-        let target = |ahead: &Real| {
-            let later = path.at((at + towards * ahead).clamp(0.0, path.length()));
-            self.world.surface.project(&later.inverse_transform_point(&point))
-        };
-        let targets: Vec<_> = PATH_GAIT_LOOKAHEAD.iter().map(target).collect();
-        regrasp_onto_targets(&self.local, scratch, held, finger, &targets, rolled, rng)
     }
 
     /// Adds the node where `regrasp` from node `t` lands, at arc length `at`, joined to `t`.
@@ -331,6 +310,26 @@ struct Carried {
     /// Its start and end arc lengths.
     from: Real,
     reached: Real,
+}
+
+/// Where finger `finger` of `held` (arc length `at` on `path`, moving `towards` +1 or -1)
+/// regrasps upstream: the object points that will be where its contact is now once the
+/// object has moved [`PATH_GAIT_LOOKAHEAD`] farther along the path, nearest the surface,
+/// farthest first (`local::landing` then picks among them); `None` when it does not hold.
+fn upstream_targets(
+    world: &PlanningWorld,
+    path: &ObjectPath,
+    held: &Configuration,
+    at: Real,
+    towards: Real,
+    finger: usize,
+) -> Option<Vec<SurfacePoint>> {
+    let point = held.object_pose * held.contacts[finger]?.point;
+    let target = |ahead: &Real| {
+        let later = path.at((at + towards * ahead).clamp(0.0, path.length()));
+        world.surface.project(&later.inverse_transform_point(&point))
+    };
+    Some(PATH_GAIT_LOOKAHEAD.iter().map(target).collect())
 }
 
 #[cfg(test)]

@@ -15,6 +15,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::config::Configuration;
 use crate::geometry::SurfacePoint;
 use crate::manipulation::local::landing::regrasp_onto_targets;
+use crate::manipulation::local::local_planner::{cut_last_transfer, halfway_back};
 use crate::manipulation::local::local_planner::{Blocked, LocalPlanner};
 use crate::manipulation::solution::Segment;
 use crate::math::Real;
@@ -124,19 +125,14 @@ fn gait(
                 (current.clone(), at)
             } else {
                 let t = segments.last().expect("moved");
-                (
-                    t.configurations[((t.configurations.len() - 1) as Real * back) as usize].clone(),
-                    from + (at - from) * back,
-                )
+                (t.configurations[halfway_back(t)].clone(), from + (at - from) * back)
             };
             let rolled = if moved { segments.last().map(|t| &t.configurations[..]) } else { None };
-            if let Some(r) = regrasp_ahead(local, scratch, a, b, &station, finger, s, rolled, rng) {
+            let targets = targets_ahead(local, a, b, &station, finger, s);
+            if let Some(r) = regrasp_onto_targets(local, scratch, &station, finger, &targets, rolled, rng) {
                 if back < 1.0 {
-                    let t = segments.last_mut().expect("moved");
-                    t.configurations.truncate(((t.configurations.len() - 1) as Real * back) as usize + 1);
-                    if t.configurations.len() < 2 {
-                        segments.pop();
-                    }
+                    let keep = halfway_back(segments.last().expect("moved"));
+                    cut_last_transfer(&mut segments, keep);
                     at = s;
                 }
                 regrasped = Some(r);
@@ -161,58 +157,45 @@ fn arrive(
     moved: bool,
     rng: &mut ChaCha8Rng,
 ) -> Option<Vec<Segment>> {
-    if let Ok(last) = local.regrasps_or_blocker(scratch, current, b, rng) {
+    if let Ok(last) = local.regrasps(scratch, current, b, rng) {
         return Some(last);
     }
     if !moved {
         return None;
     }
-    let transfer = segments.last().expect("moved");
-    let half = (transfer.configurations.len() - 1) / 2;
-    let station = transfer.configurations[half].clone();
+    let half = halfway_back(segments.last().expect("moved"));
+    let station = segments.last().expect("moved").configurations[half].clone();
     let mut regrasped = b.clone();
     regrasped.object_pose = station.object_pose;
     let world = local.world;
     world.place_holding_fingers(&mut regrasped).ok()?;
     world.check_as(&regrasped, scratch, Check::at_free_pose(Stability::AnyFingerMayLift)).ok()?;
-    let mut last = local.regrasps_or_blocker(scratch, &station, &regrasped, rng).ok()?;
+    let mut last = local.regrasps(scratch, &station, &regrasped, rng).ok()?;
     let start = last.last().and_then(|s| s.configurations.last()).unwrap_or(&station).clone();
     last.extend(local.transfer_onto(scratch, &start, b, rng)?);
-    let transfer = segments.last_mut().expect("moved");
-    transfer.configurations.truncate(half + 1);
-    if transfer.configurations.len() < 2 {
-        segments.pop();
-    }
+    cut_last_transfer(segments, half);
     Some(last)
 }
 
-/// Regrasps `finger` of `current` (its pose at parameter `at` of the GS_n path from `a` to
-/// `b`) onto the path's contact ahead ([`GAIT_LOOKAHEAD`]), onto a grasp whose every
-/// sub-grasp is stable so that any finger may lift next. With rolling contacts (and
-/// `rolling_landing = "against_rolling"`), first where the contact lands on the fingertip
-/// farthest against the way it was rolling along `rolled`, the transfer just made
-/// ([`super::landing`], thesis 5.3).
-#[allow(clippy::too_many_arguments)]
-fn regrasp_ahead(
+/// Where the gait regrasps `finger` of `current` (its pose at parameter `at` of the GS_n path
+/// from `a` to `b`): onto the path's contacts ahead ([`GAIT_LOOKAHEAD`]), farthest first,
+/// leaving out the contact it holds ([`super::landing`] then picks among them).
+fn targets_ahead(
     local: &LocalPlanner,
-    scratch: &mut Scratch,
     a: &Configuration,
     b: &Configuration,
     current: &Configuration,
     finger: usize,
     at: Real,
-    rolled: Option<&[Configuration]>,
-    rng: &mut ChaCha8Rng,
-) -> Option<Segment> {
+) -> Vec<SurfacePoint> {
     let world = local.world;
-    let targets: Vec<SurfacePoint> = GAIT_LOOKAHEAD
+    GAIT_LOOKAHEAD
         .iter()
         .filter_map(|ahead| {
             configuration_at(&world.surface, a, b, PathKind::Gsn, at + (1.0 - at) * ahead).contacts[finger]
         })
         .filter(|target| !current.contacts[finger].is_some_and(|c| (c.point - target.point).norm() < 1e-9))
-        .collect();
-    regrasp_onto_targets(local, scratch, current, finger, &targets, rolled, rng)
+        .collect()
 }
 
 /// Algorithm 5 on the piece from `a` to `b`. `stuck` is the finger that had no clearance in
@@ -231,7 +214,7 @@ fn split(
     if past(local.deadline) {
         return None;
     }
-    let blocked = match local.transfer_then_regrasp_or_blocker(scratch, a, b, rng) {
+    let blocked = match local.transfer_then_regrasp(scratch, a, b, rng) {
         Ok(segments) => return Some(segments),
         Err(blocked) => blocked,
     };

@@ -90,7 +90,7 @@ impl<'a> LocalPlanner<'a> {
         }
         let reached = transfer.configurations.last()?.clone();
         let mut segments = vec![transfer];
-        segments.extend(self.regrasps(scratch, &reached, b, rng)?);
+        segments.extend(self.regrasps(scratch, &reached, b, rng).ok()?);
         Some(segments)
     }
 
@@ -151,18 +151,10 @@ impl<'a> LocalPlanner<'a> {
 
     /// Regrasps at `from`'s pose, finger by finger, until the grasp is `to`'s; every
     /// intermediate grasp is a valid GS_n configuration so the next finger may lift.
+    ///
+    /// # Errors
+    /// What blocked the regrasps.
     pub fn regrasps(
-        &self,
-        scratch: &mut Scratch,
-        from: &Configuration,
-        to: &Configuration,
-        rng: &mut ChaCha8Rng,
-    ) -> Option<Vec<Segment>> {
-        self.regrasps_or_blocker(scratch, from, to, rng).ok()
-    }
-
-    /// [`Self::regrasps`], or why not.
-    pub fn regrasps_or_blocker(
         &self,
         scratch: &mut Scratch,
         from: &Configuration,
@@ -252,18 +244,10 @@ impl<'a> LocalPlanner<'a> {
     }
 
     /// Transfer from `a` to `b`'s pose, then regrasp to `b`'s grasp.
+    ///
+    /// # Errors
+    /// What blocked the transfer or the regrasps.
     pub fn transfer_then_regrasp(
-        &self,
-        scratch: &mut Scratch,
-        a: &Configuration,
-        b: &Configuration,
-        rng: &mut ChaCha8Rng,
-    ) -> Option<Vec<Segment>> {
-        self.transfer_then_regrasp_or_blocker(scratch, a, b, rng).ok()
-    }
-
-    /// [`Self::transfer_then_regrasp`], or why not.
-    pub fn transfer_then_regrasp_or_blocker(
         &self,
         scratch: &mut Scratch,
         a: &Configuration,
@@ -273,7 +257,7 @@ impl<'a> LocalPlanner<'a> {
         let transfer = self.transfer(scratch, a, b).ok_or(Blocked::Other)?;
         let reached = transfer.configurations.last().ok_or(Blocked::Other)?.clone();
         let mut segments = vec![transfer];
-        segments.extend(self.regrasps_or_blocker(scratch, &reached, b, rng)?);
+        segments.extend(self.regrasps(scratch, &reached, b, rng)?);
         Ok(segments)
     }
 
@@ -290,7 +274,7 @@ impl<'a> LocalPlanner<'a> {
         regrasped.contacts.clone_from(&b.contacts);
         self.world.place_holding_fingers(&mut regrasped).ok()?;
         self.world.check_as(&regrasped, scratch, Check::at_free_pose(Stability::AnyFingerMayLift)).ok()?;
-        let mut segments = self.regrasps(scratch, a, &regrasped, rng)?;
+        let mut segments = self.regrasps(scratch, a, &regrasped, rng).ok()?;
         let start = segments
             .last()
             .map_or_else(|| a.clone(), |s| s.configurations.last().cloned().unwrap_or_else(|| a.clone()));
@@ -306,7 +290,7 @@ impl<'a> LocalPlanner<'a> {
         b: &Configuration,
         rng: &mut ChaCha8Rng,
     ) -> Option<Vec<Segment>> {
-        self.transfer_then_regrasp(scratch, a, b, rng).or_else(|| self.regrasp_then_transfer(scratch, a, b, rng))
+        self.transfer_then_regrasp(scratch, a, b, rng).ok().or_else(|| self.regrasp_then_transfer(scratch, a, b, rng))
     }
 }
 
@@ -325,4 +309,22 @@ fn permutations(items: &[usize]) -> Vec<Vec<usize>> {
         }
     }
     out
+}
+
+/// Where a finger that cannot back off where a transfer stopped (at the edge of its room)
+/// regrasps instead: the transfer's sample halfway back along it.
+#[must_use]
+pub fn halfway_back(transfer: &Segment) -> usize {
+    (transfer.configurations.len() - 1) / 2
+}
+
+/// Cuts the last of `segments`, a transfer, after its sample `keep`, dropping it when less
+/// than two samples remain.
+pub fn cut_last_transfer(segments: &mut Vec<Segment>, keep: usize) {
+    if let Some(transfer) = segments.last_mut() {
+        transfer.configurations.truncate(keep + 1);
+        if transfer.configurations.len() < 2 {
+            segments.pop();
+        }
+    }
 }

@@ -168,37 +168,33 @@ pub struct Regrasp {
     pub configurations: Vec<Configuration>,
 }
 
-/// The finger backing off its contact: the configurations after the touching one
-/// (`config`), finger free, its tip centre moved `distance` from where it touched, at a
-/// quarter of the position resolution.
-fn back_off(
-    world: &World,
-    scratch: &mut Scratch,
-    config: &Configuration,
+/// A finger of a configuration backing off one of its contacts (or, reversed, landing on
+/// it), the object and the other fingers fixed.
+struct Lift<'a> {
+    world: &'a World,
+    /// The configuration where the finger touches `contact`.
+    config: &'a Configuration,
     finger: usize,
-    contact: &SurfacePoint,
-    distance: Real,
-    res: &Resolution,
-) -> Option<Vec<Configuration>> {
-    lift_directions(world, config, finger, contact)
+    contact: &'a SurfacePoint,
+    res: &'a Resolution,
+}
+
+/// The finger backing off its contact: the configurations after the touching one, finger
+/// free, its tip centre moved `distance` from where it touched, at a quarter of the position
+/// resolution.
+fn back_off(lift: &Lift<'_>, scratch: &mut Scratch, distance: Real) -> Option<Vec<Configuration>> {
+    lift_directions(lift)
         .into_iter()
-        .find_map(|direction| back_off_along(world, scratch, config, finger, contact, &direction, distance, res))
-        .or_else(|| lift_in_joint_space(world, scratch, config, finger, contact, distance, res))
+        .find_map(|direction| back_off_along(lift, scratch, &direction, distance))
+        .or_else(|| lift_in_joint_space(lift, scratch, distance))
 }
 
 /// Joint-space lift, for a finger at a joint limit that cannot move its tip in a straight
 /// line: move the joints along J^T d for the lift directions d (the joint motion whose tip
 /// velocity has a positive component along d), clamped to the limits, until the tip centre
 /// is `distance` farther from the contact.
-fn lift_in_joint_space(
-    world: &World,
-    scratch: &mut Scratch,
-    config: &Configuration,
-    finger: usize,
-    contact: &SurfacePoint,
-    distance: Real,
-    res: &Resolution,
-) -> Option<Vec<Configuration>> {
+fn lift_in_joint_space(lift: &Lift<'_>, scratch: &mut Scratch, distance: Real) -> Option<Vec<Configuration>> {
+    let Lift { world, config, finger, res, .. } = *lift;
     let f = &world.hand.fingers[finger];
     let dof = f.dof();
     let o = world.joint_offsets[finger];
@@ -212,7 +208,7 @@ fn lift_in_joint_space(
             (f.tip_centre(&q) - tip0) / h
         })
         .collect();
-    for local_direction in lift_directions(world, config, finger, contact) {
+    for local_direction in lift_directions(lift) {
         let d = config.object_pose.rotation * local_direction;
         let mut u: Vec<Real> = jacobian.iter().map(|c| c.dot(&d)).collect();
         let norm = u.iter().map(|x| x * x).sum::<Real>().sqrt();
@@ -254,7 +250,7 @@ fn lift_in_joint_space(
 
 /// Whether `config`, met while `finger` backs off a contact of a valid configuration (the
 /// others' contacts and joints unchanged, their grasp checked stable by
-/// [`prepare_regrasp`]), is valid: as [`World::check_hand`] with sub-grasps, but only what
+/// [`prepare_regrasp`]), is valid: as [`World::check_as`] at a free pose, but only what
 /// the moving finger changes (its joint limits and its links' collisions) is tested.
 /// `scratch.link_poses` must hold the other fingers' links at `config` (the caller places
 /// every link once, [`World::link_poses`]); only the moving finger's are placed here.
@@ -270,7 +266,8 @@ fn lifted_valid(world: &World, scratch: &mut Scratch, config: &Configuration, fi
 
 /// Directions (object frame) in which a fingertip may leave its contact: the normal, then
 /// toward the finger's base (a stretched finger cannot move along the normal), then between.
-fn lift_directions(world: &World, config: &Configuration, finger: usize, contact: &SurfacePoint) -> Vec<Vector3> {
+fn lift_directions(lift: &Lift<'_>) -> Vec<Vector3> {
+    let Lift { world, config, finger, contact, .. } = *lift;
     let (base, _) = world.hand.fingers[finger].reach_sphere();
     let to_base = (config.object_pose.inverse_transform_point(&base) - contact.point).normalize();
     let mut out = vec![contact.normal];
@@ -282,17 +279,13 @@ fn lift_directions(world: &World, config: &Configuration, finger: usize, contact
 }
 
 /// [`back_off`] along one direction.
-#[allow(clippy::too_many_arguments)]
 fn back_off_along(
-    world: &World,
+    lift: &Lift<'_>,
     scratch: &mut Scratch,
-    config: &Configuration,
-    finger: usize,
-    contact: &SurfacePoint,
     direction: &Vector3,
     distance: Real,
-    res: &Resolution,
 ) -> Option<Vec<Configuration>> {
+    let Lift { world, config, finger, contact, res } = *lift;
     if !(direction.dot(&contact.normal) > 0.0) {
         return None;
     }
@@ -323,14 +316,20 @@ fn back_off_along(
     Some(out)
 }
 
-/// A regrasp ready for its free motion ([`prepare_regrasp`]): the landed configuration and
-/// the first lift distance at which the finger can back off both contacts.
+/// A regrasp ready for its free motion ([`prepare_regrasp`]): its two ends and the first
+/// lift distance at which the finger can back off both contacts.
 pub struct PreparedRegrasp {
+    ends: Ends,
+    clearance: Clearance,
+}
+
+/// The two ends of a regrasp of `finger`: `from`, where it holds its old contact, and
+/// `landing`, where it holds `to_contact`.
+struct Ends {
     from: Configuration,
     finger: usize,
     to_contact: SurfacePoint,
     landing: Configuration,
-    clearance: Clearance,
 }
 
 /// Back-offs at `LIFT_DISTANCES[lift]`: off the old contact (`up`), onto the new (`down`,
@@ -342,22 +341,15 @@ struct Clearance {
 }
 
 /// The first lift distance from index `first` on at which the finger backs off both its
-/// contact in `from` and its new contact in `landing`.
-#[allow(clippy::too_many_arguments)]
-fn clearance(
-    world: &World,
-    scratch: &mut Scratch,
-    from: &Configuration,
-    landing: &Configuration,
-    finger: usize,
-    to_contact: &SurfacePoint,
-    res: &Resolution,
-    first: usize,
-) -> Option<Clearance> {
-    let old_contact = from.contacts[finger]?;
+/// old contact and its new one.
+fn clearance(world: &World, scratch: &mut Scratch, ends: &Ends, res: &Resolution, first: usize) -> Option<Clearance> {
+    let finger = ends.finger;
+    let old_contact = ends.from.contacts[finger]?;
+    let off = Lift { world, config: &ends.from, finger, contact: &old_contact, res };
+    let on = Lift { world, config: &ends.landing, finger, contact: &ends.to_contact, res };
     (first..LIFT_DISTANCES.len()).find_map(|lift| {
-        let up = back_off(world, scratch, from, finger, &old_contact, LIFT_DISTANCES[lift], res)?;
-        let mut down = back_off(world, scratch, landing, finger, to_contact, LIFT_DISTANCES[lift], res)?;
+        let up = back_off(&off, scratch, LIFT_DISTANCES[lift])?;
+        let mut down = back_off(&on, scratch, LIFT_DISTANCES[lift])?;
         down.reverse();
         Some(Clearance { lift, up, down })
     })
@@ -370,7 +362,8 @@ fn clearance(
 #[must_use]
 pub fn can_lift(world: &World, scratch: &mut Scratch, config: &Configuration, finger: usize, res: &Resolution) -> bool {
     config.contacts[finger].is_some_and(|contact| {
-        LIFT_DISTANCES.iter().any(|&d| back_off(world, scratch, config, finger, &contact, d, res).is_some())
+        let lift = Lift { world, config, finger, contact: &contact, res };
+        LIFT_DISTANCES.iter().any(|&d| back_off(&lift, scratch, d).is_some())
     })
 }
 
@@ -403,9 +396,9 @@ pub fn prepare_regrasp(
     {
         return Err(RegraspFailure::InvalidLanding);
     }
-    let clearance =
-        clearance(world, scratch, from, &landing, finger, to_contact, res, 0).ok_or(RegraspFailure::NoClearance)?;
-    Ok(PreparedRegrasp { from: from.clone(), finger, to_contact: *to_contact, landing, clearance })
+    let ends = Ends { from: from.clone(), finger, to_contact: *to_contact, landing };
+    let clearance = clearance(world, scratch, &ends, res, 0).ok_or(RegraspFailure::NoClearance)?;
+    Ok(PreparedRegrasp { ends, clearance })
 }
 
 /// Plans the free motion of a prepared regrasp: at its lift distance, then at the next ones
@@ -418,7 +411,8 @@ pub fn finish_regrasp(
     rng: &mut ChaCha8Rng,
     deadline: Option<std::time::Instant>,
 ) -> Result<Regrasp, RegraspFailure> {
-    let PreparedRegrasp { from, finger, to_contact, landing, clearance: first } = prepared;
+    let PreparedRegrasp { ends, clearance: first } = prepared;
+    let finger = ends.finger;
     let mut next = Some(first);
     while let Some(Clearance { lift, up, down }) = next {
         let start_cfg = up.last().expect("back_off has samples").clone();
@@ -430,17 +424,17 @@ pub fn finish_regrasp(
         if result.status == PlannerStatus::ExactSolution {
             let mut path = result.path;
             shortcut(&mut space, &mut path, SHORTCUT_ATTEMPTS, rng);
-            let mut configurations = vec![from.clone()];
+            let mut configurations = vec![ends.from.clone()];
             configurations.extend(up);
             densify(&mut space, &path, res, &mut configurations);
             configurations.extend(down.into_iter().skip(1));
-            configurations.push(landing);
+            configurations.push(ends.landing);
             return Ok(Regrasp { finger, configurations });
         }
         if result.status == PlannerStatus::Timeout {
             break;
         }
-        next = clearance(world, scratch, &from, &landing, finger, &to_contact, res, lift + 1);
+        next = clearance(world, scratch, &ends, res, lift + 1);
     }
     Err(RegraspFailure::NoPath)
 }
@@ -459,21 +453,4 @@ fn densify(space: &mut FreeFinger, path: &[FingerJoints], res: &Resolution, out:
             out.push(space.configuration(&q));
         }
     }
-}
-
-/// Plans a regrasp of `finger` from its contact in `from` to `to_contact`, the object and the
-/// other fingers fixed. `from` must hold with every finger it lists.
-#[allow(clippy::too_many_arguments)]
-pub fn plan_regrasp(
-    world: &World,
-    scratch: &mut Scratch,
-    from: &Configuration,
-    finger: usize,
-    to_contact: &SurfacePoint,
-    res: &Resolution,
-    rng: &mut ChaCha8Rng,
-    deadline: Option<std::time::Instant>,
-) -> Result<Regrasp, RegraspFailure> {
-    let prepared = prepare_regrasp(world, scratch, from, finger, to_contact, res)?;
-    finish_regrasp(world, scratch, prepared, res, rng, deadline)
 }

@@ -1,6 +1,7 @@
 //! The zone object positions are drawn in (thesis 3.2.2, "a coarse estimate of the zone the
 //! fingers reach"): voxels from which every finger's sampled fingertip workspace can touch
-//! the object's surface. Built once per world (see [`PlanningWorld::pose_zone`](crate::manipulation::PlanningWorld::pose_zone)).
+//! the object's surface. Built once per world
+//! ([`PlanningWorld::pose_zone`](crate::manipulation::PlanningWorld::pose_zone)).
 
 use rand::Rng;
 
