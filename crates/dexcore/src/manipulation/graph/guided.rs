@@ -27,6 +27,7 @@ use crate::config::Configuration;
 use crate::geometry::SurfacePoint;
 use crate::manipulation::graph::roadmap::{Edge, Roadmap, GENERATION_ATTEMPTS};
 use crate::manipulation::local::landing::regrasp_onto_targets;
+use crate::manipulation::local::local_planner::halfway_back;
 use crate::manipulation::sampling::grasp_generation::GraspGenerator;
 use crate::manipulation::sampling::object_path::{
     plan_object_path, transfer_along, ObjectPath, AVOID_RADIUS, OBJECT_PATH_ITERATIONS,
@@ -269,7 +270,7 @@ impl Roadmap<'_> {
         // nearly evenly spaced): the guide is a hint, so this needs no more precision.
         let at = 0.5 * (carried.from + carried.reached);
         let (_, _, _, Edge::Manipulation(segments)) = self.graph.edge(carried.edge) else { return None };
-        let half = segments[0].configurations.len() / 2;
+        let half = halfway_back(&segments[0]);
         let halfway = segments[0].configurations[half].clone();
         let rolled = rolled.as_ref().map(|c| &c[..=half]);
         let targets = upstream_targets(self.world, path, &halfway, at, towards, finger)?;
