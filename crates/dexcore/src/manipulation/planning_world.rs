@@ -17,8 +17,9 @@ use crate::scene::{RollingLanding, Scene};
 /// A [`World`] with the planners' sampling structures and policies.
 pub struct PlanningWorld {
     world: World,
-    /// Where finger gaits re-land a finger whose contact rolled (thesis 5.3).
-    pub rolling_landing: RollingLanding,
+    /// Where finger gaits re-land a finger whose contact rolled (thesis 5.3); `None` when
+    /// the contacts do not roll.
+    pub rolling_landing: Option<RollingLanding>,
     /// The zone of object positions for grasp generation, built on first use (about 0.2 s).
     pose_zone: OnceLock<PoseZone>,
     /// Where each finger can touch the object, built on first use.
@@ -33,7 +34,7 @@ impl PlanningWorld {
     pub fn new(scene: &Scene) -> Self {
         PlanningWorld {
             world: World::new(scene),
-            rolling_landing: scene.rolling_landing,
+            rolling_landing: scene.rolling.then_some(scene.rolling_landing),
             pose_zone: OnceLock::new(),
             reach_map: OnceLock::new(),
             grasp_first: OnceLock::new(),

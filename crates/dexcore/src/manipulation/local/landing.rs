@@ -37,7 +37,7 @@ pub fn regrasp_onto_targets(
     rng: &mut ChaCha8Rng,
 ) -> Option<Segment> {
     let world = local.world;
-    if world.rolling && world.rolling_landing == RollingLanding::AgainstRolling {
+    if world.rolling_landing == Some(RollingLanding::AgainstRolling) {
         if let Some(direction) = rolled.and_then(|t| rolling_direction(world, finger, t)) {
             let landings = landings_against_rolling(world, station, finger, &direction, targets);
             if let Some(segment) = landings
