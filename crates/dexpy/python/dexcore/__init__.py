@@ -31,13 +31,19 @@ Contents:
   as ``dex bench`` (the same core code).
 - :func:`find_scene`: a bundled scene by name.
 - :mod:`dexcore.viz` (needs matplotlib): keyframe strips, animations, plots, a meshcat viewer.
+- :mod:`dexcore.sim` (needs ``dexcore[sim]``, MuJoCo): an MJCF model of a scene or a plan, and
+  a physics replay of a plan measuring how far the object strays and whether it is dropped.
+- :mod:`dexcore.batch` (Ray backend and Parquet need ``dexcore[batch]``): bench records over
+  many seeds, here or on a Ray cluster.
 - Exceptions: :class:`SceneError` and :class:`TrajectoryError` (both ``ValueError``).
 """
 
 from __future__ import annotations
 
+import importlib
 import os
 from pathlib import Path
+from types import ModuleType
 from typing import Union
 
 from ._dexcore import (
@@ -78,14 +84,26 @@ __all__ = [
     "TrajectoryError",
     "Violation",
     "__version__",
+    "batch",
     "bench",
     "endpoint_grasp",
     "find_scene",
     "force_closure",
     "grasp_generation",
     "sample_grasps",
+    "sim",
     "summarize",
 ]
+
+# Submodules imported on first use: they import without their optional dependencies, and
+# name the extra to install when a function needs one.
+_LAZY_SUBMODULES = ("batch", "sim")
+
+
+def __getattr__(name: str) -> ModuleType:
+    if name in _LAZY_SUBMODULES:
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def find_scene(name: Union[str, "os.PathLike[str]"]) -> Path:
