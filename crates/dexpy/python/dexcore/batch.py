@@ -80,7 +80,7 @@ def solve_one(scene_file: str, seed: int, method: str, alpha: Optional[float], t
     """One run's record; with ``trajectories_dir``, its solution written there when solved."""
     if trajectories_dir is None:
         (record,) = bench([scene_file], runs=1, seed_base=seed, time_limit=time_limit, alpha=alpha, method=method)
-        return dict(record)
+        return {c: record[c] for c in COLUMNS}
     scene = Scene.load(scene_file)
     solution = Planner(scene, seed=seed, alpha=alpha, method=method).solve(time_limit=time_limit)
     if solution.solved:
@@ -97,7 +97,7 @@ class _Progress:
         self.enabled = enabled
         if enabled:
             try:
-                from tqdm import tqdm
+                from tqdm import tqdm  # type: ignore[import-untyped,import-not-found,unused-ignore]
 
                 self.bar = tqdm(total=total, unit="run", desc="batch")
             except ImportError:
@@ -178,8 +178,8 @@ def write_records(records: Sequence[Record], out: PathLike) -> Path:
     columns = COLUMNS + [k for k in (records[0] if records else {}) if k not in COLUMNS]
     if path.suffix == ".parquet":
         try:
-            import pyarrow as pa
-            import pyarrow.parquet as pq
+            import pyarrow as pa  # type: ignore[import-untyped,import-not-found,unused-ignore]
+            import pyarrow.parquet as pq  # type: ignore[import-untyped,import-not-found,unused-ignore]
         except ImportError as e:
             raise ImportError("writing Parquet needs pyarrow: pip install 'dexcore[batch]' (or pip install pyarrow)") from e
         table = pa.Table.from_pylist([{c: r.get(c) for c in columns} for r in records],

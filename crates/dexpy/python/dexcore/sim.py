@@ -62,6 +62,8 @@ GRAVITY = np.array([0.0, 0.0, -9.81])
 CAPSULE_FIT_TOLERANCE = 3e-4
 # A mesh is convex when no vertex lies farther than this outside any face's plane (m).
 CONVEX_TOLERANCE = 1e-6
+# The share of the grip force every holding finger presses with at least.
+MIN_GRIP_SHARE = 0.3
 # Thickness of the prisms a non-convex static body is built from (m).
 SHELL_THICKNESS = 0.002
 
@@ -69,7 +71,7 @@ SHELL_THICKNESS = 0.002
 def _mujoco() -> Any:
     """The mujoco module, or an ImportError naming the extra that provides it."""
     try:
-        import mujoco
+        import mujoco  # type: ignore[import-untyped,import-not-found,unused-ignore]
     except ImportError as e:
         raise ImportError(
             "dexcore.sim needs MuJoCo: pip install 'dexcore[sim]' (or pip install 'mujoco>=3')"
@@ -613,8 +615,9 @@ def _grip_forces(points: np.ndarray, normals: np.ndarray, com: np.ndarray, weigh
                  grip: float, mu: float, edges: int = 8) -> np.ndarray:
     """Fingertip forces (k, 3) on the object, world frame, that balance its ``weight`` (a
     force at ``com``) inside friction cones of coefficient ``mu`` (linearized with
-    ``edges`` edges), each normal part as close to ``grip`` as that allows: non-negative
-    least squares over the cone edges, equilibrium weighted 100 times the grip."""
+    ``edges`` edges), each normal part at least ``MIN_GRIP_SHARE * grip`` and as close to
+    ``grip`` as that allows: non-negative least squares over the cone edges on top of that
+    minimum, equilibrium weighted 100 times the grip."""
     k = len(points)
     angles = 2 * np.pi * np.arange(edges) / edges
     columns = []
@@ -629,10 +632,14 @@ def _grip_forces(points: np.ndarray, normals: np.ndarray, com: np.ndarray, weigh
         wrench[:3, j * edges:(j + 1) * edges] = cone[j].T
         wrench[3:, j * edges:(j + 1) * edges] = np.cross(r, cone[j]).T
     normal_part = np.kron(np.eye(k), np.ones((1, edges)))
-    a = np.vstack([100.0 * wrench / max(grip, 1e-9), normal_part / max(grip, 1e-9)])
-    b = np.concatenate([-100.0 * np.concatenate([weight, np.zeros(3)]) / max(grip, 1e-9), np.ones(k)])
+    floor = -MIN_GRIP_SHARE * grip * normals  # a pure normal push each finger keeps
+    floor_wrench = np.concatenate([floor.sum(axis=0), np.cross(points - com, floor).sum(axis=0)])
+    scale = 1.0 / max(grip, 1e-9)
+    a = np.vstack([100.0 * scale * wrench, scale * normal_part])
+    b = np.concatenate([-100.0 * scale * (np.concatenate([weight, np.zeros(3)]) + floor_wrench),
+                        np.full(k, 1.0 - MIN_GRIP_SHARE)])
     coefficients = _nnls(a, b).reshape(k, edges)
-    return np.einsum("ke,kei->ki", coefficients, cone)
+    return floor + np.einsum("ke,kei->ki", coefficients, cone)
 
 
 def _balanced_forces(points: np.ndarray, normals: np.ndarray, com: np.ndarray, weight: np.ndarray,
