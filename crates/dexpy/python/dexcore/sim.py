@@ -764,7 +764,9 @@ class ReplayResult:
       centre (the mesh's centroid); ``angle_error_deg`` (N,): angle of the rotation between
       the simulated and the planned orientation.
     - ``contact_forces`` (N, fingers): normal force (N) of each fingertip on the object.
-    - ``link_poses`` (N, fingers, links, 7): simulated link poses.
+    - ``link_poses`` (N, fingers, links, 7): simulated link poses; ``qpos`` (N, nq): the
+      MuJoCo state's positions (hinges, then the object's free joint), for rendering
+      with the model of :func:`to_mjcf`.
     - ``dropped``: whether the object left the hand (see :class:`SimSettings`), and
       ``dropped_at``, the first waypoint at which it did (None if never).
     - ``settings``, ``scene``, ``steps`` (physics steps), ``wall_s`` (seconds it took).
@@ -778,6 +780,7 @@ class ReplayResult:
     angle_error_deg: np.ndarray
     contact_forces: np.ndarray
     link_poses: np.ndarray
+    qpos: np.ndarray
     dropped: bool
     dropped_at: Optional[int]
     settings: SimSettings
@@ -900,6 +903,7 @@ def replay(motion: Motion, speed: Optional[float] = None, gravity: bool = True,
     object_poses = np.zeros((n, 7))
     forces = np.zeros((n, fingers))
     link_poses = np.full((n, fingers, links, 7), np.nan)
+    qpos = np.zeros((n, model.nq))
     step_of = np.rint(reached / settings.timestep).astype(np.int64)
     total = int(step_of[-1])
     step_times = np.arange(total + 1) * settings.timestep
@@ -919,6 +923,7 @@ def replay(motion: Motion, speed: Optional[float] = None, gravity: bool = True,
             object_poses[waypoint] = probe.object_pose(data)
             probe.tip_forces(data, forces[waypoint])
             probe.link_poses(data, link_poses[waypoint])
+            qpos[waypoint] = data.qpos
             if dropped_at is None:
                 if forces[waypoint].any():
                     held_since = t
@@ -932,7 +937,7 @@ def replay(motion: Motion, speed: Optional[float] = None, gravity: bool = True,
     position, angle = _errors(world, object_poses, planned)
     return ReplayResult(
         scene=traj.scene, times=reached, object_poses=object_poses, planned_poses=planned.copy(),
-        position_error_mm=position, angle_error_deg=angle, contact_forces=forces, link_poses=link_poses,
+        position_error_mm=position, angle_error_deg=angle, contact_forces=forces, link_poses=link_poses, qpos=qpos,
         dropped=dropped_at is not None, dropped_at=dropped_at, settings=settings, steps=total,
         wall_s=_time.perf_counter() - started,
     )
