@@ -27,6 +27,14 @@ are fingertip forces inside the friction cones that balance the object's weight,
 normal force as close to ``grip_force`` as that allows. When a finger lifts off or lands, the
 motion pauses for ``ramp_time`` while its force is ramped out or in. The object is never
 attached to the hand: only contacts and friction carry it.
+
+What replays of the bundled plans show: without gravity the object follows the plan's
+position within millimetres, and with rolling contacts (``sphere_rolling``) its orientation
+within a few degrees, while a plan with fixed contacts turns away from the plan's
+orientation. Such a plan keeps each contact at one point of the object while the fingertip
+turns under it, so a rigid hemispherical tip must slide ``tip_radius`` times the turn, which
+friction resists. Under gravity the objects slip out of three-finger grasps during regrasps:
+force closure holds there, but only with friction close to the scene's mu.
 """
 
 from __future__ import annotations
