@@ -33,8 +33,10 @@ position within millimetres, and with rolling contacts (``sphere_rolling``) its 
 within a few degrees, while a plan with fixed contacts turns away from the plan's
 orientation. Such a plan keeps each contact at one point of the object while the fingertip
 turns under it, so a rigid hemispherical tip must slide ``tip_radius`` times the turn, which
-friction resists. Under gravity the objects slip out of three-finger grasps during regrasps:
-force closure holds there, but only with friction close to the scene's mu.
+friction resists. Under gravity the objects slip out of three-finger grasps during regrasps,
+a finger lifted: some of these grasps balance the weight only with forces at 70-80% of the
+scene's mu (sphere, box, bulb), others with 40% (pencil, box_rolling), where the soft
+contacts and the compliant servos let the object creep until it falls.
 """
 
 from __future__ import annotations
