@@ -1,17 +1,25 @@
-//! `dex verify`: re-check a trajectory file against TRAJECTORY.md.
+//! `dex verify`: re-check a trajectory file against every rule of its format.
 
 use std::path::Path;
 
 use dexcore::files::FileKind;
-use dexcore::trajectory::{verify, TrajectoryFile};
+use dexcore::trajectory::{parse, verify};
 
 use crate::Failure;
 
-/// Runs the command: exit 0 when every rule holds, 1 on any violation, 2 on an unreadable file.
+/// Runs the command: exit 0 when every rule holds, 1 on any violation (each printed with its
+/// rule and waypoint), 2 on a file that cannot be read or parsed (its line, column and field).
 pub fn run(path: &Path) -> Result<(), Failure> {
     let text = dexcore::files::read_text(path, FileKind::Trajectory).map_err(|e| Failure::input(e.to_string()))?;
-    let file: TrajectoryFile = serde_json::from_str(&text).map_err(|e| {
-        Failure::input(format!("{}:{}:{}: not a dexcore-trajectory/1 file: {e}", path.display(), e.line(), e.column()))
+    let file = parse(&text).map_err(|e| {
+        let field = if e.field.is_empty() { "the file".to_string() } else { e.field.clone() };
+        Failure::input(format!(
+            "{}:{}:{}: not a dexcore-trajectory/1 file: {field}: {}",
+            path.display(),
+            e.line,
+            e.column,
+            e.message
+        ))
     })?;
     let violations = verify(&file);
     if violations.is_empty() {

@@ -107,6 +107,7 @@ pub fn export(
                 tip_radius: f.tip_radius,
                 joint_limits: f.joints.iter().map(|j| j.limits).collect(),
                 tip_centre: Some(f.tip.coords.into()),
+                velocity_limits: None,
             })
         })
         .collect::<crate::Result<_>>()?;
@@ -135,6 +136,7 @@ pub fn export(
                         c.map(|c| ContactJson { finger: f, point: c.point.coords.into(), normal: c.normal.into() })
                     })
                     .collect(),
+                t: None,
             });
         }
         let (kind, finger) = match s.kind {

@@ -100,6 +100,9 @@ pub struct FingerJson {
     /// Tip centre in the tip link frame (extra field).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tip_centre: Option<[Real; 3]>,
+    /// Joint speed limits (rad/s), one per joint (extension: time stamps).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity_limits: Option<Vec<Real>>,
 }
 
 /// A contact at a waypoint.
@@ -126,6 +129,9 @@ pub struct WaypointJson {
     pub link_poses: Vec<Vec<PoseJson>>,
     /// Fingers holding the object.
     pub contacts: Vec<ContactJson>,
+    /// Seconds from the first waypoint (extension: time stamps).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub t: Option<Real>,
 }
 
 /// A segment.
@@ -172,4 +178,128 @@ pub struct TrajectoryFile {
     pub segments: Vec<SegmentJson>,
     /// Statistics of the solve.
     pub stats: serde_json::Value,
+}
+
+/// Why a text is not a `dexcore-trajectory/1` file: where, which field, what.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ParseError {
+    /// Line of the error (1-based).
+    pub line: usize,
+    /// Column of the error (1-based).
+    pub column: usize,
+    /// The JSON path of the field at the error (`waypoints[3].object_pose.position`), empty
+    /// at the top level.
+    pub field: String,
+    /// What is wrong, in serde's words.
+    pub message: String,
+}
+
+impl std::fmt::Display for ParseError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let field = if self.field.is_empty() { "the file" } else { &self.field };
+        write!(f, "line {} column {}: {field}: {}", self.line, self.column, self.message)
+    }
+}
+
+impl std::error::Error for ParseError {}
+
+/// Parses a file's text, naming the field where it fails.
+///
+/// # Errors
+/// When the text is not JSON or does not have the format's fields and types.
+pub fn parse(text: &str) -> Result<TrajectoryFile, ParseError> {
+    serde_json::from_str(text).map_err(|e| {
+        let full = e.to_string();
+        let message = full.rsplit_once(" at line ").map_or(full.as_str(), |(m, _)| m).to_string();
+        let offset = byte_offset(text, e.line(), e.column());
+        let (mut path, innermost_is_array) = path_at(text, offset);
+        let message = if message.starts_with("missing field") {
+            // serde reports a missing field at the object's end: name the object, not its last key.
+            drop_last_key(&mut path);
+            message
+        } else if message == "trailing characters" && innermost_is_array {
+            "too many elements".to_string()
+        } else {
+            message
+        };
+        ParseError { line: e.line(), column: e.column(), field: path, message }
+    })
+}
+
+/// The byte offset of a serde_json (line, column) position, both 1-based.
+fn byte_offset(text: &str, line: usize, column: usize) -> usize {
+    let line_start: usize = text.split_inclusive('\n').take(line.saturating_sub(1)).map(str::len).sum();
+    (line_start + column.saturating_sub(1)).min(text.len())
+}
+
+fn drop_last_key(path: &mut String) {
+    if path.ends_with(']') {
+        return;
+    }
+    match path.rfind('.') {
+        Some(dot) => path.truncate(dot),
+        None => path.clear(),
+    }
+}
+
+/// One open JSON container while scanning.
+enum Frame {
+    Object { key: Option<String> },
+    Array { index: usize },
+}
+
+/// The JSON path of the innermost value open at `offset` in `text` (scanned as JSON up to
+/// there), and whether that innermost container is an array.
+fn path_at(text: &str, offset: usize) -> (String, bool) {
+    let bytes = &text.as_bytes()[..offset.min(text.len())];
+    let mut stack: Vec<Frame> = Vec::new();
+    let mut expecting_key = false;
+    let mut i = 0;
+    while i < bytes.len() {
+        match bytes[i] {
+            b'{' => {
+                stack.push(Frame::Object { key: None });
+                expecting_key = true;
+            }
+            b'[' => stack.push(Frame::Array { index: 0 }),
+            b'}' | b']' => {
+                stack.pop();
+                expecting_key = false;
+            }
+            b',' => match stack.last_mut() {
+                Some(Frame::Array { index }) => *index += 1,
+                Some(Frame::Object { .. }) => expecting_key = true,
+                None => {}
+            },
+            b'"' => {
+                let start = i + 1;
+                i = start;
+                while i < bytes.len() && bytes[i] != b'"' {
+                    i += if bytes[i] == b'\\' { 2 } else { 1 };
+                }
+                if expecting_key {
+                    if let Some(Frame::Object { key }) = stack.last_mut() {
+                        *key = Some(String::from_utf8_lossy(&bytes[start..i.min(bytes.len())]).into_owned());
+                    }
+                    expecting_key = false;
+                }
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    let mut path = String::new();
+    for frame in &stack {
+        match frame {
+            Frame::Object { key: Some(k) } => {
+                if !path.is_empty() {
+                    path.push('.');
+                }
+                path.push_str(k);
+            }
+            Frame::Object { key: None } => {}
+            Frame::Array { index } => path.push_str(&format!("[{index}]")),
+        }
+    }
+    (path, matches!(stack.last(), Some(Frame::Array { .. })))
 }

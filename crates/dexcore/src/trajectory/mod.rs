@@ -12,4 +12,5 @@ pub mod verify;
 
 pub use export::{export, ExportOptions};
 pub use format::TrajectoryFile;
+pub use format::{parse, ParseError};
 pub use verify::{verify, Rule, Violation};
