@@ -218,6 +218,8 @@ pub fn parse(text: &str) -> Result<TrajectoryFile, ParseError> {
             drop_last_key(&mut path);
             message
         } else if message == "trailing characters" && innermost_is_array {
+            // The error points at the first element too many: name the array.
+            drop_last_index(&mut path);
             "too many elements".to_string()
         } else {
             message
@@ -239,6 +241,14 @@ fn drop_last_key(path: &mut String) {
     match path.rfind('.') {
         Some(dot) => path.truncate(dot),
         None => path.clear(),
+    }
+}
+
+fn drop_last_index(path: &mut String) {
+    if path.ends_with(']') {
+        if let Some(open) = path.rfind('[') {
+            path.truncate(open);
+        }
     }
 }
 

@@ -1,4 +1,4 @@
-//! Trajectory files in the `dexcore-trajectory/1` format (../shared/TRAJECTORY.md): what a
+//! Trajectory files in the `dexcore-trajectory/1` format: what a
 //! solve writes, and an independent re-check of every rule.
 //!
 //! - [`format`](mod@format): the serde schema.

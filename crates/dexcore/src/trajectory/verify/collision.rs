@@ -14,6 +14,8 @@
 //! depth bounds the meshes' from above, and only a hull depth beyond the tolerance needs the
 //! mesh-to-mesh query. These shortcuts keep the check exact.
 
+use std::sync::Arc;
+
 use parry3d_f64::query;
 use parry3d_f64::query::PointQuery;
 use parry3d_f64::shape::{ConvexPolyhedron, TriMesh, TriMeshFlags};
@@ -73,25 +75,43 @@ impl MeshBody {
     }
 }
 
-/// Every body of the file, in its own frame.
+/// Every body of the file, in its own frame; bodies with the same mesh (the fingers of a
+/// hand are usually alike) share one.
 pub(super) struct Bodies {
-    pub palm: MeshBody,
-    pub object: MeshBody,
-    pub obstacles: Vec<MeshBody>,
+    pub palm: Arc<MeshBody>,
+    pub object: Arc<MeshBody>,
+    pub obstacles: Vec<Arc<MeshBody>>,
     /// Per finger, per link.
-    pub links: Vec<Vec<MeshBody>>,
+    pub links: Vec<Vec<Arc<MeshBody>>>,
+}
+
+/// Loads each distinct mesh once.
+struct Loader<'f> {
+    loaded: Vec<(&'f MeshJson, Arc<MeshBody>)>,
+}
+
+impl<'f> Loader<'f> {
+    fn load(&mut self, m: &'f MeshJson, field: String) -> Result<Arc<MeshBody>, MeshError> {
+        if let Some((_, body)) = self.loaded.iter().find(|(seen, _)| *seen == m) {
+            return Ok(body.clone());
+        }
+        let body = Arc::new(MeshBody::load(m, field)?);
+        self.loaded.push((m, body.clone()));
+        Ok(body)
+    }
 }
 
 impl Bodies {
     /// The bodies of a file whose meshes passed the structural pass.
     pub(super) fn load(file: &TrajectoryFile) -> Result<Bodies, MeshError> {
-        let palm = MeshBody::load(&file.palm.mesh, "palm.mesh".into())?;
-        let object = MeshBody::load(&file.object.mesh, "object.mesh".into())?;
+        let mut loader = Loader { loaded: Vec::new() };
+        let palm = loader.load(&file.palm.mesh, "palm.mesh".into())?;
+        let object = loader.load(&file.object.mesh, "object.mesh".into())?;
         let obstacles = file
             .obstacles
             .iter()
             .enumerate()
-            .map(|(o, b)| MeshBody::load(&b.mesh, format!("obstacles[{o}].mesh")))
+            .map(|(o, b)| loader.load(&b.mesh, format!("obstacles[{o}].mesh")))
             .collect::<Result<_, _>>()?;
         let links = file
             .fingers
@@ -102,7 +122,7 @@ impl Bodies {
                     .links
                     .iter()
                     .enumerate()
-                    .map(|(k, l)| MeshBody::load(&l.mesh, format!("fingers[{f}].links[{k}].mesh")))
+                    .map(|(k, l)| loader.load(&l.mesh, format!("fingers[{f}].links[{k}].mesh")))
                     .collect::<Result<Vec<_>, _>>()
             })
             .collect::<Result<_, _>>()?;

@@ -186,3 +186,27 @@ fn check_rules(file: &Checked<'_>, report: &mut Report) {
     report.guarded(Rule::Continuity, None, |r| motion::check_speeds(file, r));
     report.guarded(Rule::Kinematics, None, |r| motion::check_kinematics(file, r));
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panic_inside_a_check_is_a_violation_of_its_rule_at_its_waypoint() {
+        let mut report = Report::default();
+        report.guarded(Rule::Collision, Some(7), |r| {
+            r.add(Some(7), Rule::Collision, "found first", None);
+            panic!("index out of bounds");
+        });
+        let v = &report.violations;
+        assert_eq!(v.len(), 2, "{v:?}");
+        assert_eq!((v[1].rule, v[1].waypoint), (Rule::Collision, Some(7)));
+        assert_eq!(v[1].message, "the check failed: index out of bounds");
+    }
+
+    #[test]
+    fn nan_and_infinity_exceed_every_bound() {
+        assert!(exceeds(Real::NAN, 1.0) && exceeds(1.0, Real::NAN) && exceeds(Real::INFINITY, 1e300));
+        assert!(!exceeds(1.0, 1.0) && exceeds(1.0 + 1e-15, 1.0));
+    }
+}

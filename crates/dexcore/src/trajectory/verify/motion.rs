@@ -121,8 +121,9 @@ pub(super) fn check_speeds(file: &Checked<'_>, report: &mut Report) {
 }
 
 /// Rule 9: link k's pose relative to its parent (the palm for k = 0) must be a fixed
-/// transform times a rotation about a fixed axis by the joint value, so relative to the
-/// first waypoint it is a pure rotation, by the change in the joint value, about one axis.
+/// transform times a rotation about a fixed unit axis by the joint value, so relative to the
+/// first waypoint it is a pure rotation, by exactly the change in the joint value, about one
+/// axis.
 pub(super) fn check_kinematics(file: &Checked<'_>, report: &mut Report) {
     let waypoints = &file.file.waypoints;
     let relative = |i: usize, f: usize, k: usize| {
@@ -138,16 +139,21 @@ pub(super) fn check_kinematics(file: &Checked<'_>, report: &mut Report) {
             let (far, _) = (0..waypoints.len())
                 .map(|i| (i, (waypoints[i].joints[f][k] - q0).abs()))
                 .fold((0, 0.0), |best, x| if x.1 > best.1 { x } else { best });
-            let axis = (base.inverse() * relative(far, f, k)).rotation.scaled_axis();
+            // Its direction, signed by the joint's motion; a revolute joint turns its link by
+            // exactly the change in the joint value, so only the direction is estimated.
             let dq_far = waypoints[far].joints[f][k] - q0;
-            let axis = (dq_far.abs() > MIN_AXIS_SPAN).then(|| axis / dq_far);
+            let turned = (base.inverse() * relative(far, f, k)).rotation.scaled_axis();
+            let axis = (dq_far.abs() > MIN_AXIS_SPAN).then(|| (turned / dq_far).try_normalize(0.0)).flatten();
             for (i, w) in waypoints.iter().enumerate() {
                 let delta = base.inverse() * relative(i, f, k);
                 let dq = w.joints[f][k] - q0;
                 let shift = delta.translation.vector.norm();
-                let predicted =
-                    axis.map_or_else(UnitQuaternion::identity, |a| UnitQuaternion::from_scaled_axis(a * dq));
-                let angle_error = delta.rotation.angle_to(&predicted);
+                // Without an axis (the joint or its link never turned), the least error over
+                // every axis: a rotation by |dq| is that far from one by the link's angle.
+                let angle_error = match axis {
+                    Some(a) => delta.rotation.angle_to(&UnitQuaternion::from_scaled_axis(a * dq)),
+                    None => (delta.rotation.angle() - dq.abs()).abs(),
+                };
                 if exceeds(shift, KINEMATIC_TOLERANCE) || exceeds(angle_error, KINEMATIC_TOLERANCE) {
                     report.add(
                         Some(i),
