@@ -4,3 +4,7 @@ mod bad_input;
 mod common;
 mod rolling;
 mod solve_verify;
+mod verify_fuzz;
+mod verify_issue13;
+mod verify_rules;
+mod verify_support;
