@@ -3,23 +3,23 @@
 //!
 //! It shares only geometry loading with the planner: bodies are the file's meshes (parry
 //! BVH queries, not the planner's capsules), wrenches come from this checker's own cone code
-//! and stability from the convex hull of the wrenches, and kinematic consistency is derived
+//! and stability from the convex hull of the wrenches (epsilon > 0, the grasp module's hull
+//! code, not the planner's force-closure test), and kinematic consistency is derived
 //! from the link poses alone (the file carries no joint axes).
 //!
 //! Two stages:
-//! 1. [`validate`](mod@validate) reads the whole file once and turns it into a [`Checked`]
-//!    file: every number finite and bounded, every quaternion of unit norm, every index in
-//!    range, every name known, every mesh well formed. Anything else is a rule 0
-//!    (structure) violation naming the field, and no geometry runs.
-//! 2. The rule checks take only a [`Checked`] file, so they never see NaN, an infinite
-//!    coordinate or a dangling index: [`motion`](mod@motion) (rules 1, 2, 8, 9 and time
-//!    stamps), [`collision`](mod@collision) (rule 3), [`contacts`](mod@contacts) (rule 4 and
-//!    the normals), [`stability`](mod@stability) (rule 5), [`segments`](mod@segments)
-//!    (rules 6 and 7, rolling, fewer or more holding fingers).
+//! 1. `validate` reads the whole file once and turns it into a `Checked` file: every number
+//!    finite and bounded, every quaternion of unit norm, every index in range, every name
+//!    known, every mesh well formed. Anything else is a rule 0 (structure) violation naming
+//!    the field, and no geometry runs.
+//! 2. The rule checks take only a `Checked` file, so they never see NaN, an infinite
+//!    coordinate or a dangling index: `motion` (rules 1, 2, 8, 9 and time stamps),
+//!    `collision` (rule 3), `contacts` (rule 4 and the normals), `stability` (rule 5),
+//!    `segments` (rules 6 and 7, rolling, fewer or more holding fingers).
 //!
-//! Failing closed: every comparison with a tolerance is written with [`exceeds`], true for
-//! NaN; a panic inside any check (on any thread) becomes a violation of that check's rule at
-//! the waypoint it was checking.
+//! Failing closed: every comparison with a tolerance is written with `exceeds`, true for NaN;
+//! a panic inside any check (on any thread) becomes a violation of that check's rule at the
+//! waypoint it was checking.
 
 mod collision;
 mod contacts;
