@@ -171,12 +171,9 @@ fn rule_6_rolling_a_contact_that_slips() {
     // Fixed on the object while the fingertip turns under it: slipping, not rolling.
     let mut v = fx();
     v["contact_model"]["rolling"] = json!(true);
-    let found = crate::verify_support::violations(&v);
-    assert!(
-        found.iter().any(|x| x.rule == Rule::Transfer && x.message.contains("slips") && x.waypoint.unwrap() <= 16),
-        "{:?}",
-        crate::verify_support::texts(&found)
-    );
+    for w in [1, TRANSFER_MIDDLE, 16] {
+        assert_violation(&v, Rule::Transfer, Some(w), "segment 0: finger 0 slips");
+    }
 }
 
 #[test]
