@@ -310,3 +310,16 @@ fn rule_9_a_joint_that_does_not_match_its_link() {
     v["waypoints"][TRANSFER_MIDDLE]["joints"][2][0] = json!(q + 0.01);
     assert_violation(&v, Rule::Kinematics, Some(TRANSFER_MIDDLE), "finger 2 link 0 is not where joint 0");
 }
+
+#[test]
+fn rule_9_a_link_turning_at_half_its_joint_rate() {
+    // Every change of finger 1's joint 0 doubled, its links left as they were: a revolute
+    // joint turns its link by exactly the change in its value.
+    let mut v = fx();
+    let q0 = v["waypoints"][0]["joints"][1][0].as_f64().unwrap();
+    for w in v["waypoints"].as_array_mut().unwrap() {
+        let q = w["joints"][1][0].as_f64().unwrap();
+        w["joints"][1][0] = json!(q0 + 2.0 * (q - q0));
+    }
+    assert_violation(&v, Rule::Kinematics, Some(TRANSFER_MIDDLE), "finger 1 link 0 is not where joint 0");
+}
