@@ -7,3 +7,7 @@ mod motion;
 mod rolling;
 mod rolling_model;
 mod solve_verify;
+mod verify_fuzz;
+mod verify_issue13;
+mod verify_rules;
+mod verify_support;
