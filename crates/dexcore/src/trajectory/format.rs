@@ -8,8 +8,10 @@ use crate::math::Real;
 pub const FORMAT: &str = "dexcore-trajectory/1";
 
 /// A pose: position and unit quaternion `[w, x, y, z]`.
+///
+/// Fields it does not know are skipped, as everywhere in a file: the format lets writers add
+/// fields.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct PoseJson {
     /// Position (m).
     pub position: [Real; 3],
@@ -19,7 +21,6 @@ pub struct PoseJson {
 
 /// A closed triangle mesh.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct MeshJson {
     /// Vertices.
     pub vertices: Vec<[Real; 3]>,
