@@ -63,6 +63,38 @@ pub enum Error {
     /// A computation was asked something impossible (bad argument to a library call).
     #[error("{0}")]
     Argument(String),
+    /// A scene name that is neither a path nor a scene of the directories searched.
+    #[error("{name}: no such scene file (looked in {})", looked.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "))]
+    NoSuchScene {
+        /// The name as given.
+        name: String,
+        /// Where it was looked for, in order.
+        looked: Vec<PathBuf>,
+    },
+}
+
+/// A number as messages print it: plainly when of a usual size, in scientific notation
+/// otherwise (`1e308`, not 309 digits), and non-finite values as TOML spells them (`nan`,
+/// `inf`, `-inf`).
+#[derive(Clone, Copy, Debug)]
+pub struct Num(pub f64);
+
+/// Magnitudes printed plainly: from a ten-thousandth to a million.
+const PLAIN_RANGE: std::ops::Range<f64> = 1e-4..1e6;
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let x = self.0;
+        if x.is_nan() {
+            f.write_str("nan")
+        } else if x.is_infinite() {
+            f.write_str(if x > 0.0 { "inf" } else { "-inf" })
+        } else if x == 0.0 || PLAIN_RANGE.contains(&x.abs()) {
+            write!(f, "{x}")
+        } else {
+            write!(f, "{x:e}")
+        }
+    }
 }
 
 /// The crate's result type.
@@ -77,5 +109,19 @@ impl Error {
     /// Shorthand for [`Error::Mesh`].
     pub fn mesh(file: impl Into<PathBuf>, reason: impl Into<String>) -> Self {
         Error::Mesh { file: file.into(), reason: reason.into() }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Num;
+
+    #[test]
+    fn numbers_print_readably() {
+        let shown: Vec<String> = [1e308, -1e-300, 0.035, 60.0, 0.0, f64::NAN, f64::NEG_INFINITY, 2e6]
+            .iter()
+            .map(|x| Num(*x).to_string())
+            .collect();
+        assert_eq!(shown, ["1e308", "-1e-300", "0.035", "60", "0", "nan", "-inf", "2e6"]);
     }
 }

@@ -3,11 +3,17 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use super::checks::Checks;
 use super::hand::{builtin_hand, load_hand};
+use super::limits::{
+    check_alpha, check_time_limit, CONE_EDGES, MAX_LENGTH, MAX_MU, MAX_OBSTACLES, MAX_REACH_PER_OBJECT_RADIUS,
+    MIN_LENGTH, NODE_LIMITS, QUATERNION_TOLERANCE,
+};
 use super::spec::{AlphaSpec, ContactsSpec, EndpointSpec, PoseSpec, SceneSpec, ShapeSpec};
 use super::toml_error::parse_toml;
 use crate::collision::{BodyShape, ShapeKind};
-use crate::error::{Error, Result};
+use crate::error::{Error, Num, Result};
+use crate::geometry::primitives::MAX_TRIANGLES;
 use crate::geometry::{load_mesh, Surface, SurfacePoint, TriangleMesh};
 use crate::grasp::{ContactKind, ContactModel};
 use crate::kinematics::Hand;
@@ -22,56 +28,32 @@ const CONTACT_ON_SURFACE_TOLERANCE: Real = 1e-3;
 /// Default planner limits.
 const DEFAULT_TIME_LIMIT: Real = 60.0;
 const DEFAULT_NODE_LIMIT: usize = 100_000;
+/// Default probability of exploring GS_n rather than merging (Algorithm 3).
+const DEFAULT_ALPHA: Real = 0.8;
 
-/// Field checks that name the file and the field.
-pub(crate) struct Checks<'a> {
-    pub file: &'a Path,
-}
-
-impl Checks<'_> {
-    pub fn invalid(&self, field: impl Into<String>, reason: impl Into<String>) -> Error {
-        Error::invalid(self.file, field, reason)
-    }
-
-    pub fn finite(&self, field: &str, values: &[Real]) -> Result<()> {
-        match values.iter().position(|v| !v.is_finite()) {
-            None => Ok(()),
-            Some(i) => Err(self.invalid(field, format!("component {i} is {}, not a finite number", values[i]))),
-        }
-    }
-
-    pub fn positive(&self, field: &str, value: Real) -> Result<()> {
-        if value.is_finite() && value > 0.0 {
-            Ok(())
-        } else {
-            Err(self.invalid(field, format!("must be a finite number > 0, got {value}")))
-        }
-    }
-}
-
-/// Builds a pose, checking every number.
+/// Builds a pose, checking every number. A quaternion within [`QUATERNION_TOLERANCE`] of unit
+/// norm is normalised; one farther off is rejected.
 pub(crate) fn pose_from_spec(spec: &PoseSpec, checks: &Checks, field: &str) -> Result<Isometry3> {
-    checks.finite(&format!("{field}.position"), &spec.position)?;
+    let position = checks.position(&format!("{field}.position"), &spec.position)?;
     let rotation = match (spec.rpy, spec.quaternion) {
         (Some(_), Some(_)) => return Err(checks.invalid(field, "give either rpy or quaternion, not both")),
-        (Some(rpy), None) => {
-            checks.finite(&format!("{field}.rpy"), &rpy)?;
-            rotation_from_rpy(rpy)
-        }
+        (Some(rpy), None) => rotation_from_rpy(checks.each(&format!("{field}.rpy"), &rpy, Checks::angle)?),
         (None, Some(q)) => {
-            checks.finite(&format!("{field}.quaternion"), &q)?;
+            let qf = format!("{field}.quaternion");
+            let q = checks.each(&qf, &q, |c, f, x| c.within(f, x, -2.0, 2.0, "a quaternion component"))?;
             let quat = Quaternion::new(q[0], q[1], q[2], q[3]);
             let norm = quat.norm();
-            if (norm - 1.0).abs() > 1e-3 {
-                return Err(
-                    checks.invalid(format!("{field}.quaternion"), format!("must have unit norm, has norm {norm}"))
-                );
+            if (norm - 1.0).abs() > QUATERNION_TOLERANCE {
+                return Err(checks.invalid(
+                    qf,
+                    format!("must have unit norm (within {QUATERNION_TOLERANCE}), has norm {}", Num(norm)),
+                ));
             }
             UnitQuaternion::new_normalize(quat)
         }
         (None, None) => UnitQuaternion::identity(),
     };
-    Ok(Isometry3::from_parts(Vector3::from(spec.position).into(), rotation))
+    Ok(Isometry3::from_parts(Vector3::from(position).into(), rotation))
 }
 
 /// The closed triangle mesh of a shape (primitives tessellated within `tolerance`).
@@ -83,42 +65,71 @@ fn mesh_from_spec(spec: &ShapeSpec, checks: &Checks, field: &str, dir: &Path, to
 fn shape_kind(spec: &ShapeSpec, checks: &Checks, field: &str, dir: &Path) -> Result<ShapeKind> {
     let f = |name: &str| format!("{field}.{name}");
     Ok(match spec {
-        ShapeSpec::Sphere { radius } => {
-            checks.positive(&f("radius"), *radius)?;
-            ShapeKind::Sphere { radius: *radius }
-        }
+        ShapeSpec::Sphere { radius } => ShapeKind::Sphere { radius: checks.length(&f("radius"), *radius)? },
         ShapeSpec::Box { half_extents } => {
-            for (i, h) in half_extents.iter().enumerate() {
-                checks.positive(&format!("{field}.half_extents[{i}]"), *h)?;
-            }
-            ShapeKind::Box { half_extents: *half_extents }
+            ShapeKind::Box { half_extents: checks.each(&f("half_extents"), half_extents, Checks::length)? }
         }
-        ShapeSpec::Cylinder { radius, half_height } => {
-            checks.positive(&f("radius"), *radius)?;
-            checks.positive(&f("half_height"), *half_height)?;
-            ShapeKind::Cylinder { radius: *radius, half_height: *half_height }
-        }
-        ShapeSpec::Capsule { radius, half_height } => {
-            checks.positive(&f("radius"), *radius)?;
-            checks.positive(&f("half_height"), *half_height)?;
-            ShapeKind::Capsule { radius: *radius, half_height: *half_height }
-        }
+        ShapeSpec::Cylinder { radius, half_height } => ShapeKind::Cylinder {
+            radius: checks.length(&f("radius"), *radius)?,
+            half_height: checks.length(&f("half_height"), *half_height)?,
+        },
+        ShapeSpec::Capsule { radius, half_height } => ShapeKind::Capsule {
+            radius: checks.length(&f("radius"), *radius)?,
+            half_height: checks.length(&f("half_height"), *half_height)?,
+        },
         ShapeSpec::Torus { major_radius, minor_radius } => {
-            checks.positive(&f("major_radius"), *major_radius)?;
-            checks.positive(&f("minor_radius"), *minor_radius)?;
+            let major_radius = checks.length(&f("major_radius"), *major_radius)?;
+            let minor_radius = checks.length(&f("minor_radius"), *minor_radius)?;
             if minor_radius >= major_radius {
                 return Err(checks.invalid(f("minor_radius"), "must be smaller than major_radius"));
             }
-            ShapeKind::Torus { major_radius: *major_radius, minor_radius: *minor_radius }
+            ShapeKind::Torus { major_radius, minor_radius }
         }
-        ShapeSpec::Mesh { file, scale } => {
-            checks.positive(&f("scale"), *scale)?;
-            let path = dir.join(file);
-            let mesh = load_mesh(&path, *scale)?;
-            mesh.validate(&path)?;
-            ShapeKind::Mesh(Arc::new(mesh))
-        }
+        ShapeSpec::Mesh { file, scale } => ShapeKind::Mesh(Arc::new(mesh_file(checks, field, dir, file, *scale)?)),
     })
+}
+
+/// Scale factors of a mesh file: from micrometres to megametres per file unit.
+const MESH_SCALES: (Real, Real) = (1e-6, 1e6);
+
+/// Loads, scales and validates the mesh file of a shape. A file that cannot be read names
+/// the field as well as the file; a scaled mesh must measure a length (its bounding radius)
+/// within [[`MIN_LENGTH`], [`MAX_LENGTH`]] before its triangles are judged, so that a wrong
+/// `scale` is named as such rather than as degenerate triangles.
+fn mesh_file(checks: &Checks, field: &str, dir: &Path, file: &str, scale: Real) -> Result<TriangleMesh> {
+    let scale_field = format!("{field}.scale");
+    let scale = checks.within(&scale_field, scale, MESH_SCALES.0, MESH_SCALES.1, "a scale factor")?;
+    if file.is_empty() {
+        return Err(checks.invalid(format!("{field}.file"), "is empty; give the path of an OBJ or STL file"));
+    }
+    let path = dir.join(file);
+    let mesh = load_mesh(&path, scale).map_err(|e| name_field(e, checks, &format!("{field}.file")))?;
+    let (lo, hi) = mesh.bounding_box();
+    let radius = 0.5 * (hi - lo).norm();
+    if !(MIN_LENGTH..=MAX_LENGTH).contains(&radius) {
+        return Err(checks.invalid(
+            scale_field,
+            format!(
+                "{} scaled by {} has a bounding radius of {} m, outside [{}, {}] m",
+                path.display(),
+                Num(scale),
+                Num(radius),
+                Num(MIN_LENGTH),
+                Num(MAX_LENGTH)
+            ),
+        ));
+    }
+    mesh.validate(&path)?;
+    Ok(mesh)
+}
+
+/// A file error (unreadable, not a regular file) restated under the field that named the
+/// file; other errors already name their file and what is wrong in it.
+pub(crate) fn name_field(e: Error, checks: &Checks, field: &str) -> Error {
+    match e {
+        Error::Io { .. } | Error::File { .. } => checks.invalid(field, e.to_string()),
+        other => other,
+    }
 }
 
 /// Builds the collision shape of a body.
@@ -345,30 +356,10 @@ impl Scene {
         let spec: SceneSpec = parse_toml(text, file)?;
         let checks = Checks { file };
         let dir = file.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
-        let hand = match builtin_hand(&spec.hand) {
-            Some(hand) => hand?,
-            None => {
-                let path = dir.join(&spec.hand);
-                if !path.exists() {
-                    return Err(checks
-                        .invalid("hand", format!("no built-in hand `{}` and no file {}", spec.hand, path.display())));
-                }
-                load_hand(&path)?
-            }
-        };
+        let hand = hand_from_spec(&spec, &checks, &dir)?;
         let object = object_from_spec(&spec, &checks, &dir)?;
-        let obstacles = spec
-            .obstacles
-            .iter()
-            .enumerate()
-            .map(|(i, o)| {
-                let field = format!("obstacle[{i}]");
-                Ok((
-                    shape_from_spec(&o.shape, &checks, &format!("{field}.shape"), &dir, OBSTACLE_TOLERANCE)?,
-                    pose_from_spec(&o.pose, &checks, &format!("{field}.pose"))?,
-                ))
-            })
-            .collect::<Result<Vec<_>>>()?;
+        check_hand_fits_object(&hand, &object, &spec.hand, &checks)?;
+        let obstacles = obstacles_from_spec(&spec, &checks, &dir)?;
         let contact_model = contact_model_from_spec(&spec, &checks, object.surface.characteristic_length())?;
         let n = hand.finger_count();
         let start = endpoint_from_spec(&spec.start, &checks, "start", &object.surface, n, &contact_model)?;
@@ -411,9 +402,73 @@ impl Scene {
     }
 }
 
+/// The scene's hand: a built-in one by name, else a hand file relative to the scene.
+fn hand_from_spec(spec: &SceneSpec, checks: &Checks, dir: &Path) -> Result<Hand> {
+    if let Some(hand) = builtin_hand(&spec.hand) {
+        return hand;
+    }
+    if spec.hand.is_empty() {
+        return Err(checks.invalid("hand", "is empty; give a built-in hand name (thesis4) or a hand file"));
+    }
+    let path = dir.join(&spec.hand);
+    if std::fs::symlink_metadata(&path).is_err() {
+        return Err(checks.invalid("hand", format!("no built-in hand `{}` and no file {}", spec.hand, path.display())));
+    }
+    load_hand(&path).map_err(|e| name_field(e, checks, "hand"))
+}
+
+/// The obstacles, their count bounded before any is built and their meshes together within
+/// the triangle budget of one mesh.
+fn obstacles_from_spec(spec: &SceneSpec, checks: &Checks, dir: &Path) -> Result<Vec<(BodyShape, Isometry3)>> {
+    checks.count("obstacle", spec.obstacles.len(), 0..=MAX_OBSTACLES, "the number of obstacles")?;
+    let mut triangles = 0;
+    let mut out = Vec::with_capacity(spec.obstacles.len());
+    for (i, o) in spec.obstacles.iter().enumerate() {
+        let field = format!("obstacle[{i}]");
+        let pose = pose_from_spec(&o.pose, checks, &format!("{field}.pose"))?;
+        let shape = shape_from_spec(&o.shape, checks, &format!("{field}.shape"), dir, OBSTACLE_TOLERANCE)?;
+        // The triangles the obstacle is exported with (primitives are meshed only then).
+        triangles += shape.kind.mesh(OBSTACLE_TOLERANCE).map_or(0, |m| m.triangles.len());
+        if triangles > MAX_TRIANGLES {
+            return Err(checks.invalid(
+                format!("{field}.shape"),
+                format!("the obstacles' meshes have more than {MAX_TRIANGLES} triangles in all"),
+            ));
+        }
+        out.push((shape, pose));
+    }
+    Ok(out)
+}
+
+/// The hand's reach in object radii is bounded ([`MAX_REACH_PER_OBJECT_RADIUS`]): the
+/// planner's pose zone is a grid of voxels a quarter of the object's radius wide over the
+/// hand's reach, so an object tiny beside its hand would ask for a grid no memory holds.
+fn check_hand_fits_object(hand: &Hand, object: &ObjectModel, hand_name: &str, checks: &Checks) -> Result<()> {
+    let radius = object.surface.characteristic_length();
+    let reach = hand
+        .fingers
+        .iter()
+        .map(|f| {
+            let (centre, r) = f.reach_sphere();
+            centre.coords.norm() + r + f.tip_radius
+        })
+        .fold(0.0, Real::max);
+    if reach <= MAX_REACH_PER_OBJECT_RADIUS * radius {
+        return Ok(());
+    }
+    Err(checks.invalid(
+        "object.shape",
+        format!(
+            "the object (radius {} m) is too small for hand `{hand_name}` (reach {} m): the reach may be at most {} object radii",
+            Num(radius),
+            Num(reach),
+            Num(MAX_REACH_PER_OBJECT_RADIUS)
+        ),
+    ))
+}
+
 fn object_from_spec(spec: &SceneSpec, checks: &Checks, dir: &Path) -> Result<ObjectModel> {
-    let tolerance = spec.object.tolerance.unwrap_or(DEFAULT_OBJECT_TOLERANCE);
-    checks.positive("object.tolerance", tolerance)?;
+    let tolerance = checks.length("object.tolerance", spec.object.tolerance.unwrap_or(DEFAULT_OBJECT_TOLERANCE))?;
     let mesh = mesh_from_spec(&spec.object.shape, checks, "object.shape", dir, tolerance)?;
     let description = describe_shape(&spec.object.shape, mesh.triangles.len());
     let mesh = Arc::new(mesh);
@@ -428,12 +483,20 @@ fn object_from_spec(spec: &SceneSpec, checks: &Checks, dir: &Path) -> Result<Obj
 
 fn describe_shape(spec: &ShapeSpec, triangles: usize) -> String {
     let what = match spec {
-        ShapeSpec::Sphere { radius } => format!("sphere r={radius}"),
-        ShapeSpec::Box { half_extents: h } => format!("box {}x{}x{}", 2.0 * h[0], 2.0 * h[1], 2.0 * h[2]),
-        ShapeSpec::Cylinder { radius, half_height } => format!("cylinder r={radius} length={}", 2.0 * half_height),
-        ShapeSpec::Capsule { radius, half_height } => format!("capsule r={radius} length={}", 2.0 * half_height),
-        ShapeSpec::Torus { major_radius, minor_radius } => format!("torus R={major_radius} r={minor_radius}"),
-        ShapeSpec::Mesh { file, scale } => format!("mesh {file} (scale {scale})"),
+        ShapeSpec::Sphere { radius } => format!("sphere r={}", Num(*radius)),
+        ShapeSpec::Box { half_extents: h } => {
+            format!("box {}x{}x{}", Num(2.0 * h[0]), Num(2.0 * h[1]), Num(2.0 * h[2]))
+        }
+        ShapeSpec::Cylinder { radius, half_height } => {
+            format!("cylinder r={} length={}", Num(*radius), Num(2.0 * half_height))
+        }
+        ShapeSpec::Capsule { radius, half_height } => {
+            format!("capsule r={} length={}", Num(*radius), Num(2.0 * half_height))
+        }
+        ShapeSpec::Torus { major_radius, minor_radius } => {
+            format!("torus R={} r={}", Num(*major_radius), Num(*minor_radius))
+        }
+        ShapeSpec::Mesh { file, scale } => format!("mesh {file} (scale {})", Num(*scale)),
     };
     format!("{what}, {triangles} triangles")
 }
@@ -444,7 +507,7 @@ fn rolling_from_spec(spec: &SceneSpec, checks: &Checks, hand: &crate::kinematics
     if !spec.contact.rolling {
         return Ok(false);
     }
-    if let Some(f) = hand.fingers.iter().find(|f| f.tip_radius.is_nan() || f.tip_radius <= 0.0) {
+    if let Some(f) = hand.fingers.iter().find(|f| !(f.tip_radius > 0.0)) {
         return Err(checks.invalid(
             "contact.rolling",
             format!("rolling contacts need hemispherical fingertips (tip_radius > 0), but finger `{}` of hand `{}` has a sharp tip", f.name, spec.hand),
@@ -463,17 +526,16 @@ fn contact_model_from_spec(spec: &SceneSpec, checks: &Checks, torque_scale: Real
                 .invalid("contact.model", format!("unknown model `{other}`, expected point_friction or soft_finger")))
         }
     };
-    checks.positive("contact.mu", c.mu)?;
-    if !(c.mu_t.is_finite() && c.mu_t >= 0.0) {
-        return Err(checks.invalid("contact.mu_t", format!("must be a finite number >= 0, got {}", c.mu_t)));
+    let mu = checks.within("contact.mu", c.mu, 0.0, MAX_MU, "a friction coefficient")?;
+    if mu == 0.0 {
+        return Err(checks.invalid("contact.mu", "must be > 0: without friction no grasp holds"));
     }
-    if kind == ContactKind::SoftFinger && c.mu_t <= 0.0 {
+    let mu_t = checks.length_or_zero("contact.mu_t", c.mu_t)?;
+    if kind == ContactKind::SoftFinger && mu_t == 0.0 {
         return Err(checks.invalid("contact.mu_t", "the soft-finger model needs mu_t > 0"));
     }
-    if !(3..=64).contains(&c.cone_edges) {
-        return Err(checks.invalid("contact.cone_edges", format!("must be between 3 and 64, got {}", c.cone_edges)));
-    }
-    Ok(ContactModel { kind, mu: c.mu, mu_t: c.mu_t, cone_edges: c.cone_edges, torque_scale })
+    let cone_edges = checks.count("contact.cone_edges", c.cone_edges, CONE_EDGES, "edges of a friction cone")?;
+    Ok(ContactModel { kind, mu, mu_t, cone_edges, torque_scale })
 }
 
 fn endpoint_from_spec(
@@ -498,8 +560,7 @@ fn endpoint_from_spec(
                 if out.iter().any(|(f, _)| *f == c.finger) {
                     return Err(checks.invalid(format!("{cf}.finger"), format!("finger {} is given twice", c.finger)));
                 }
-                checks.finite(&format!("{cf}.point"), &c.point)?;
-                let p = Point3::from(c.point);
+                let p = Point3::from(checks.position(&format!("{cf}.point"), &c.point)?);
                 let on_surface = surface.project(&p);
                 let off = (on_surface.point - p).norm();
                 if off > CONTACT_ON_SURFACE_TOLERANCE {
@@ -535,29 +596,28 @@ fn planner_from_spec(spec: &SceneSpec, checks: &Checks) -> Result<PlannerParams>
         guide: None,
         sampler: None,
     });
-    let alpha = match p.alpha.unwrap_or(AlphaSpec::Fixed(0.8)) {
-        AlphaSpec::Fixed(a) => {
-            check_probability(checks, "planner.alpha", a)?;
-            AlphaSchedule::Fixed(a)
-        }
+    let alpha = match p.alpha.unwrap_or(AlphaSpec::Fixed(DEFAULT_ALPHA)) {
+        AlphaSpec::Fixed(a) => AlphaSchedule::Fixed(probability(checks, "planner.alpha", a)?),
         AlphaSpec::Schedule { start, step, min } => {
-            check_probability(checks, "planner.alpha.start", start)?;
-            check_probability(checks, "planner.alpha.min", min)?;
-            if !(step.is_finite() && step >= 0.0) {
-                return Err(checks.invalid("planner.alpha.step", format!("must be a finite number >= 0, got {step}")));
-            }
+            let start = probability(checks, "planner.alpha.start", start)?;
+            let min = probability(checks, "planner.alpha.min", min)?;
+            let step = checks.within("planner.alpha.step", step, 0.0, 1.0, "a decrement of alpha")?;
             if min > start {
-                return Err(checks.invalid("planner.alpha.min", format!("min {min} is above start {start}")));
+                return Err(
+                    checks.invalid("planner.alpha.min", format!("min {} is above start {}", Num(min), Num(start)))
+                );
             }
             AlphaSchedule::Decreasing { start, step, min }
         }
     };
-    let time_limit = p.time_limit.unwrap_or(DEFAULT_TIME_LIMIT);
-    checks.positive("planner.time_limit", time_limit)?;
-    let node_limit = p.node_limit.unwrap_or(DEFAULT_NODE_LIMIT);
-    if node_limit < 2 {
-        return Err(checks.invalid("planner.node_limit", "must be at least 2"));
-    }
+    let time_limit = check_time_limit(p.time_limit.unwrap_or(DEFAULT_TIME_LIMIT))
+        .map_err(|reason| checks.invalid("planner.time_limit", reason))?;
+    let node_limit = checks.count(
+        "planner.node_limit",
+        p.node_limit.unwrap_or(DEFAULT_NODE_LIMIT),
+        NODE_LIMITS,
+        "the number of nodes",
+    )?;
     let guide = match p.guide.as_deref().unwrap_or("object_path").parse() {
         Ok(g) => g,
         Err(e) => return Err(checks.invalid("planner.guide", e)),
@@ -569,12 +629,9 @@ fn planner_from_spec(spec: &SceneSpec, checks: &Checks) -> Result<PlannerParams>
     Ok(PlannerParams { alpha, time_limit, node_limit, seed: p.seed.unwrap_or(0), guide, sampler })
 }
 
-fn check_probability(checks: &Checks, field: &str, a: Real) -> Result<()> {
-    if a.is_finite() && a > 0.0 && a < 1.0 {
-        Ok(())
-    } else {
-        Err(checks.invalid(field, format!("must lie strictly between 0 and 1, got {a}")))
-    }
+/// Alpha or a bound of its schedule, with the message of every front end.
+fn probability(checks: &Checks, field: &str, a: Real) -> Result<Real> {
+    check_alpha(a).map_err(|reason| checks.invalid(field, reason))
 }
 
 #[cfg(test)]

@@ -2,11 +2,13 @@
 
 use std::path::Path;
 
-use super::build::{pose_from_spec, shape_from_spec, Checks};
-use super::spec::{FingerKindSpec, FingerSpec, HandSpec, RingSpec};
+use super::build::{pose_from_spec, shape_from_spec};
+use super::checks::Checks;
+use super::limits::MAX_LENGTH;
+use super::spec::{FingerKindSpec, FingerSpec, HandSpec, PoseSpec, RingSpec};
 use super::toml_error::parse_toml;
 use crate::collision::MAX_LINKS;
-use crate::error::Result;
+use crate::error::{Num, Result};
 use crate::kinematics::{Finger, Hand, IkSolver, Joint, LinkGeometry, Palm, MAX_DOF, MAX_FINGERS};
 use crate::math::{Isometry3, Matrix3, Point3, Real, UnitQuaternion, UnitVector3, Vector3};
 
@@ -49,6 +51,7 @@ pub fn load_hand_text(text: &str, file: &Path, dir: &Path) -> Result<Hand> {
         shape: shape_from_spec(&spec.palm.shape, &checks, "palm.shape", dir, HAND_MESH_TOLERANCE)?,
         pose: pose_from_spec(&spec.palm.pose, &checks, "palm.pose")?,
     };
+    check_counts(&spec, &checks)?;
     let mut fingers = Vec::new();
     if let Some(ring) = &spec.ring {
         fingers.extend(ring_fingers(ring, &checks)?);
@@ -56,36 +59,46 @@ pub fn load_hand_text(text: &str, file: &Path, dir: &Path) -> Result<Hand> {
     for (i, f) in spec.fingers.iter().enumerate() {
         fingers.push(explicit_finger(f, i, &checks)?);
     }
-    if !(2..=MAX_FINGERS).contains(&fingers.len()) {
-        return Err(
-            checks.invalid("finger", format!("a hand needs 2 to {MAX_FINGERS} fingers, found {}", fingers.len()))
-        );
+    Ok(Hand { name: spec.name, palm, fingers })
+}
+
+/// The numbers of fingers and links, checked before any finger is built.
+fn check_counts(spec: &HandSpec, checks: &Checks) -> Result<()> {
+    let ring = match &spec.ring {
+        Some(r) => checks.count("ring.count", r.count, 1..=MAX_FINGERS, "the number of ring fingers")?,
+        None => 0,
+    };
+    let fingers = ring + spec.fingers.len();
+    if !(2..=MAX_FINGERS).contains(&fingers) {
+        return Err(checks.invalid("finger", format!("a hand needs 2 to {MAX_FINGERS} fingers, found {fingers}")));
     }
-    let links: usize = fingers.iter().map(|f| f.links.len()).sum();
+    let joints = |k: &FingerKindSpec| match k {
+        FingerKindSpec::AbductionFlexionFlexion { .. } => 3,
+        FingerKindSpec::Chain { joints, .. } => joints.len(),
+    };
+    let links = spec.ring.as_ref().map_or(0, |r| ring * joints(&r.finger))
+        + spec.fingers.iter().map(|f| joints(&f.kinematics)).sum::<usize>();
     if links > MAX_LINKS {
         return Err(
             checks.invalid("finger", format!("a hand may have at most {MAX_LINKS} links in all, found {links}"))
         );
     }
-    Ok(Hand { name: spec.name, palm, fingers })
+    Ok(())
 }
 
 fn ring_fingers(ring: &RingSpec, checks: &Checks) -> Result<Vec<Finger>> {
-    if ring.count == 0 {
-        return Err(checks.invalid("ring.count", "must be at least 1"));
-    }
-    checks.finite("ring.radius", &[ring.radius, ring.height, ring.phase])?;
+    let radius = checks.length_or_zero("ring.radius", ring.radius)?;
+    let height = checks.within("ring.height", ring.height, -MAX_LENGTH, MAX_LENGTH, "a height (m)")?;
+    let phase = checks.angle("ring.phase", ring.phase)?;
     (0..ring.count)
         .map(|i| {
-            let angle = ring.phase + std::f64::consts::TAU * i as Real / ring.count as Real;
+            let angle = phase + std::f64::consts::TAU * i as Real / ring.count as Real;
             let outward = Vector3::new(angle.cos(), angle.sin(), 0.0);
             let up = Vector3::z();
             // Columns: x up, y = z cross x, z radially outward.
             let rotation = Matrix3::from_columns(&[up, outward.cross(&up), outward]);
-            let base = Isometry3::from_parts(
-                (outward * ring.radius + up * ring.height).into(),
-                UnitQuaternion::from_matrix(&rotation),
-            );
+            let base =
+                Isometry3::from_parts((outward * radius + up * height).into(), UnitQuaternion::from_matrix(&rotation));
             finger_from_kind(&ring.finger, format!("f{i}"), base, checks, "ring.finger")
         })
         .collect()
@@ -98,17 +111,35 @@ fn explicit_finger(spec: &FingerSpec, index: usize, checks: &Checks) -> Result<F
     finger_from_kind(&spec.kinematics, name, base, checks, &format!("{field}.kinematics"))
 }
 
+/// Joint limits: angles within the bound, lower below upper.
 fn check_limits(limits: &[[Real; 2]], checks: &Checks, field: &str) -> Result<()> {
     for (j, l) in limits.iter().enumerate() {
-        checks.finite(&format!("{field}[{j}]"), l)?;
-        if l[0] >= l[1] {
+        let [lo, hi] = checks.each(&format!("{field}[{j}]"), l, Checks::angle)?;
+        if lo >= hi {
             return Err(checks.invalid(
                 format!("{field}[{j}]"),
-                format!("joint limits are inverted or empty: lower {} >= upper {}", l[0], l[1]),
+                format!("joint limits are inverted or empty: lower {} >= upper {}", Num(lo), Num(hi)),
             ));
         }
     }
     Ok(())
+}
+
+/// A joint axis: any finite non-zero direction, normalised (scaled by its largest component
+/// first, so that huge components cannot overflow the norm).
+fn joint_axis(axis: &[Real; 3], checks: &Checks, field: &str) -> Result<UnitVector3> {
+    let v = Vector3::from(checks.each(field, axis, Checks::number)?);
+    let largest = v.amax();
+    if largest == 0.0 {
+        return Err(checks.invalid(field, "axis has zero length"));
+    }
+    Ok(UnitVector3::new_normalize(v / largest))
+}
+
+/// A joint origin: a pose within a part, its offset no longer than a part.
+fn local_pose(spec: &PoseSpec, checks: &Checks, field: &str) -> Result<Isometry3> {
+    checks.local_point(&format!("{field}.position"), &spec.position)?;
+    pose_from_spec(spec, checks, field)
 }
 
 fn finger_from_kind(
@@ -120,16 +151,13 @@ fn finger_from_kind(
 ) -> Result<Finger> {
     match kind {
         FingerKindSpec::AbductionFlexionFlexion { lengths, link_radii, limits } => {
-            checks.finite(&format!("{field}.lengths"), lengths)?;
-            checks.finite(&format!("{field}.link_radii"), link_radii)?;
+            let lf = format!("{field}.lengths");
+            // a0 (abduction to flexion) may be 0; the two phalanges have a length.
+            let a0 = checks.length_or_zero(&format!("{lf}[0]"), lengths[0])?;
+            let a1 = checks.length(&format!("{lf}[1]"), lengths[1])?;
+            let a2 = checks.length(&format!("{lf}[2]"), lengths[2])?;
+            let link_radii = checks.each(&format!("{field}.link_radii"), link_radii, Checks::length)?;
             check_limits(limits, checks, &format!("{field}.limits"))?;
-            if lengths[0] < 0.0 || lengths[1] <= 0.0 || lengths[2] <= 0.0 {
-                return Err(checks.invalid(format!("{field}.lengths"), "a0 must be >= 0, a1 and a2 > 0"));
-            }
-            if link_radii.iter().any(|r| *r <= 0.0) {
-                return Err(checks.invalid(format!("{field}.link_radii"), "radii must be > 0"));
-            }
-            let [a0, a1, a2] = *lengths;
             let offsets = [0.0, a0, a1];
             let axes = [Vector3::z_axis(), Vector3::y_axis(), Vector3::y_axis()];
             let ends = [a0, a1, a2];
@@ -168,36 +196,31 @@ fn finger_from_kind(
             }
             let limits: Vec<_> = joints.iter().map(|j| j.limits).collect();
             check_limits(&limits, checks, &format!("{field}.joints.limits"))?;
-            let mut built = Vec::new();
+            let mut built = Vec::with_capacity(joints.len());
             for (j, spec) in joints.iter().enumerate() {
                 let jf = format!("{field}.joints[{j}]");
-                checks.finite(&format!("{jf}.axis"), &spec.axis)?;
-                let axis = UnitVector3::try_new(Vector3::from(spec.axis), 1e-9)
-                    .ok_or_else(|| checks.invalid(format!("{jf}.axis"), "axis has zero length"))?;
                 built.push(Joint {
-                    origin: pose_from_spec(&spec.origin, checks, &format!("{jf}.origin"))?,
-                    axis,
+                    origin: local_pose(&spec.origin, checks, &format!("{jf}.origin"))?,
+                    axis: joint_axis(&spec.axis, checks, &format!("{jf}.axis"))?,
                     limits: spec.limits,
                 });
             }
-            let mut geometry = Vec::new();
+            let mut geometry = Vec::with_capacity(links.len());
             for (l, spec) in links.iter().enumerate() {
                 let lf = format!("{field}.links[{l}]");
-                checks.finite(&lf, &[spec.a, spec.b].concat())?;
-                checks.positive(&format!("{lf}.radius"), spec.radius)?;
-                geometry.push(LinkGeometry { a: spec.a.into(), b: spec.b.into(), radius: spec.radius });
-            }
-            checks.finite(&format!("{field}.tip"), tip)?;
-            if !(*tip_radius >= 0.0) {
-                return Err(checks.invalid(format!("{field}.tip_radius"), "must be >= 0"));
+                geometry.push(LinkGeometry {
+                    a: checks.local_point(&format!("{lf}.a"), &spec.a)?.into(),
+                    b: checks.local_point(&format!("{lf}.b"), &spec.b)?.into(),
+                    radius: checks.length(&format!("{lf}.radius"), spec.radius)?,
+                });
             }
             Ok(Finger {
                 name,
                 base,
                 joints: built,
                 links: geometry,
-                tip: (*tip).into(),
-                tip_radius: *tip_radius,
+                tip: checks.local_point(&format!("{field}.tip"), tip)?.into(),
+                tip_radius: checks.length_or_zero(&format!("{field}.tip_radius"), *tip_radius)?,
                 ik: IkSolver::Numerical,
             })
         }
