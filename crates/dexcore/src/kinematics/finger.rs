@@ -94,17 +94,27 @@ impl Finger {
         self.tip_frame(q) * self.tip
     }
 
-    /// Whether `q` respects every joint limit (with slack `tol`).
+    /// Whether `q` respects every joint limit (with slack `tol`); a NaN joint value or limit
+    /// is outside.
     #[must_use]
     pub fn within_limits(&self, q: &[Real], tol: Real) -> bool {
         self.joints.iter().zip(q).all(|(j, &v)| v >= j.limits[0] - tol && v <= j.limits[1] + tol)
     }
 
     /// Joint values drawn uniformly within the limits (inclusive), one draw per joint in
-    /// order, written into `q` (`q.len() == dof`).
+    /// order, written into `q` (`q.len() == dof`). Never panics: limits whose span is not a
+    /// finite non-negative number (hand files bound them, so only a hand built by hand can
+    /// have such) are interpolated instead, giving a non-finite value for non-finite limits,
+    /// which every kinematic test then rejects.
     pub fn sample_joints(&self, rng: &mut (impl rand::Rng + ?Sized), q: &mut [Real]) {
         for (v, j) in q.iter_mut().zip(&self.joints) {
-            *v = rng.random_range(j.limits[0]..=j.limits[1]);
+            let [lo, hi] = j.limits;
+            *v = if (hi - lo).is_finite() && lo <= hi {
+                rng.random_range(lo..=hi)
+            } else {
+                let u: Real = rng.random();
+                lo * (1.0 - u) + hi * u
+            };
         }
     }
 
@@ -145,5 +155,36 @@ impl Finger {
         }
         radius += self.tip.coords.norm();
         (centre, radius)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn one_joint(limits: [Real; 2]) -> Finger {
+        Finger {
+            name: "f".into(),
+            base: Isometry3::identity(),
+            joints: vec![Joint { origin: Isometry3::identity(), axis: Vector3::z_axis(), limits }],
+            links: vec![LinkGeometry { a: Point3::origin(), b: Point3::new(0.05, 0.0, 0.0), radius: 0.005 }],
+            tip: Point3::new(0.05, 0.0, 0.0),
+            tip_radius: 0.005,
+            ik: IkSolver::Numerical,
+        }
+    }
+
+    #[test]
+    fn sampling_unbounded_or_nan_limits_does_not_panic_and_ik_then_fails() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+        let mut q = [0.0];
+        one_joint([-1e308, 1e308]).sample_joints(&mut rng, &mut q);
+        assert!(q[0].is_finite());
+        let nan = one_joint([Real::NAN, 1.0]);
+        nan.sample_joints(&mut rng, &mut q);
+        assert!(!nan.within_limits(&q, 0.0));
+        assert!(!nan.inverse(&Point3::new(0.05, 0.0, 0.0), &mut q));
+        assert!(!one_joint([-1.0, 1.0]).inverse(&Point3::new(Real::NAN, 0.0, 0.0), &mut q));
     }
 }

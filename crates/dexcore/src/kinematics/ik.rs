@@ -62,7 +62,11 @@ impl IkSolver {
                     None => false,
                 }
             }
-            IkSolver::Numerical => damped_least_squares(finger, target, q),
+            IkSolver::Numerical => {
+                // Limits or poses that are not finite (only in a hand built in code: files
+                // bound them) make every step NaN: no solution, never a NaN posture.
+                damped_least_squares(finger, target, q) && q[..finger.dof()].iter().all(|v| v.is_finite())
+            }
         }
     }
 }
@@ -193,11 +197,23 @@ fn dls_descend_tool(finger: &Finger, tool: &Point3, target: &Point3, q: &mut [Re
         let y = inv * error;
         for i in 0..dof {
             let limits = finger.joints[i].limits;
-            q[i] = (q[i] + columns[i].dot(&y)).clamp(limits[0], limits[1]);
+            q[i] = within(q[i] + columns[i].dot(&y), limits);
         }
     }
     finger.forward(q, &mut frames[..dof]);
     (target - frames[dof - 1] * tool).norm() < DLS_TOLERANCE * 10.0
+}
+
+/// `x` clamped to `[lo, hi]`, as `clamp` but never panicking: NaN limits (or a NaN `x`)
+/// leave `x` as it is, and the reach test that follows fails.
+fn within(x: Real, [lo, hi]: [Real; 2]) -> Real {
+    if x < lo {
+        lo
+    } else if x > hi {
+        hi
+    } else {
+        x
+    }
 }
 
 #[cfg(test)]
