@@ -74,7 +74,44 @@ pub struct RunRecord {
     pub regrasps: usize,
 }
 
+/// Why a benchmark could not run or finish.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum BenchError {
+    /// `seed_base + runs` passes the largest seed.
+    #[error("seeds {seed_base} + {runs} runs pass the largest seed, {}", u64::MAX)]
+    SeedOverflow {
+        /// First seed.
+        seed_base: u64,
+        /// Runs asked for.
+        runs: u64,
+    },
+    /// A run panicked (a bug in dexcore): the scene and seed to reproduce it.
+    #[error("scene {scene}, seed {seed}: the solve panicked (a bug in dexcore; please report it): {message}")]
+    RunPanicked {
+        /// Scene name.
+        scene: String,
+        /// Seed of the run.
+        seed: u64,
+        /// The panic's message.
+        message: String,
+    },
+}
+
+/// The seeds `seed_base .. seed_base + runs`, if the last one is a `u64`.
+///
+/// # Errors
+/// [`BenchError::SeedOverflow`].
+pub fn seed_range(seed_base: u64, runs: u64) -> Result<std::ops::Range<u64>, BenchError> {
+    match seed_base.checked_add(runs) {
+        Some(end) => Ok(seed_base..end),
+        None => Err(BenchError::SeedOverflow { seed_base, runs }),
+    }
+}
+
 /// Runs one scene over its seeds. `on_done` is called after each run (a progress bar).
+///
+/// # Panics
+/// When a run panics (re-raised with its scene and seed), or the seeds pass `u64::MAX`.
 #[must_use]
 pub fn run_scene(
     scene: &Scene,
@@ -87,6 +124,9 @@ pub fn run_scene(
 
 /// [`run_scene`] that stops when `interrupt` becomes true: the running solves end as
 /// interrupted (neither solved nor censored) and the remaining seeds are not run.
+///
+/// # Panics
+/// As [`run_scene`]; use [`try_run_scene`] to have those as errors.
 #[must_use]
 pub fn run_scene_interruptible(
     scene: &Scene,
@@ -95,10 +135,38 @@ pub fn run_scene_interruptible(
     on_done: &(dyn Fn() + Sync),
     interrupt: Option<&Arc<AtomicBool>>,
 ) -> Vec<RunRecord> {
-    let seeds: Vec<u64> = (settings.seed_base..settings.seed_base + settings.runs).collect();
-    let threads = settings.threads.clamp(1, seeds.len().max(1));
-    let next = AtomicUsize::new(0);
-    let stopped = || interrupt.is_some_and(|i| i.load(Ordering::Relaxed));
+    match run_all(scene, world, settings, on_done, interrupt) {
+        Ok(runs) => runs.into_iter().map(|(r, _)| r).collect(),
+        Err(e) => panic!("{e}"),
+    }
+}
+
+/// [`run_scene_interruptible`] whose failures are errors, and which keeps only the runs that
+/// finished (solved or stopped by their limits), not those an interrupt cut short.
+///
+/// # Errors
+/// [`BenchError::SeedOverflow`] before any run; [`BenchError::RunPanicked`] for the first
+/// seed (in seed order) whose run panicked, after the other runs finished.
+pub fn try_run_scene(
+    scene: &Scene,
+    world: &World,
+    settings: &BenchSettings,
+    on_done: &(dyn Fn() + Sync),
+    interrupt: Option<&Arc<AtomicBool>>,
+) -> Result<Vec<RunRecord>, BenchError> {
+    let runs = run_all(scene, world, settings, on_done, interrupt)?;
+    Ok(runs.into_iter().filter(|(_, interrupted)| !interrupted).map(|(r, _)| r).collect())
+}
+
+/// Every seed's record, with whether an interrupt cut it short.
+fn run_all(
+    scene: &Scene,
+    world: &World,
+    settings: &BenchSettings,
+    on_done: &(dyn Fn() + Sync),
+    interrupt: Option<&Arc<AtomicBool>>,
+) -> Result<Vec<(RunRecord, bool)>, BenchError> {
+    let seeds = seed_range(settings.seed_base, settings.runs)?;
     let one = |seed: u64| {
         let options = SolveOptions {
             seed: Some(seed),
@@ -112,7 +180,7 @@ pub fn run_scene_interruptible(
         let s = solve_in(world, scene, &options);
         on_done();
         let t = &s.stats.time_s;
-        RunRecord {
+        let record = RunRecord {
             scene: scene.name.clone(),
             method: settings.method,
             alpha: settings.alpha,
@@ -128,28 +196,65 @@ pub fn run_scene_interruptible(
             components: s.stats.components,
             transfers: s.stats.transfers,
             regrasps: s.stats.regrasps,
-        }
+        };
+        (record, s.status == SolveStatus::Interrupted)
     };
-    // Threads take the next seed as they free up; records are sorted back by seed.
-    let mut runs: Vec<RunRecord> = std::thread::scope(|scope| {
+    let stopped = || interrupt.is_some_and(|i| i.load(Ordering::Relaxed));
+    run_seeds(seeds, settings.threads, &stopped, &one).map_err(|(seed, message)| BenchError::RunPanicked {
+        scene: scene.name.clone(),
+        seed,
+        message,
+    })
+}
+
+/// Runs `one` for every seed on `threads` threads, until `stopped`; results in seed order.
+/// A panicking run does not stop the others: the first panicking seed (in seed order) and
+/// its message are the error.
+fn run_seeds<T: Send>(
+    seeds: std::ops::Range<u64>,
+    threads: usize,
+    stopped: &(dyn Fn() -> bool + Sync),
+    one: &(dyn Fn(u64) -> T + Sync),
+) -> Result<Vec<T>, (u64, String)> {
+    let count = usize::try_from(seeds.end - seeds.start).unwrap_or(usize::MAX);
+    let threads = threads.clamp(1, count.max(1));
+    let next = AtomicUsize::new(0);
+    // Threads take the next seed as they free up; results are sorted back by seed.
+    let mut results: Vec<(u64, Result<T, String>)> = std::thread::scope(|scope| {
         let handles: Vec<_> = (0..threads)
             .map(|_| {
                 scope.spawn(|| {
                     let mut mine = Vec::new();
-                    while let Some(&seed) = seeds.get(next.fetch_add(1, Ordering::Relaxed)) {
-                        if stopped() {
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        if i >= count || stopped() {
                             break;
                         }
-                        mine.push(one(seed));
+                        let seed = seeds.start + i as u64;
+                        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| one(seed)));
+                        mine.push((seed, outcome.map_err(|p| panic_message(p.as_ref()))));
                     }
                     mine
                 })
             })
             .collect();
-        handles.into_iter().flat_map(|h| h.join().unwrap_or_default()).collect()
+        // A worker's own panics are caught per run; a join error is one outside any run.
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap_or_else(|p| vec![(u64::MAX, Err(panic_message(p.as_ref())))]))
+            .collect()
     });
-    runs.sort_by_key(|r| r.seed);
-    runs
+    results.sort_by_key(|(seed, _)| *seed);
+    results.into_iter().map(|(seed, r)| r.map_err(|m| (seed, m))).collect()
+}
+
+/// The text of a panic's payload.
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| (*s).to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "(no message)".to_string())
 }
 
 /// Min, mean, median and max of a sample (zeros for an empty one).
@@ -293,6 +398,28 @@ pub fn grasp_generation(scene: &Scene, world: &World, runs: usize, seed: u64) ->
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn seeds_cannot_overflow() {
+        assert_eq!(seed_range(5, 3), Ok(5..8));
+        assert_eq!(seed_range(u64::MAX - 1, 1), Ok(u64::MAX - 1..u64::MAX));
+        let e = seed_range(u64::MAX, 2).unwrap_err();
+        assert_eq!(e.to_string(), "seeds 18446744073709551615 + 2 runs pass the largest seed, 18446744073709551615");
+    }
+
+    #[test]
+    fn a_panicking_run_is_an_error_naming_its_seed_and_the_others_still_run() {
+        let done = AtomicUsize::new(0);
+        let one = |seed: u64| {
+            done.fetch_add(1, Ordering::Relaxed);
+            assert!(seed != 3, "boom at {seed}");
+            seed * 2
+        };
+        let r = run_seeds(0..6, 2, &|| false, &one);
+        assert_eq!(r, Err((3, "boom at 3".to_string())));
+        assert_eq!(done.load(Ordering::Relaxed), 6);
+        assert_eq!(run_seeds(0..4, 3, &|| false, &|s| s + 1), Ok(vec![1, 2, 3, 4]));
+    }
 
     #[test]
     fn spread_of_odd_and_even_samples() {
