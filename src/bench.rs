@@ -6,9 +6,13 @@ use std::fmt::Write as _;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
-use dexcore::bench::{grasp_generation, run_scene, BenchSettings, RunRecord, Summary};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use dexcore::bench::{grasp_generation, seed_range, try_run_scene, BenchSettings, RunRecord, Summary};
 use dexcore::manipulation::Method;
 use dexcore::path::World;
+use dexcore::scene::limits::{check_alpha, check_time_limit};
 use dexcore::scene::{Guide, Sampler};
 use dexcore::Scene;
 
@@ -63,23 +67,20 @@ pub struct BenchArgs {
 
 impl BenchArgs {
     fn validate(&self) -> Result<(), Failure> {
-        if !(self.time_limit.is_finite() && self.time_limit > 0.0) {
-            return Err(Failure::input(format!(
-                "--time-limit must be a positive number of seconds, got {}",
-                self.time_limit
-            )));
-        }
+        check_time_limit(self.time_limit).map_err(|reason| Failure::input(format!("--time-limit {reason}")))?;
         if self.runs == 0 {
             return Err(Failure::input("--runs must be at least 1"));
         }
-        if let Some(a) = self.alpha.iter().find(|a| !(**a > 0.0 && **a < 1.0)) {
-            return Err(Failure::input(format!("--alpha values must lie strictly between 0 and 1, got {a}")));
+        seed_range(self.seed_base, self.runs).map_err(|e| Failure::input(format!("--seed-base and --runs: {e}")))?;
+        for &a in &self.alpha {
+            check_alpha(a).map_err(|reason| Failure::input(format!("--alpha values {reason}")))?;
         }
         Ok(())
     }
 }
 
-/// Runs the command.
+/// Runs the command. Ctrl-C stops it as it stops `dex solve`: the runs in progress end,
+/// the statistics of the finished runs are printed, and the exit is 3.
 pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     args.validate()?;
     let mut scenes =
@@ -93,13 +94,17 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     if args.grasp_gen {
         return run_grasp_gen(args, &scenes);
     }
+    let interrupt = Arc::new(AtomicBool::new(false));
+    let flag = interrupt.clone();
+    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
     let alphas: Vec<Option<f64>> =
         if args.alpha.is_empty() { vec![None] } else { args.alpha.iter().copied().map(Some).collect() };
-    let total = scenes.len() * args.method.len() * alphas.len() * args.runs as usize;
+    let per_scene = usize::try_from(args.runs).unwrap_or(usize::MAX);
+    let total = (scenes.len() * args.method.len() * alphas.len()).saturating_mul(per_scene);
     let progress = Progress::new(total);
     let mut records: Vec<RunRecord> = Vec::new();
     let mut summaries: Vec<Summary> = Vec::new();
-    for scene in &scenes {
+    'scenes: for scene in &scenes {
         let world = World::new(scene);
         let mut means: Vec<(Method, Summary)> = Vec::new();
         for &method in &args.method {
@@ -113,12 +118,19 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
                     threads: args.threads,
                     solve_threads: args.solve_threads,
                 };
-                let runs = run_scene(scene, &world, &settings, &|| progress.tick());
+                let runs = try_run_scene(scene, &world, &settings, &|| progress.tick(), Some(&interrupt))
+                    .map_err(|e| Failure { message: e.to_string(), code: 1 })?;
+                if runs.is_empty() {
+                    break 'scenes;
+                }
                 let summary = Summary::of(&runs);
-                progress.suspend(|| print_summary(&summary, args));
+                progress.suspend(|| print_summary(&summary, &runs, args));
                 means.push((method, summary.clone()));
                 summaries.push(summary);
                 records.extend(runs);
+                if interrupt.load(Ordering::Relaxed) {
+                    break 'scenes;
+                }
             }
         }
         progress.suspend(|| print_ratio(&means));
@@ -132,10 +144,14 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
             .map_err(|e| Failure::input(e.to_string()))?;
         write(p, &text)?;
     }
+    if interrupt.load(Ordering::Relaxed) {
+        return Err(Failure { message: format!("interrupted after {} finished runs", records.len()), code: 3 });
+    }
     Ok(())
 }
 
-fn print_summary(s: &Summary, args: &BenchArgs) {
+/// One summary; `runs` are its records, in seed order.
+fn print_summary(s: &Summary, runs: &[RunRecord], args: &BenchArgs) {
     let mut alpha = s.alpha.map_or_else(|| "scene's alpha".to_string(), |a| format!("alpha {a}"));
     if let Some(g) = args.guide {
         alpha += if g == Guide::None { ", guide none" } else { ", guide object_path" };
@@ -143,13 +159,15 @@ fn print_summary(s: &Summary, args: &BenchArgs) {
     if let Some(sampler) = args.sampler {
         alpha += &format!(", sampler {}", sampler.name());
     }
+    let seeds = match (runs.first(), runs.last()) {
+        (Some(first), Some(last)) => format!("seeds {}..{}", first.seed, last.seed),
+        _ => "no seeds".to_string(),
+    };
     out!(
-        "{} [{}, {alpha}]: {} runs (seeds {}..{}), {} solved, {} censored at {} s",
+        "{} [{}, {alpha}]: {} runs ({seeds}), {} solved, {} censored at {} s",
         s.scene,
         s.method.name(),
         s.runs,
-        args.seed_base,
-        args.seed_base + args.runs - 1,
         s.solved,
         s.censored,
         args.time_limit

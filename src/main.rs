@@ -4,10 +4,10 @@
 //! 2 bad input (unreadable or invalid scene or file, bad arguments); 3 no solution within
 //! the limits.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 /// `println!` that ignores a closed standard output (`dex ... | head`) instead of panicking.
 macro_rules! out {
@@ -72,32 +72,33 @@ impl From<dexcore::Error> for Failure {
     }
 }
 
-/// Finds a scene: the path itself, else `scenes/NAME` or `scenes/NAME.toml` under the current
-/// directory or the repository the program was built from.
+/// Finds a scene: the path as given, else a bundled scene by name
+/// ([`dexcore::scene::resolve`] gives the order).
 pub fn resolve_scene(name: &str) -> Result<PathBuf, Failure> {
-    let direct = PathBuf::from(name);
-    if direct.is_file() {
-        return Ok(direct);
-    }
-    let roots = [PathBuf::from("."), PathBuf::from(env!("CARGO_MANIFEST_DIR"))];
-    let file_name = Path::new(name).file_name().map(PathBuf::from).unwrap_or_else(|| direct.clone());
-    for root in &roots {
-        for candidate in
-            [root.join("scenes").join(&file_name), root.join("scenes").join(file_name.with_extension("toml"))]
-        {
-            if candidate.is_file() {
-                return Ok(candidate);
-            }
-        }
-    }
-    Err(Failure::input(format!(
-        "{name}: no such scene file (looked in ., scenes/ and {}/scenes/)",
-        env!("CARGO_MANIFEST_DIR")
-    )))
+    Ok(dexcore::scene::resolve(name)?)
+}
+
+/// The help text's last paragraph: the bundled scene names.
+fn scenes_help() -> String {
+    format!(
+        "Bundled scenes (a name is looked up in ./scenes, then ${}, then {}): {}",
+        dexcore::scene::SCENES_ENV,
+        dexcore::scene::bundled_dir().display(),
+        dexcore::scene::BUNDLED_SCENES.join(", ")
+    )
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let help = scenes_help();
+    let command = Cli::command()
+        .after_help(help.clone())
+        .mut_subcommand("solve", |c| c.after_help(help.clone()))
+        .mut_subcommand("check-scene", |c| c.after_help(help.clone()))
+        .mut_subcommand("bench", |c| c.after_help(help.clone()));
+    let cli = match Cli::from_arg_matches(&command.get_matches()) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
     let result = match cli.command {
         Command::CheckScene { scene } => check_scene::run(&scene),
         Command::Solve(args) => solve::run(&args),

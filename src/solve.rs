@@ -1,12 +1,13 @@
 //! `dex solve`: plan a scene and write its trajectory.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use dexcore::manipulation::solve::solve_in;
 use dexcore::manipulation::{Method, SolveOptions, SolveStatus};
 use dexcore::path::World;
+use dexcore::scene::limits::{check_alpha, check_time_limit};
 use dexcore::scene::{Guide, Sampler};
 use dexcore::trajectory::{export, ExportOptions};
 use dexcore::Scene;
@@ -60,15 +61,12 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
         scene.planner.sampler = Some(s);
     }
     if let Some(t) = args.time_limit {
-        if !(t.is_finite() && t > 0.0) {
-            return Err(Failure::input(format!("--time-limit must be a positive number of seconds, got {t}")));
-        }
+        check_time_limit(t).map_err(|reason| Failure::input(format!("--time-limit {reason}")))?;
     }
     if let Some(a) = args.alpha {
-        if !(a > 0.0 && a < 1.0) {
-            return Err(Failure::input(format!("--alpha must lie strictly between 0 and 1, got {a}")));
-        }
+        check_alpha(a).map_err(|reason| Failure::input(format!("--alpha {reason}")))?;
     }
+    let out = Output::choose(args.out.as_deref(), &scene.name)?;
     let world = World::new(&scene);
     let seed = args.seed.unwrap_or(scene.planner.seed);
     let interrupt = Arc::new(AtomicBool::new(false));
@@ -124,10 +122,97 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
     }
     out!("  transfers {}, regrasps {}, object path length {:.4}", s.transfers, s.regrasps, s.object_path_length);
     let file = export(&scene, &world, &solution, seed, ExportOptions { reproducible: args.reproducible })?;
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("{}.json", scene.name)));
     let text =
         serde_json::to_string(&file).map_err(|e| Failure::input(format!("cannot encode the trajectory: {e}")))?;
-    std::fs::write(&out, text).map_err(|e| Failure::input(format!("{}: cannot write: {e}", out.display())))?;
-    out!("  trajectory: {} ({} waypoints)", out.display(), file.waypoints.len());
+    out.write(&text)?;
+    out!("  trajectory: {} ({} waypoints)", out.path.display(), file.waypoints.len());
     Ok(())
+}
+
+/// Where the trajectory goes, decided and checked before the solve starts.
+struct Output {
+    path: PathBuf,
+    /// Named by `--out` (else derived from the scene name).
+    explicit: bool,
+}
+
+impl Output {
+    /// `--out` if given, checked writable now (not after a long solve); else the scene's
+    /// name made a safe file name in the current directory, an existing file there said.
+    fn choose(out: Option<&Path>, scene_name: &str) -> Result<Output, Failure> {
+        let Some(path) = out else {
+            let path = PathBuf::from(format!("{}.json", safe_file_stem(scene_name)));
+            if path.exists() {
+                eprintln!("note: {} exists and will be replaced (use --out to choose another file)", path.display());
+            }
+            return Ok(Output { path, explicit: false });
+        };
+        let refuse = |why: String| Failure::input(format!("--out {}: {why}", path.display()));
+        match std::fs::metadata(path) {
+            // Opening a FIFO for writing would block; a directory cannot be written.
+            Ok(meta) if !meta.is_file() => return Err(refuse("exists and is not a regular file".into())),
+            Ok(_) => {
+                std::fs::OpenOptions::new().write(true).open(path).map_err(|e| refuse(format!("cannot write: {e}")))?;
+            }
+            Err(_) => {
+                // Created and removed again: the solve may still fail, and must leave nothing.
+                std::fs::OpenOptions::new()
+                    .write(true)
+                    .create_new(true)
+                    .open(path)
+                    .map_err(|e| refuse(format!("cannot write: {e}")))?;
+                let _ = std::fs::remove_file(path);
+            }
+        }
+        Ok(Output { path: path.to_path_buf(), explicit: true })
+    }
+
+    fn write(&self, text: &str) -> Result<(), Failure> {
+        std::fs::write(&self.path, text).map_err(|e| {
+            let option = if self.explicit { "--out " } else { "" };
+            Failure::input(format!("{option}{}: cannot write: {e}", self.path.display()))
+        })
+    }
+}
+
+/// A scene name made a file name that stays in the current directory: only ASCII letters,
+/// digits, `_`, `.` and `-` kept, every run of other characters (path separators included)
+/// one `_`, leading dots stripped (no `..`, no hidden file); `trajectory` if nothing is left.
+pub fn safe_file_stem(name: &str) -> String {
+    let mut stem = String::with_capacity(name.len());
+    for c in name.chars() {
+        if c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '-') {
+            stem.push(c);
+        } else if !stem.ends_with('_') {
+            stem.push('_');
+        }
+    }
+    let stem = stem.trim_start_matches('.');
+    if stem.is_empty() {
+        "trajectory".to_string()
+    } else {
+        stem.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::safe_file_stem;
+
+    #[test]
+    fn scene_names_become_file_names_in_the_current_directory() {
+        for (name, stem) in [
+            ("sphere", "sphere"),
+            ("../x", "_x"),
+            ("/abs/x", "_abs_x"),
+            ("..", "trajectory"),
+            ("", "trajectory"),
+            ("a b/c\\d", "a_b_c_d"),
+            (".hidden", "hidden"),
+            ("pencil-v1.2", "pencil-v1.2"),
+            ("é", "_"),
+        ] {
+            assert_eq!(safe_file_stem(name), stem, "{name}");
+        }
+    }
 }
