@@ -15,7 +15,7 @@ use dexcore::trajectory::format::MeshJson;
 use dexcore::Scene;
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyFileNotFoundError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -61,6 +61,18 @@ impl PyScene {
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         let scene = py.detach(|| Scene::load(&path)).map_err(py_err)?;
         Ok(PyScene::new(scene))
+    }
+
+    /// The scene file a name or path designates, resolved as `dex` resolves it (the core's
+    /// `dexcore::scene::resolve`): the path as given if anything is there, else for a bare
+    /// name `scenes/NAME[.toml]` under the current directory, then under `$DEXCORE_SCENES`,
+    /// then the bundled scenes. Raises `FileNotFoundError` naming the places looked in.
+    #[staticmethod]
+    fn resolve(name: &str) -> PyResult<PathBuf> {
+        dexcore::scene::resolve(name).map_err(|e| match e {
+            dexcore::Error::NoSuchScene { .. } => PyFileNotFoundError::new_err(e.to_string()),
+            other => PyValueError::new_err(other.to_string()),
+        })
     }
 
     /// Builds a scene from the text of a scene file. `path` names the text in error messages

@@ -10,6 +10,7 @@ use dexcore::manipulation::solve::solve_in;
 use dexcore::manipulation::{Method, Solution, SolveOptions, SolveStatus};
 use dexcore::math::Real;
 use dexcore::path::World;
+use dexcore::scene::limits;
 use dexcore::trajectory::format::TrajectoryFile;
 use dexcore::trajectory::{export, ExportOptions};
 use dexcore::Scene;
@@ -80,22 +81,18 @@ pub(crate) fn run_interruptible<T: Send>(
     })
 }
 
-/// Checks a time limit as `dex solve` does.
+/// Checks a time limit with the core's check, the one `dex solve` uses.
 pub(crate) fn check_time_limit(t: Option<Real>) -> PyResult<()> {
-    match t {
-        Some(t) if !(t.is_finite() && t > 0.0) => {
-            Err(PyValueError::new_err(format!("time_limit must be a positive number of seconds, got {t}")))
-        }
+    match t.map(limits::check_time_limit) {
+        Some(Err(reason)) => Err(PyValueError::new_err(format!("time_limit {reason}"))),
         _ => Ok(()),
     }
 }
 
-/// Checks a constant alpha as `dex solve` does.
+/// Checks a constant alpha with the core's check, the one `dex solve` uses.
 pub(crate) fn check_alpha(a: Option<Real>) -> PyResult<()> {
-    match a {
-        Some(a) if !(a > 0.0 && a < 1.0) => {
-            Err(PyValueError::new_err(format!("alpha must lie strictly between 0 and 1, got {a}")))
-        }
+    match a.map(limits::check_alpha) {
+        Some(Err(reason)) => Err(PyValueError::new_err(format!("alpha {reason}"))),
         _ => Ok(()),
     }
 }

@@ -89,22 +89,12 @@ __all__ = [
 
 
 def find_scene(name: Union[str, "os.PathLike[str]"]) -> Path:
-    """Finds a scene file as ``dex`` does: the path itself if it is a file, else
-    ``scenes/NAME`` or ``scenes/NAME.toml`` under the current directory, then under the
-    directory named by the ``DEXCORE_SCENES`` environment variable.
+    """Finds a scene file as ``dex`` does (one resolution, in the core): the path as given
+    if anything is there (a file that is not a scene is then refused by the reader, never
+    reported as missing), else for a bare name ``scenes/NAME`` or ``scenes/NAME.toml`` under
+    the current directory, then under the directory named by the ``DEXCORE_SCENES``
+    environment variable, then the scenes bundled with the library.
 
     Raises ``FileNotFoundError`` naming the places looked in.
     """
-    direct = Path(name)
-    if direct.is_file():
-        return direct
-    roots = [Path("scenes")]
-    extra = os.environ.get("DEXCORE_SCENES")
-    if extra:
-        roots.append(Path(extra))
-    for root in roots:
-        for candidate in (root / direct.name, root / (direct.name + ".toml")):
-            if candidate.is_file():
-                return candidate
-    looked = ", ".join(str(r) + "/" for r in roots)
-    raise FileNotFoundError(f"{name}: no such scene file (looked in ., {looked})")
+    return Path(Scene.resolve(os.fspath(name)))
