@@ -1,7 +1,9 @@
 //! One test per class of bad input: each gives a one-line error naming the file, the field
 //! (or line and column) and the reason, a non-zero exit code, and no panic.
 
-use crate::common::{dex, sphere_scene, stderr, stdout, temp_dir, write};
+use std::path::Path;
+
+use crate::common::{dex, dex_in, root, sphere_scene, stderr, stdout, temp_dir, write};
 
 /// Asserts exit code 2, no panic, and every `needle` in the one-line message.
 fn assert_input_error(args: &[&str], needles: &[&str]) {
@@ -75,9 +77,7 @@ fn nan_in_a_pose_names_the_field() {
 #[test]
 fn inverted_joint_limits_name_the_hand_file_and_joint() {
     let dir = temp_dir("limits");
-    let hand = std::fs::read_to_string(crate::common::root().join("scenes/hands/thesis4.toml"))
-        .unwrap()
-        .replace("[0.0, 1.9]", "[1.9, 0.0]");
+    let hand = thesis4().replace("[0.0, 1.9]", "[1.9, 0.0]");
     write(&dir, "hand.toml", &hand);
     let text = sphere_scene().replace(r#"hand = "thesis4""#, r#"hand = "hand.toml""#);
     let p = write(&dir, "limits.toml", &text);
@@ -159,5 +159,292 @@ fn a_three_finger_start_is_reported_as_unusable_by_check_scene() {
         stderr(&out).contains("start: the planner starts and ends with every finger on the object"),
         "{}",
         stderr(&out)
+    );
+}
+
+/// The bundled hand's text.
+fn thesis4() -> String {
+    std::fs::read_to_string(root().join("scenes/hands/thesis4.toml")).unwrap()
+}
+
+/// Writes `hand` as `hand.toml` and a sphere scene using it into `dir`; the scene's path.
+fn scene_with_hand(dir: &Path, hand: &str) -> String {
+    write(dir, "hand.toml", hand);
+    let text = sphere_scene().replace(r#"hand = "thesis4""#, r#"hand = "hand.toml""#);
+    write(dir, "scene.toml", &text).to_str().unwrap().to_string()
+}
+
+/// A sphere scene with `from` replaced by `to`, written into `dir`; its path.
+fn sphere_with(dir: &Path, from: &str, to: &str) -> String {
+    let text = sphere_scene();
+    assert!(text.contains(from), "{from}");
+    write(dir, "scene.toml", &text.replacen(from, to, 1)).to_str().unwrap().to_string()
+}
+
+const SPHERE_SHAPE: &str = r#"shape = { type = "sphere", radius = 0.035 }"#;
+
+// Class 5: numbers that made the program panic.
+
+#[test]
+fn a_huge_time_limit_is_refused_on_the_command_line_and_in_a_scene() {
+    assert_input_error(
+        &["solve", "sphere", "--time-limit", "1e20"],
+        &["error: --time-limit must be at most 1e6 seconds (about 11.6 days), got 1e20"],
+    );
+    assert_input_error(
+        &["bench", "sphere", "--time-limit", "1e20", "--runs", "1"],
+        &["--time-limit must be at most 1e6"],
+    );
+    let dir = temp_dir("time-limit");
+    let p = sphere_with(dir.path(), "time_limit = 60.0", "time_limit = 1e20");
+    assert_input_error(
+        &["check-scene", &p],
+        &["scene.toml: field `planner.time_limit`: must be at most 1e6 seconds (about 11.6 days), got 1e20"],
+    );
+}
+
+#[test]
+fn unbounded_joint_limits_name_the_joint() {
+    let dir = temp_dir("joint-limits");
+    let p = scene_with_hand(dir.path(), &thesis4().replace("[-0.6, 0.6]", "[-1e308, 1e308]"));
+    assert_input_error(
+        &["check-scene", &p],
+        &["hand.toml: field `ring.finger.limits[0][0]`: must be an angle (rad) in [-12.566370614359172, 12.566370614359172], got -1e308"],
+    );
+}
+
+// Class 6: one number that asked for unbounded memory.
+
+#[test]
+fn an_infinite_or_huge_length_is_refused_naming_the_field() {
+    let dir = temp_dir("lengths");
+    let p = scene_with_hand(dir.path(), &thesis4().replace("[0.0, 0.06, 0.05]", "[0.0, 1e308, 0.05]"));
+    assert_input_error(
+        &["check-scene", &p],
+        &["hand.toml: field `ring.finger.lengths[1]`: must be a length (m) in [1e-6, 10], got 1e308"],
+    );
+    let chain = r#"
+name = "chain"
+[palm]
+shape = { type = "cylinder", radius = 0.05, half_height = 0.005 }
+[ring]
+count = 3
+radius = 0.045
+height = 0.012
+[ring.finger]
+kind = "chain"
+joints = [ { axis = [0.0, 1.0, 0.0], limits = [-1.0, 1.0] } ]
+links = [ { a = [0.0, 0.0, 0.0], b = [0.05, 0.0, 0.0], radius = 0.005 } ]
+tip = [0.05, 0.0, 0.0]
+tip_radius = inf
+"#;
+    let p = scene_with_hand(dir.path(), chain);
+    assert_input_error(
+        &["check-scene", &p],
+        &["hand.toml: field `ring.finger.tip_radius`: is inf, not a finite number"],
+    );
+    let p = scene_with_hand(dir.path(), &chain.replace("tip_radius = inf", "tip_radius = 1e308"));
+    assert_input_error(
+        &["check-scene", &p],
+        &["hand.toml: field `ring.finger.tip_radius`: must be a length (m) in [0, 10], got 1e308"],
+    );
+}
+
+#[test]
+fn a_huge_finger_count_is_refused_before_any_finger_is_built() {
+    let dir = temp_dir("count");
+    let started = std::time::Instant::now();
+    let p = scene_with_hand(dir.path(), &thesis4().replace("count = 4", "count = 1000000000000"));
+    assert_input_error(
+        &["check-scene", &p],
+        &["hand.toml: field `ring.count`: the number of ring fingers: between 1 and 16, got 1000000000000"],
+    );
+    assert!(started.elapsed().as_secs() < 20, "{:?}", started.elapsed());
+}
+
+// Class 7: special files.
+
+#[cfg(unix)]
+#[test]
+fn special_files_are_refused_naming_the_field_and_the_file() {
+    let dir = temp_dir("special");
+    let d = dir.path();
+    let fifo = d.join("hand.fifo");
+    assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let p = sphere_with(d, r#"hand = "thesis4""#, r#"hand = "hand.fifo""#);
+    assert_input_error(
+        &["check-scene", &p],
+        &["scene.toml: field `hand`: ", "hand.fifo: the hand file is not a regular file (a FIFO)"],
+    );
+    let p = sphere_with(d, SPHERE_SHAPE, r#"shape = { type = "mesh", file = "/dev/zero" }"#);
+    assert_input_error(&["check-scene", &p], &["field `object.shape.file`: /dev/zero: mesh: no file extension"]);
+    std::os::unix::fs::symlink("/dev/zero", d.join("zero.obj")).unwrap();
+    let p = sphere_with(d, SPHERE_SHAPE, r#"shape = { type = "mesh", file = "zero.obj" }"#);
+    assert_input_error(
+        &["check-scene", &p],
+        &["scene.toml: field `object.shape.file`: ", "zero.obj: the mesh is not a regular file (a device)"],
+    );
+    assert_input_error(
+        &["check-scene", "/dev/null"],
+        &["error: /dev/null: the scene is not a regular file (a device)"],
+    );
+    let fifo_scene = d.join("scene.fifo");
+    assert!(std::process::Command::new("mkfifo").arg(&fifo_scene).status().unwrap().success());
+    assert_input_error(
+        &["solve", fifo_scene.to_str().unwrap()],
+        &["scene.fifo: the scene is not a regular file (a FIFO)"],
+    );
+}
+
+#[test]
+fn an_empty_or_directory_hand_names_the_field() {
+    let dir = temp_dir("hand-dir");
+    let d = dir.path();
+    let p = sphere_with(d, r#"hand = "thesis4""#, r#"hand = """#);
+    assert_input_error(
+        &["check-scene", &p],
+        &["scene.toml: field `hand`: is empty; give a built-in hand name (thesis4) or a hand file"],
+    );
+    std::fs::create_dir(d.join("hands")).unwrap();
+    let p = sphere_with(d, r#"hand = "thesis4""#, r#"hand = "hands""#);
+    assert_input_error(
+        &["check-scene", &p],
+        &["scene.toml: field `hand`: ", "hands: the hand file is not a regular file (a directory)"],
+    );
+    assert_input_error(&["check-scene", ""], &["error: the scene name is empty"]);
+}
+
+// Class 8: writing outside the working directory.
+
+#[test]
+fn a_scene_name_with_a_path_is_written_as_a_safe_name_in_the_current_directory() {
+    let dir = temp_dir("names");
+    let work = dir.path().join("work");
+    std::fs::create_dir(&work).unwrap();
+    for (name, file) in [("../x", "_x.json"), ("/abs/x", "_abs_x.json")] {
+        let p = sphere_with(dir.path(), r#"name = "sphere""#, &format!("name = {name:?}"));
+        let args = ["solve", &p, "--seed", "1", "--time-limit", "20", "--reproducible"];
+        let o = dex_in(&work, &args);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        assert!(work.join(file).is_file(), "{file} in the working directory: {}", stdout(&o));
+        assert!(!dir.path().join("x.json").exists());
+        // Solving again says that the file is replaced.
+        let again = dex_in(&work, &args);
+        assert!(stderr(&again).contains(&format!("note: {file} exists and will be replaced")), "{}", stderr(&again));
+    }
+    assert_eq!(std::fs::read_dir(&work).unwrap().count(), 2);
+}
+
+#[test]
+fn an_unwritable_out_fails_before_the_solve() {
+    let dir = temp_dir("out");
+    let missing = dir.path().join("no/such/dir/t.json");
+    let out = dex(&["solve", "sphere", "--out", missing.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(err.starts_with(&format!("error: --out {}: cannot write: ", missing.display())), "{err}");
+    assert!(stdout(&out).is_empty(), "the solve ran: {}", stdout(&out));
+    assert_input_error(
+        &["solve", "sphere", "--out", dir.path().to_str().unwrap()],
+        &["--out ", "exists and is not a regular file"],
+    );
+    // Nothing is left where the check looked.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
+
+// Class 9: bench.
+
+#[test]
+fn bench_seeds_cannot_overflow() {
+    assert_input_error(
+        &["bench", "sphere", "--seed-base", "18446744073709551615", "--runs", "2"],
+        &["error: --seed-base and --runs: seeds 18446744073709551615 + 2 runs pass the largest seed, 18446744073709551615"],
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_bench_with_the_finished_runs_statistics_and_exit_3() {
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_dex"))
+        .args(["bench", "sphere", "--runs", "100000", "--time-limit", "30"])
+        .current_dir(root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(4));
+    let sent = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(sent.success());
+    let out = child.wait_with_output().unwrap();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(3), "{err}");
+    assert!(err.contains("error: interrupted after ") && err.contains(" finished runs"), "{err}");
+    let finished: usize = err.split("after ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    if finished > 0 {
+        assert!(
+            stdout(&out).contains(&format!("sphere [gsn, scene's alpha]: {finished} runs (seeds 0..")),
+            "{}",
+            stdout(&out)
+        );
+    }
+}
+
+// Class 10: messages that did not name the field or printed 309 digits.
+
+#[test]
+fn huge_sizes_name_their_field_and_print_readably() {
+    let dir = temp_dir("huge");
+    let d = dir.path();
+    let p = sphere_with(d, SPHERE_SHAPE, r#"shape = { type = "sphere", radius = 1e308 }"#);
+    assert_input_error(
+        &["check-scene", &p],
+        &["scene.toml: field `object.shape.radius`: must be a length (m) in [1e-6, 10], got 1e308"],
+    );
+    let p = sphere_with(d, SPHERE_SHAPE, r#"shape = { type = "box", half_extents = [1e308, 0.02, 0.02] }"#);
+    let out = dex(&["check-scene", &p]);
+    let err = stderr(&out);
+    assert!(err.len() < 200, "{err}");
+    assert!(
+        err.contains("field `object.shape.half_extents[0]`: must be a length (m) in [1e-6, 10], got 1e308"),
+        "{err}"
+    );
+    std::fs::copy(root().join("scenes/meshes/bulb.obj"), d.join("bulb.obj")).unwrap();
+    let p = sphere_with(d, SPHERE_SHAPE, r#"shape = { type = "mesh", file = "bulb.obj", scale = 1e300 }"#);
+    assert_input_error(
+        &["check-scene", &p],
+        &["scene.toml: field `object.shape.scale`: must be a scale factor in [1e-6, 1e6], got 1e300"],
+    );
+    let p = sphere_with(d, SPHERE_SHAPE, r#"shape = { type = "mesh", file = "bulb.obj", scale = 1000.0 }"#);
+    assert_input_error(
+        &["check-scene", &p],
+        &[
+            "field `object.shape.scale`: ",
+            "bulb.obj scaled by 1000 has a bounding radius of ",
+            " m, outside [1e-6, 10] m",
+        ],
+    );
+}
+
+#[test]
+fn a_tiny_object_for_its_hand_is_refused() {
+    let dir = temp_dir("tiny");
+    let p = sphere_with(dir.path(), SPHERE_SHAPE, r#"shape = { type = "sphere", radius = 0.001 }"#);
+    assert_input_error(
+        &["check-scene", &p],
+        &["field `object.shape`: the object (radius ", "is too small for hand `thesis4`", "at most 40 object radii"],
+    );
+}
+
+#[test]
+fn quaternions_far_from_unit_norm_are_refused() {
+    let dir = temp_dir("quaternion");
+    let p = sphere_with(
+        dir.path(),
+        "object_pose = { position = [0.0, 0.0, 0.09] }",
+        "object_pose = { position = [0.0, 0.0, 0.09], quaternion = [0.0, 0.0, 0.0, 0.0] }",
+    );
+    assert_input_error(
+        &["check-scene", &p],
+        &["field `start.object_pose.quaternion`: must have unit norm (within 0.001), has norm 0"],
     );
 }

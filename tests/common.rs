@@ -2,6 +2,9 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+use tempfile::TempDir;
 
 /// The repository root.
 pub fn root() -> PathBuf {
@@ -10,20 +13,53 @@ pub fn root() -> PathBuf {
 
 /// Runs `dex` with `args` from the repository root.
 pub fn dex(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dex")).args(args).current_dir(root()).output().expect("dex runs")
+    dex_in(&root(), args)
 }
 
-/// A fresh directory under the system's temporary directory.
-pub fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("dexcore-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
+/// Runs `dex` with `args` from `dir`.
+pub fn dex_in(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_dex")).args(args).current_dir(dir).output().expect("dex runs")
+}
+
+/// The one temporary directory of this test process, `dexcore-test-*` under the system's.
+static ROOT: OnceLock<PathBuf> = OnceLock::new();
+
+/// [`ROOT`], made on first use and removed when the process exits: for files whose path
+/// outlives the function making them ([`solve`]); everything else uses a [`TempDir`] of its
+/// own under it, removed on drop.
+fn temp_root() -> &'static Path {
+    ROOT.get_or_init(|| {
+        let dir = tempfile::Builder::new().prefix("dexcore-test-").tempdir().expect("temp dir").keep();
+        remove_root_at_exit();
+        dir
+    })
+}
+
+/// Registers the removal of [`ROOT`] when the process exits (statics are never dropped, so a
+/// `TempDir` held in one would stay behind).
+fn remove_root_at_exit() {
+    extern "C" fn remove_root() {
+        if let Some(root) = ROOT.get() {
+            let _ = std::fs::remove_dir_all(root);
+        }
+    }
+    extern "C" {
+        fn atexit(callback: extern "C" fn()) -> std::os::raw::c_int;
+    }
+    // SAFETY: the C library's `atexit`, given a callback that only removes a directory.
+    unsafe {
+        atexit(remove_root);
+    }
+}
+
+/// A fresh directory, removed with everything in it when the returned guard is dropped.
+pub fn temp_dir(name: &str) -> TempDir {
+    tempfile::Builder::new().prefix(&format!("{name}-")).tempdir_in(temp_root()).expect("temp dir")
 }
 
 /// Writes `text` to `dir/name` and returns the path.
-pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
+pub fn write(dir: impl AsRef<Path>, name: &str, text: &str) -> PathBuf {
+    let p = dir.as_ref().join(name);
     std::fs::write(&p, text).expect("write");
     p
 }
@@ -47,7 +83,10 @@ pub fn sphere_scene() -> String {
 /// into a file under a fresh directory named for `name`, and returns its path; `None` when
 /// it is not solved within the limit (exit 3).
 pub fn solve(scene: &str, seed: u64, time_limit: u32, name: &str) -> Option<PathBuf> {
-    let out = temp_dir(name).join(format!("{scene}.json"));
+    // Under the process's root, not a guard of its own: the file outlives this function.
+    let dir = temp_root().join(name);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let out = dir.join(format!("{scene}.json"));
     let o = dex(&[
         "solve",
         scene,

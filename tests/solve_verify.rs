@@ -139,7 +139,7 @@ fn a_link_pose_inconsistent_with_the_joints_breaks_rule_9() {
 fn bench_on_two_threads_gives_the_serial_results() {
     let dir = temp_dir("bench");
     let table = |threads: &str, name: &str| {
-        let csv = dir.join(name);
+        let csv = dir.path().join(name);
         let o = dex(&[
             "bench",
             "sphere",
@@ -177,7 +177,7 @@ fn box_is_solved_across_its_edges_and_verifies() {
     // so these runs exercise merging (Algorithm 4) and regrasps across edges.
     for seed in [3, 6] {
         let dir = temp_dir(&format!("box-{seed}"));
-        let out = dir.join("box.json");
+        let out = dir.path().join("box.json");
         let o =
             dex(&["solve", "box", "--seed", &seed.to_string(), "--time-limit", "30", "--out", out.to_str().unwrap()]);
         assert_eq!(o.status.code(), Some(0), "seed {seed}: {}", stdout(&o));
@@ -220,7 +220,7 @@ fn sphere_obstacle_finger_0_passes_the_pillar_only_while_lifted() {
     // Seeds that solve quickly (BENCHMARKS.md has all seeds).
     for seed in [5, 7] {
         let dir = temp_dir(&format!("sphere-obstacle-{seed}"));
-        let out = dir.join("so.json");
+        let out = dir.path().join("so.json");
         let o = dex(&[
             "solve",
             "sphere_obstacle",
@@ -251,7 +251,7 @@ fn sphere_obstacle_finger_0_passes_the_pillar_only_while_lifted() {
 fn a_solve_on_two_threads_is_deterministic_and_verifies() {
     let dir = temp_dir("threads");
     let run = |name: &str| {
-        let out = dir.join(name);
+        let out = dir.path().join(name);
         let o = dex(&[
             "solve",
             "sphere",
@@ -280,7 +280,7 @@ fn pencil_is_flipped_low_enough_to_stay_held_and_changes_ends() {
     // the fingers' reach; the object path keeps it reachable, so the object comes down on the
     // way, and the grasp moves from one end (object z < 0, low at the start) to the other.
     let dir = temp_dir("pencil");
-    let out = dir.join("pencil.json");
+    let out = dir.path().join("pencil.json");
     let o = dex(&["solve", "pencil", "--seed", "5", "--time-limit", "30", "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
     let v = dex(&["verify", out.to_str().unwrap()]);
@@ -305,7 +305,7 @@ fn bulb_goes_into_its_socket_and_verifies() {
     // The narrow passage of thesis 4.2.5, solved through the object-path guide (about a
     // second for this seed; every seed 0-19 solves, see the bench).
     let dir = temp_dir("bulb");
-    let out = dir.join("bulb.json");
+    let out = dir.path().join("bulb.json");
     let o = dex(&["solve", "bulb", "--seed", "3", "--time-limit", "30", "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
     assert!(stdout(&o).contains("object path"), "{}", stdout(&o));
@@ -321,7 +321,7 @@ fn the_seeds_that_failed_at_200_seeds_solve_and_verify() {
     // the overlap was not sampled as a gap (now it is; 12 s).
     for (scene, seed) in [("sphere", "75"), ("pencil", "26")] {
         let dir = temp_dir(&format!("{scene}-{seed}"));
-        let out = dir.join("t.json");
+        let out = dir.path().join("t.json");
         let o = dex(&["solve", scene, "--seed", seed, "--time-limit", "60", "--out", out.to_str().unwrap()]);
         assert_eq!(o.status.code(), Some(0), "{scene} {seed}: {}", stdout(&o));
         let v = dex(&["verify", out.to_str().unwrap()]);

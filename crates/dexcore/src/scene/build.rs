@@ -92,8 +92,8 @@ fn shape_kind(spec: &ShapeSpec, checks: &Checks, field: &str, dir: &Path) -> Res
 /// Scale factors of a mesh file: from micrometres to megametres per file unit.
 const MESH_SCALES: (Real, Real) = (1e-6, 1e6);
 
-/// Loads, scales and validates the mesh file of a shape. A file that cannot be read names
-/// the field as well as the file; a scaled mesh must measure a length (its bounding radius)
+/// Loads, scales and validates the mesh file of a shape; its errors name the field as well
+/// as the file. A scaled mesh must measure a length (its bounding radius)
 /// within [[`MIN_LENGTH`], [`MAX_LENGTH`]] before its triangles are judged, so that a wrong
 /// `scale` is named as such rather than as degenerate triangles.
 fn mesh_file(checks: &Checks, field: &str, dir: &Path, file: &str, scale: Real) -> Result<TriangleMesh> {
@@ -103,7 +103,8 @@ fn mesh_file(checks: &Checks, field: &str, dir: &Path, file: &str, scale: Real) 
         return Err(checks.invalid(format!("{field}.file"), "is empty; give the path of an OBJ or STL file"));
     }
     let path = dir.join(file);
-    let mesh = load_mesh(&path, scale).map_err(|e| name_field(e, checks, &format!("{field}.file")))?;
+    let file_field = format!("{field}.file");
+    let mesh = load_mesh(&path, scale).map_err(|e| checks.invalid(&file_field, e.to_string()))?;
     let (lo, hi) = mesh.bounding_box();
     let radius = 0.5 * (hi - lo).norm();
     if !(MIN_LENGTH..=MAX_LENGTH).contains(&radius) {
@@ -119,13 +120,13 @@ fn mesh_file(checks: &Checks, field: &str, dir: &Path, file: &str, scale: Real) 
             ),
         ));
     }
-    mesh.validate(&path)?;
+    mesh.validate(&path).map_err(|e| checks.invalid(&file_field, e.to_string()))?;
     Ok(mesh)
 }
 
 /// A file error (unreadable, not a regular file) restated under the field that named the
 /// file; other errors already name their file and what is wrong in it.
-pub(crate) fn name_field(e: Error, checks: &Checks, field: &str) -> Error {
+fn name_field(e: Error, checks: &Checks, field: &str) -> Error {
     match e {
         Error::Io { .. } | Error::File { .. } => checks.invalid(field, e.to_string()),
         other => other,
@@ -526,10 +527,7 @@ fn contact_model_from_spec(spec: &SceneSpec, checks: &Checks, torque_scale: Real
                 .invalid("contact.model", format!("unknown model `{other}`, expected point_friction or soft_finger")))
         }
     };
-    let mu = checks.within("contact.mu", c.mu, 0.0, MAX_MU, "a friction coefficient")?;
-    if mu == 0.0 {
-        return Err(checks.invalid("contact.mu", "must be > 0: without friction no grasp holds"));
-    }
+    let mu = checks.positive("contact.mu", c.mu, MAX_MU, "a friction coefficient")?;
     let mu_t = checks.length_or_zero("contact.mu_t", c.mu_t)?;
     if kind == ContactKind::SoftFinger && mu_t == 0.0 {
         return Err(checks.invalid("contact.mu_t", "the soft-finger model needs mu_t > 0"));

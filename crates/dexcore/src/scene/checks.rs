@@ -40,6 +40,18 @@ impl Checks<'_> {
         }
     }
 
+    /// A finite number > 0 and at most `max`; `what` says what it is, e.g. "a friction coefficient".
+    pub fn positive(&self, field: &str, x: Real, max: Real, what: &str) -> Result<Real> {
+        let x = self.number(field, x)?;
+        if x <= 0.0 {
+            Err(self.invalid(field, format!("must be a finite number > 0, got {}", Num(x))))
+        } else if x > max {
+            Err(self.invalid(field, format!("must be {what} of at most {}, got {}", Num(max), Num(x))))
+        } else {
+            Ok(x)
+        }
+    }
+
     /// A length (m) in [[`MIN_LENGTH`], [`MAX_LENGTH`]].
     pub fn length(&self, field: &str, x: Real) -> Result<Real> {
         self.within(field, x, MIN_LENGTH, MAX_LENGTH, "a length (m)")
