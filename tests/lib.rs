@@ -2,5 +2,6 @@
 
 mod bad_input;
 mod common;
+mod fuzz_scene;
 mod rolling;
 mod solve_verify;
