@@ -30,9 +30,9 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::common::{root, temp_dir};
 
-/// Longest one case may take: a valid scene with a fine tessellation builds in well under
-/// a second; ten times the slowest seen.
-const CASE_BUDGET: Duration = Duration::from_secs(20);
+/// Longest one case may take: the largest object allowed builds in about 2 s alone; thirty
+/// times that leaves room for a machine busy with other builds, and still catches a hang.
+const CASE_BUDGET: Duration = Duration::from_secs(60);
 /// Cases of the slice run by `cargo test`.
 const SHORT_CASES: u64 = 3000;
 /// Wall time of the slice run by `cargo test` (it stops at whichever comes first).

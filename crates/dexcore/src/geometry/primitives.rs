@@ -21,11 +21,15 @@ use parry3d_f64::query::PointQuery;
 use parry3d_f64::shape::Triangle;
 
 use super::TriangleMesh;
+use crate::error::Num;
 use crate::math::{Point3, Real, Vector3};
 use crate::{Error, Result};
 
 /// Most triangles a primitive may have: a finer `tol` is an error rather than a huge mesh.
-pub const MAX_TRIANGLES: usize = 2_000_000;
+/// A scene's object costs about 2.5 kB and 25 us a triangle to build and index (a sphere of
+/// 121,000 triangles: 300 MB and 3 s for `dex check-scene`), so this keeps one within about
+/// 250 MB and 2 s; the bundled meshes have a few thousand.
+pub const MAX_TRIANGLES: usize = 100_000;
 /// Cells per box edge are capped at this (very elongated boxes get elongated cells).
 pub const MAX_BOX_CELLS: usize = 256;
 /// Box face cells are at most this fraction of the smallest box dimension.
@@ -170,7 +174,7 @@ fn positive(what: &str, value: Real) -> Result<()> {
     if value > 0.0 && value.is_finite() {
         Ok(())
     } else {
-        Err(Error::Argument(format!("{what} must be positive and finite, got {value}")))
+        Err(Error::Argument(format!("{what} must be positive and finite, got {}", Num(value))))
     }
 }
 
@@ -181,7 +185,9 @@ fn segments(radius: Real, tol: Real, angle: Real) -> Result<usize> {
     let n = (angle / step).ceil();
     if n * n > MAX_TRIANGLES as Real {
         return Err(Error::Argument(format!(
-            "tolerance {tol} is too fine for radius {radius}: {n} segments per arc, more than the mesh budget allows"
+            "tolerance {} is too fine for radius {}: {n} segments per arc, more than the mesh budget allows",
+            Num(tol),
+            Num(radius)
         )));
     }
     Ok((n as usize).max(1))
@@ -308,7 +314,9 @@ fn icosphere_subdivisions(radius: Real, tol: Real) -> Result<usize> {
     loop {
         if m.saturating_mul(m).saturating_mul(20) > MAX_TRIANGLES {
             return Err(Error::Argument(format!(
-                "sphere tolerance {tol} is too fine for radius {radius}: more than {MAX_TRIANGLES} triangles"
+                "sphere tolerance {} is too fine for radius {}: more than {MAX_TRIANGLES} triangles",
+                Num(tol),
+                Num(radius)
             )));
         }
         if deviation(m) <= tol {

@@ -105,6 +105,16 @@ fn mesh_file(checks: &Checks, field: &str, dir: &Path, file: &str, scale: Real) 
     let path = dir.join(file);
     let file_field = format!("{field}.file");
     let mesh = load_mesh(&path, scale).map_err(|e| checks.invalid(&file_field, e.to_string()))?;
+    if mesh.triangles.len() > MAX_TRIANGLES {
+        return Err(checks.invalid(
+            &file_field,
+            format!(
+                "{} has {} triangles, more than the {MAX_TRIANGLES} a mesh may have",
+                path.display(),
+                mesh.triangles.len()
+            ),
+        ));
+    }
     let (lo, hi) = mesh.bounding_box();
     let radius = 0.5 * (hi - lo).norm();
     if !(MIN_LENGTH..=MAX_LENGTH).contains(&radius) {
