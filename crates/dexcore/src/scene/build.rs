@@ -21,8 +21,9 @@ use crate::math::{rotation_from_rpy, Isometry3, Point3, Quaternion, Real, UnitQu
 
 /// Default deviation of a meshed primitive object from its exact surface (m).
 pub const DEFAULT_OBJECT_TOLERANCE: Real = 5e-5;
-/// Default deviation of meshed obstacles (m).
-const OBSTACLE_TOLERANCE: Real = 1e-4;
+/// Default deviation of meshed obstacles (m): the trajectory export's
+/// ([`crate::trajectory::export::BODY_MESH_TOLERANCE`]).
+const OBSTACLE_TOLERANCE: Real = crate::trajectory::export::BODY_MESH_TOLERANCE;
 /// Farthest an explicit contact point may lie from the object surface (m).
 const CONTACT_ON_SURFACE_TOLERANCE: Real = 1e-3;
 /// Default planner limits.
@@ -438,8 +439,11 @@ fn obstacles_from_spec(spec: &SceneSpec, checks: &Checks, dir: &Path) -> Result<
         let field = format!("obstacle[{i}]");
         let pose = pose_from_spec(&o.pose, checks, &format!("{field}.pose"))?;
         let shape = shape_from_spec(&o.shape, checks, &format!("{field}.shape"), dir, OBSTACLE_TOLERANCE)?;
-        // The triangles the obstacle is exported with (primitives are meshed only then).
-        triangles += shape.kind.mesh(OBSTACLE_TOLERANCE).map_or(0, |m| m.triangles.len());
+        // The mesh the obstacle is exported with (primitives are meshed only then, at the
+        // same tolerance as here): one that cannot be made is an error now, not after a solve.
+        let exported =
+            shape.kind.mesh(OBSTACLE_TOLERANCE).map_err(|e| checks.invalid(format!("{field}.shape"), e.to_string()))?;
+        triangles += exported.triangles.len();
         if triangles > MAX_TRIANGLES {
             return Err(checks.invalid(
                 format!("{field}.shape"),

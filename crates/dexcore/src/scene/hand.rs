@@ -11,6 +11,7 @@ use crate::collision::MAX_LINKS;
 use crate::error::{Num, Result};
 use crate::kinematics::{Finger, Hand, IkSolver, Joint, LinkGeometry, Palm, MAX_DOF, MAX_FINGERS};
 use crate::math::{Isometry3, Matrix3, Point3, Real, UnitQuaternion, UnitVector3, Vector3};
+use crate::trajectory::export::BODY_MESH_TOLERANCE;
 
 /// Built-in hand files, by name.
 pub const BUILTIN_HANDS: &[(&str, &str)] = &[("thesis4", include_str!("../../../../scenes/hands/thesis4.toml"))];
@@ -47,11 +48,11 @@ pub fn load_hand(path: &Path) -> Result<Hand> {
 pub fn load_hand_text(text: &str, file: &Path, dir: &Path) -> Result<Hand> {
     let spec: HandSpec = parse_toml(text, file)?;
     let checks = Checks { file };
-    let palm = Palm {
-        shape: shape_from_spec(&spec.palm.shape, &checks, "palm.shape", dir, HAND_MESH_TOLERANCE)?,
-        pose: pose_from_spec(&spec.palm.pose, &checks, "palm.pose")?,
-    };
     check_counts(&spec, &checks)?;
+    let shape = shape_from_spec(&spec.palm.shape, &checks, "palm.shape", dir, HAND_MESH_TOLERANCE)?;
+    // The mesh the palm is exported with: one that cannot be made is an error now, not after a solve.
+    shape.kind.mesh(BODY_MESH_TOLERANCE).map_err(|e| checks.invalid("palm.shape", e.to_string()))?;
+    let palm = Palm { shape, pose: pose_from_spec(&spec.palm.pose, &checks, "palm.pose")? };
     let mut fingers = Vec::new();
     if let Some(ring) = &spec.ring {
         fingers.extend(ring_fingers(ring, &checks)?);
