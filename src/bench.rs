@@ -16,7 +16,7 @@ use dexcore::scene::limits::{check_alpha, check_time_limit};
 use dexcore::scene::{Guide, Sampler};
 use dexcore::Scene;
 
-use crate::{resolve_scene, Failure};
+use crate::{check_writable, resolve_scene, Failure};
 
 /// Arguments of `dex bench`.
 #[derive(clap::Args)]
@@ -74,6 +74,12 @@ impl BenchArgs {
         seed_range(self.seed_base, self.runs).map_err(|e| Failure::input(format!("--seed-base and --runs: {e}")))?;
         for &a in &self.alpha {
             check_alpha(a).map_err(|reason| Failure::input(format!("--alpha values {reason}")))?;
+        }
+        if let Some(p) = &self.csv {
+            check_writable("--csv", p)?;
+        }
+        if let Some(p) = &self.json {
+            check_writable("--json", p)?;
         }
         Ok(())
     }

@@ -4,7 +4,7 @@
 //! 2 bad input (unreadable or invalid scene or file, bad arguments); 3 no solution within
 //! the limits.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
@@ -76,6 +76,30 @@ impl From<dexcore::Error> for Failure {
 /// ([`dexcore::scene::resolve`] gives the order).
 pub fn resolve_scene(name: &str) -> Result<PathBuf, Failure> {
     Ok(dexcore::scene::resolve(name)?)
+}
+
+/// Checks, before any work, that `path` (given by `option`) can be written: an existing
+/// regular file opened for writing (not truncated), or a new file created and removed again,
+/// so that a long run never ends on a path it cannot write and a failed run leaves nothing.
+pub fn check_writable(option: &str, path: &Path) -> Result<(), Failure> {
+    let refuse = |why: String| Failure::input(format!("{option} {}: {why}", path.display()));
+    match std::fs::metadata(path) {
+        // Opening a FIFO for writing would block; a directory cannot be written.
+        Ok(meta) if !meta.is_file() => Err(refuse("exists and is not a regular file".into())),
+        Ok(_) => {
+            std::fs::OpenOptions::new().write(true).open(path).map_err(|e| refuse(format!("cannot write: {e}")))?;
+            Ok(())
+        }
+        Err(_) => {
+            std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(path)
+                .map_err(|e| refuse(format!("cannot write: {e}")))?;
+            let _ = std::fs::remove_file(path);
+            Ok(())
+        }
+    }
 }
 
 /// The help text's last paragraph: the bundled scene names.

@@ -12,7 +12,7 @@ use dexcore::scene::{Guide, Sampler};
 use dexcore::trajectory::{export, ExportOptions};
 use dexcore::Scene;
 
-use crate::{resolve_scene, Failure};
+use crate::{check_writable, resolve_scene, Failure};
 
 /// Arguments of `dex solve`.
 #[derive(clap::Args)]
@@ -137,33 +137,18 @@ struct Output {
 }
 
 impl Output {
-    /// `--out` if given, checked writable now (not after a long solve); else the scene's
-    /// name made a safe file name in the current directory, an existing file there said.
+    /// `--out` if given, else the scene's name made a safe file name in the current directory
+    /// (an existing file there said); either checked writable now, not after a long solve.
     fn choose(out: Option<&Path>, scene_name: &str) -> Result<Output, Failure> {
         let Some(path) = out else {
             let path = PathBuf::from(format!("{}.json", safe_file_stem(scene_name)));
             if path.exists() {
                 eprintln!("note: {} exists and will be replaced (use --out to choose another file)", path.display());
             }
+            check_writable("output", &path)?;
             return Ok(Output { path, explicit: false });
         };
-        let refuse = |why: String| Failure::input(format!("--out {}: {why}", path.display()));
-        match std::fs::metadata(path) {
-            // Opening a FIFO for writing would block; a directory cannot be written.
-            Ok(meta) if !meta.is_file() => return Err(refuse("exists and is not a regular file".into())),
-            Ok(_) => {
-                std::fs::OpenOptions::new().write(true).open(path).map_err(|e| refuse(format!("cannot write: {e}")))?;
-            }
-            Err(_) => {
-                // Created and removed again: the solve may still fail, and must leave nothing.
-                std::fs::OpenOptions::new()
-                    .write(true)
-                    .create_new(true)
-                    .open(path)
-                    .map_err(|e| refuse(format!("cannot write: {e}")))?;
-                let _ = std::fs::remove_file(path);
-            }
-        }
+        check_writable("--out", path)?;
         Ok(Output { path: path.to_path_buf(), explicit: true })
     }
 

@@ -348,6 +348,11 @@ fn an_unwritable_out_fails_before_the_solve() {
         &["solve", "sphere", "--out", dir.path().to_str().unwrap()],
         &["--out ", "exists and is not a regular file"],
     );
+    let csv = dir.path().join("no/runs.csv");
+    let out = dex(&["bench", "sphere", "--runs", "1", "--csv", csv.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).starts_with(&format!("error: --csv {}: cannot write: ", csv.display())), "{}", stderr(&out));
+    assert!(stdout(&out).is_empty(), "the bench ran: {}", stdout(&out));
     // Nothing is left where the check looked.
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
 }
