@@ -16,7 +16,7 @@ use dexcore::scene::limits::{check_alpha, check_time_limit};
 use dexcore::scene::{Guide, Sampler};
 use dexcore::Scene;
 
-use crate::{check_writable, resolve_scene, Failure};
+use crate::{check_threads, check_writable, resolve_scene, Failure};
 
 /// Arguments of `dex bench`.
 #[derive(clap::Args)]
@@ -75,6 +75,8 @@ impl BenchArgs {
         for &a in &self.alpha {
             check_alpha(a).map_err(|reason| Failure::input(format!("--alpha values {reason}")))?;
         }
+        check_threads("--threads", self.threads)?;
+        check_threads("--solve-threads", self.solve_threads)?;
         if let Some(p) = &self.csv {
             check_writable("--csv", p)?;
         }

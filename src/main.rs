@@ -78,6 +78,19 @@ pub fn resolve_scene(name: &str) -> Result<PathBuf, Failure> {
     Ok(dexcore::scene::resolve(name)?)
 }
 
+/// Most threads a command may be asked for: beyond this no machine gains, and each thread
+/// costs a stack.
+const MAX_THREADS: usize = 256;
+
+/// Checks a thread count option.
+pub fn check_threads(option: &str, threads: usize) -> Result<usize, Failure> {
+    if threads <= MAX_THREADS {
+        Ok(threads)
+    } else {
+        Err(Failure::input(format!("{option} must be at most {MAX_THREADS}, got {threads}")))
+    }
+}
+
 /// Checks, before any work, that `path` (given by `option`) can be written: an existing
 /// regular file opened for writing (not truncated), or a new file created and removed again,
 /// so that a long run never ends on a path it cannot write and a failed run leaves nothing.

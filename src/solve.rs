@@ -12,7 +12,7 @@ use dexcore::scene::{Guide, Sampler};
 use dexcore::trajectory::{export, ExportOptions};
 use dexcore::Scene;
 
-use crate::{check_writable, resolve_scene, Failure};
+use crate::{check_threads, check_writable, resolve_scene, Failure};
 
 /// Arguments of `dex solve`.
 #[derive(clap::Args)]
@@ -66,6 +66,7 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
     if let Some(a) = args.alpha {
         check_alpha(a).map_err(|reason| Failure::input(format!("--alpha {reason}")))?;
     }
+    check_threads("--threads", args.threads)?;
     let out = Output::choose(args.out.as_deref(), &scene.name)?;
     let world = World::new(&scene);
     let seed = args.seed.unwrap_or(scene.planner.seed);

@@ -114,6 +114,15 @@ fn start_grasp_not_force_closure_is_reported() {
 fn bad_arguments_are_input_errors() {
     assert_input_error(&["solve", "sphere", "--alpha", "1.5"], &["--alpha"]);
     assert_input_error(&["check-scene", "no-such-scene"], &["no-such-scene", "no such scene"]);
+    assert_input_error(
+        &["solve", "sphere", "--time-limit", "nan"],
+        &["--time-limit must be a positive number of seconds, got nan"],
+    );
+    assert_input_error(&["solve", "sphere", "--threads", "1000000"], &["--threads must be at most 256, got 1000000"]);
+    assert_input_error(
+        &["bench", "sphere", "--solve-threads", "100000", "--runs", "1"],
+        &["--solve-threads must be at most 256, got 100000"],
+    );
     // Values clap parses: its own message (with a usage hint), exit 2.
     let out = dex(&["solve", "sphere", "--guide", "bogus"]);
     assert_eq!(out.status.code(), Some(2));
