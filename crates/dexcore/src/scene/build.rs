@@ -41,7 +41,8 @@ pub(crate) fn pose_from_spec(spec: &PoseSpec, checks: &Checks, field: &str) -> R
         (Some(rpy), None) => rotation_from_rpy(checks.each(&format!("{field}.rpy"), &rpy, Checks::angle)?),
         (None, Some(q)) => {
             let qf = format!("{field}.quaternion");
-            let q = checks.each(&qf, &q, |c, f, x| c.within(f, x, -2.0, 2.0, "a quaternion component"))?;
+            // Finite components; a huge one gives an infinite norm, refused below.
+            let q = checks.each(&qf, &q, Checks::number)?;
             let quat = Quaternion::new(q[0], q[1], q[2], q[3]);
             let norm = quat.norm();
             if (norm - 1.0).abs() > QUATERNION_TOLERANCE {
