@@ -22,6 +22,10 @@ fn malformed_toml_names_file_line_and_column() {
     let dir = temp_dir("malformed");
     let p = write(&dir, "broken.toml", "hand = \"thesis4\"\n[object\nshape = 1\n");
     assert_input_error(&["check-scene", p.to_str().unwrap()], &["broken.toml:2:", "error: "]);
+    // Nesting deep enough to overflow a recursive parser's stack is refused by its limit.
+    let deep = format!("name = {}{}\n", "[".repeat(200_000), "]".repeat(200_000));
+    let p = write(&dir, "deep.toml", &deep);
+    assert_input_error(&["check-scene", p.to_str().unwrap()], &["deep.toml:1:", "recursion limit exceeded"]);
 }
 
 #[test]
