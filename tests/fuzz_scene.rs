@@ -517,12 +517,13 @@ fn fuzz(cases: u64, seed: u64, threads: usize, wall: Option<Duration>, keep_ever
         });
     }
     drop(tx);
+    let mut received = 0u64;
     loop {
         match rx.recv_timeout(CASE_BUDGET) {
             Ok(Ok(())) => {
-                let done = totals.cases.load(Ordering::Relaxed);
-                if done % PROGRESS_EVERY == 0 {
-                    eprintln!("fuzz_scene: {done} cases, {:.0} s", started.elapsed().as_secs_f64());
+                received += 1;
+                if received % PROGRESS_EVERY == 0 {
+                    eprintln!("fuzz_scene: {received} cases, {:.0} s", started.elapsed().as_secs_f64());
                 }
             }
             Ok(Err(failure)) => panic!("fuzz case failed: {failure}"),
