@@ -1,8 +1,10 @@
 //! `dex`: the command-line front end of dexcore.
 //!
-//! Exit codes: 0 success; 1 a check failed (infeasible endpoint, trajectory violation);
-//! 2 bad input (unreadable or invalid scene or file, bad arguments); 3 no solution within
-//! the limits.
+//! Exit codes: 0 success; 1 a check failed (infeasible endpoint, trajectory violation) or a
+//! bench run panicked (named by scene and seed); 2 bad input (unreadable or invalid scene or
+//! file, bad arguments, an output that cannot be written), always before any planning;
+//! 3 no solution within the limits, or interrupted by Ctrl-C (`solve` and `bench` print the
+//! statistics so far first).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
