@@ -517,13 +517,14 @@ fn fuzz(cases: u64, seed: u64, threads: usize, wall: Option<Duration>, keep_ever
         });
     }
     drop(tx);
-    let mut received = 0u64;
+    let (mut received, mut next_progress) = (0u64, PROGRESS_EVERY);
     loop {
         match rx.recv_timeout(CASE_BUDGET) {
             Ok(Ok(())) => {
                 received += 1;
-                if received % PROGRESS_EVERY == 0 {
+                if received == next_progress {
                     eprintln!("fuzz_scene: {received} cases, {:.0} s", started.elapsed().as_secs_f64());
+                    next_progress += PROGRESS_EVERY;
                 }
             }
             Ok(Err(failure)) => panic!("fuzz case failed: {failure}"),
