@@ -1,13 +1,15 @@
 //! `dex`: the command-line front end of dexcore.
 //!
-//! Exit codes: 0 success; 1 a check failed (infeasible endpoint, trajectory violation);
-//! 2 bad input (unreadable or invalid scene or file, bad arguments); 3 no solution within
-//! the limits.
+//! Exit codes: 0 success; 1 a check failed (infeasible endpoint, trajectory violation) or a
+//! bench run panicked (named by scene and seed); 2 bad input (unreadable or invalid scene or
+//! file, bad arguments, an output that cannot be written), always before any planning;
+//! 3 no solution within the limits, or interrupted by Ctrl-C (`solve` and `bench` print the
+//! statistics so far first).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 /// `println!` that ignores a closed standard output (`dex ... | head`) instead of panicking.
 macro_rules! out {
@@ -72,32 +74,70 @@ impl From<dexcore::Error> for Failure {
     }
 }
 
-/// Finds a scene: the path itself, else `scenes/NAME` or `scenes/NAME.toml` under the current
-/// directory or the repository the program was built from.
+/// Finds a scene: the path as given, else a bundled scene by name
+/// ([`dexcore::scene::resolve`] gives the order).
 pub fn resolve_scene(name: &str) -> Result<PathBuf, Failure> {
-    let direct = PathBuf::from(name);
-    if direct.is_file() {
-        return Ok(direct);
+    Ok(dexcore::scene::resolve(name)?)
+}
+
+/// Most threads a command may be asked for: beyond this no machine gains, and each thread
+/// costs a stack.
+const MAX_THREADS: usize = 256;
+
+/// Checks a thread count option.
+pub fn check_threads(option: &str, threads: usize) -> Result<usize, Failure> {
+    if threads <= MAX_THREADS {
+        Ok(threads)
+    } else {
+        Err(Failure::input(format!("{option} must be at most {MAX_THREADS}, got {threads}")))
     }
-    let roots = [PathBuf::from("."), PathBuf::from(env!("CARGO_MANIFEST_DIR"))];
-    let file_name = Path::new(name).file_name().map(PathBuf::from).unwrap_or_else(|| direct.clone());
-    for root in &roots {
-        for candidate in
-            [root.join("scenes").join(&file_name), root.join("scenes").join(file_name.with_extension("toml"))]
-        {
-            if candidate.is_file() {
-                return Ok(candidate);
-            }
+}
+
+/// Checks, before any work, that `path` (given by `option`) can be written: an existing
+/// regular file opened for writing (not truncated), or a new file created and removed again,
+/// so that a long run never ends on a path it cannot write and a failed run leaves nothing.
+pub fn check_writable(option: &str, path: &Path) -> Result<(), Failure> {
+    let refuse = |why: String| Failure::input(format!("{option} {}: {why}", path.display()));
+    match std::fs::metadata(path) {
+        // Opening a FIFO for writing would block; a directory cannot be written.
+        Ok(meta) if !meta.is_file() => Err(refuse("exists and is not a regular file".into())),
+        Ok(_) => {
+            std::fs::OpenOptions::new().write(true).open(path).map_err(|e| refuse(format!("cannot write: {e}")))?;
+            Ok(())
+        }
+        Err(_) => {
+            std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(path)
+                .map_err(|e| refuse(format!("cannot write: {e}")))?;
+            let _ = std::fs::remove_file(path);
+            Ok(())
         }
     }
-    Err(Failure::input(format!(
-        "{name}: no such scene file (looked in ., scenes/ and {}/scenes/)",
-        env!("CARGO_MANIFEST_DIR")
-    )))
+}
+
+/// The help text's last paragraph: the bundled scene names.
+fn scenes_help() -> String {
+    format!(
+        "Bundled scenes (a name is looked up in ./scenes, then ${}, then {}): {}",
+        dexcore::scene::SCENES_ENV,
+        dexcore::scene::bundled_dir().display(),
+        dexcore::scene::BUNDLED_SCENES.join(", ")
+    )
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let help = scenes_help();
+    let command = Cli::command()
+        .after_help(help.clone())
+        .mut_subcommand("solve", |c| c.after_help(help.clone()))
+        .mut_subcommand("check-scene", |c| c.after_help(help.clone()))
+        .mut_subcommand("bench", |c| c.after_help(help.clone()));
+    let cli = match Cli::from_arg_matches(&command.get_matches()) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
     let result = match cli.command {
         Command::CheckScene { scene } => check_scene::run(&scene),
         Command::Solve(args) => solve::run(&args),

@@ -2,6 +2,7 @@
 
 mod bad_input;
 mod common;
+mod fuzz_scene;
 mod layers;
 mod motion;
 mod rolling;
