@@ -8,6 +8,9 @@ use parry3d_f64::shape::{SharedShape, TriMesh, TriMeshFlags};
 use crate::geometry::{primitives, TriangleMesh};
 use crate::math::{Isometry3, Point3, Real, UnitQuaternion, Vector3};
 
+/// Deviation of exported palm and obstacle meshes (m).
+pub const BODY_MESH_TOLERANCE: Real = 1e-4;
+
 /// The geometric description a body was made from.
 #[derive(Clone, Debug)]
 pub enum ShapeKind {

@@ -22,8 +22,8 @@ use crate::math::{rotation_from_rpy, Isometry3, Point3, Quaternion, Real, UnitQu
 /// Default deviation of a meshed primitive object from its exact surface (m).
 pub const DEFAULT_OBJECT_TOLERANCE: Real = 5e-5;
 /// Default deviation of meshed obstacles (m): the trajectory export's
-/// ([`crate::trajectory::export::BODY_MESH_TOLERANCE`]).
-const OBSTACLE_TOLERANCE: Real = crate::trajectory::export::BODY_MESH_TOLERANCE;
+/// ([`crate::geometry::body_shape::BODY_MESH_TOLERANCE`]).
+const OBSTACLE_TOLERANCE: Real = crate::geometry::body_shape::BODY_MESH_TOLERANCE;
 /// Farthest an explicit contact point may lie from the object surface (m).
 const CONTACT_ON_SURFACE_TOLERANCE: Real = 1e-3;
 /// Default planner limits.

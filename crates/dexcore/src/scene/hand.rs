@@ -8,10 +8,10 @@ use super::limits::MAX_LENGTH;
 use super::spec::{FingerKindSpec, FingerSpec, HandSpec, PoseSpec, RingSpec};
 use super::toml_error::parse_toml;
 use crate::error::{Num, Result};
+use crate::geometry::body_shape::BODY_MESH_TOLERANCE;
 use crate::kinematics::MAX_LINKS;
 use crate::kinematics::{Finger, Hand, IkSolver, Joint, LinkGeometry, Palm, MAX_DOF, MAX_FINGERS};
 use crate::math::{Isometry3, Matrix3, Point3, Real, UnitQuaternion, UnitVector3, Vector3};
-use crate::trajectory::export::BODY_MESH_TOLERANCE;
 
 /// Built-in hand files, by name.
 pub const BUILTIN_HANDS: &[(&str, &str)] = &[("thesis4", include_str!("../../../../scenes/hands/thesis4.toml"))];

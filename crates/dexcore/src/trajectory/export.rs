@@ -17,8 +17,7 @@ use crate::scene::{Endpoint, EndpointContacts, Scene};
 /// Deviation of exported link meshes from the capsules checked (m), inscribed; within the
 /// format's 2e-4 m allowance for exported meshes.
 pub const LINK_MESH_TOLERANCE: Real = 1e-4;
-/// Deviation of exported palm and obstacle meshes (m).
-pub const BODY_MESH_TOLERANCE: Real = 1e-4;
+pub use crate::geometry::body_shape::BODY_MESH_TOLERANCE;
 
 /// Export settings.
 #[derive(Clone, Copy, Debug, Default)]
