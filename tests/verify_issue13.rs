@@ -6,7 +6,7 @@ use dexcore::trajectory::Rule;
 use serde_json::{json, Value};
 
 use crate::common::stdout;
-use crate::verify_support::{assert_violation, dex_verify_text, fixture, violations};
+use crate::verify_support::{assert_violation, dex_verify_text, fixture, last, regrasp_first, violations};
 
 const W: usize = 50;
 
@@ -117,7 +117,7 @@ fn indices_out_of_range() {
     assert_violation(&v, Rule::Structure, None, "segments[1].finger: finger 4 does not exist");
     let mut v = fx();
     v["waypoints"][W]["segment"] = json!(0);
-    assert_violation(&v, Rule::Structure, Some(W), "segment: segment 0 spans 0..=16");
+    assert_violation(&v, Rule::Structure, Some(W), &format!("segment: segment 0 spans 0..={}", regrasp_first() - 1));
     let mut v = fx();
     v["object"]["mesh"]["triangles"][3][1] = json!(100_000);
     assert_violation(&v, Rule::Structure, None, "object.mesh.triangles[3]: vertex index 100000 out of range");
@@ -131,24 +131,40 @@ fn indices_out_of_range() {
 fn segment_messages_say_the_real_reason() {
     let mut v = fx();
     v["segments"][1]["last"] = json!(99_999);
-    let found = assert_violation(&v, Rule::Structure, None, "segments[1].last: 99999 is past the last waypoint (91)");
+    let found = assert_violation(
+        &v,
+        Rule::Structure,
+        None,
+        &format!("segments[1].last: 99999 is past the last waypoint ({})", last()),
+    );
     assert!(found.iter().all(|x| !x.message.contains("should start")), "{found:?}");
     let mut v = fx();
-    v["segments"][1]["first"] = json!(18);
-    assert_violation(&v, Rule::Structure, None, "segments[1].first: 18, expected 17 (right after segment 0)");
+    let first = regrasp_first();
+    v["segments"][1]["first"] = json!(first + 1);
+    assert_violation(
+        &v,
+        Rule::Structure,
+        None,
+        &format!("segments[1].first: {}, expected {first} (right after segment 0)", first + 1),
+    );
     let mut v = fx();
     v["segments"][1]["kind"] = json!("teleport");
     assert_violation(&v, Rule::Structure, None, "segments[1].kind: `teleport`");
     let mut v = fx();
     v["segments"].as_array_mut().unwrap().pop();
-    assert_violation(&v, Rule::Structure, None, "the segments end at waypoint 16, the file has 92");
+    assert_violation(
+        &v,
+        Rule::Structure,
+        None,
+        &format!("the segments end at waypoint {}, the file has {}", regrasp_first() - 1, last() + 1),
+    );
 }
 
 #[test]
 fn exit_0_on_a_valid_file() {
     let (o, path) = dex_verify_text(&serde_json::to_string(fixture()).unwrap());
     assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
-    assert!(stdout(&o).contains(&format!("{path}: valid (92 waypoints, 2 segments)")), "{}", stdout(&o));
+    assert!(stdout(&o).contains(&format!("{path}: valid ({} waypoints, 2 segments)", last() + 1)), "{}", stdout(&o));
 }
 
 #[test]

@@ -1,18 +1,16 @@
 //! `dex verify`'s rules 1-9 and the format's extensions, one corrupted file each: every test
 //! asserts the exact rule and waypoint of the violation it causes.
 //!
-//! The fixture (verify_support) is a transfer over waypoints 0-16 and a regrasp of finger 2
-//! over 17-91.
+//! The fixture (verify_support) is a transfer over waypoints `0..regrasp_first()` and a
+//! regrasp from there to `last()`.
 
 use dexcore::trajectory::Rule;
 use serde_json::{json, Value};
 
-use crate::verify_support::{assert_valid, assert_violation, fixture, truncated};
+use crate::verify_support::{assert_valid, assert_violation, fixture, last, regrasp_first, truncated};
 
 const TRANSFER_MIDDLE: usize = 8;
-const REGRASP_FIRST: usize = 17;
 const REGRASP_MIDDLE: usize = 50;
-const LAST: usize = 91;
 
 fn fx() -> Value {
     fixture().clone()
@@ -27,7 +25,7 @@ fn the_fixture_is_valid() {
 fn rule_1_a_goal_other_than_the_last_pose() {
     let mut v = fx();
     v["goal"]["object_pose"]["position"][0] = json!(0.001);
-    assert_violation(&v, Rule::StartGoal, Some(LAST), "differs from the goal");
+    assert_violation(&v, Rule::StartGoal, Some(last()), "differs from the goal");
 }
 
 #[test]
@@ -58,8 +56,8 @@ fn rule_3_a_link_inside_an_obstacle() {
 #[test]
 fn rule_3_a_holding_tip_away_from_the_object() {
     // The object moved 1 mm away from finger 1's tip, along the inward normal there.
-    let mut v = truncated(REGRASP_FIRST + 1);
-    let w = &mut v["waypoints"][REGRASP_FIRST];
+    let mut v = truncated(regrasp_first() + 1);
+    let w = &mut v["waypoints"][regrasp_first()];
     let f = |x: &Value| x.as_f64().unwrap();
     let q = &w["object_pose"]["quaternion"];
     let rotation =
@@ -70,8 +68,8 @@ fn rule_3_a_holding_tip_away_from_the_object() {
         let x = f(&w["object_pose"]["position"][k]);
         w["object_pose"]["position"][k] = json!(x - 1e-3 * n[k]);
     }
-    v["goal"]["object_pose"] = v["waypoints"][REGRASP_FIRST]["object_pose"].clone();
-    assert_violation(&v, Rule::Collision, Some(REGRASP_FIRST), "finger 1 link 2 holds the object but is 1.0");
+    v["goal"]["object_pose"] = v["waypoints"][regrasp_first()]["object_pose"].clone();
+    assert_violation(&v, Rule::Collision, Some(regrasp_first()), "finger 1 link 2 holds the object but is 1.0");
 }
 
 #[test]
@@ -97,7 +95,7 @@ fn rule_4_normals_pointing_inward_without_tip_centres() {
             }
         }
     }
-    for w in [0, REGRASP_MIDDLE, LAST] {
+    for w in [0, REGRASP_MIDDLE, last()] {
         assert_violation(&v, Rule::Contact, Some(w), "finger 0 normal is 180.0 degrees from the object's outward");
     }
 }
@@ -151,7 +149,7 @@ fn rule_6_a_contact_moved_during_a_transfer() {
 fn rule_6_a_transfer_where_the_object_stands_still() {
     let mut v = fx();
     let pose = v["waypoints"][0]["object_pose"].clone();
-    for w in 0..=16 {
+    for w in 0..regrasp_first() {
         v["waypoints"][w]["object_pose"] = pose.clone();
     }
     assert_violation(&v, Rule::Transfer, Some(0), "the object does not move during a transfer");
@@ -171,7 +169,7 @@ fn rule_6_rolling_a_contact_that_slips() {
     // Fixed on the object while the fingertip turns under it: slipping, not rolling.
     let mut v = fx();
     v["contact_model"]["rolling"] = json!(true);
-    for w in [1, TRANSFER_MIDDLE, 16] {
+    for w in [1, TRANSFER_MIDDLE, regrasp_first() - 1] {
         assert_violation(&v, Rule::Transfer, Some(w), "segment 0: finger 0 slips");
     }
 }
@@ -195,17 +193,17 @@ fn rule_7_a_second_finger_lets_go_during_a_regrasp() {
 #[test]
 fn rule_7_a_regrasp_whose_finger_never_leaves() {
     let mut v = fx();
-    let held = v["waypoints"][REGRASP_FIRST]["contacts"].clone();
-    for w in REGRASP_FIRST..=LAST {
+    let held = v["waypoints"][regrasp_first()]["contacts"].clone();
+    for w in regrasp_first()..=last() {
         v["waypoints"][w]["contacts"] = held.clone();
     }
-    assert_violation(&v, Rule::Regrasp, Some(REGRASP_FIRST), "finger 2 never leaves the object");
+    assert_violation(&v, Rule::Regrasp, Some(regrasp_first()), "finger 2 never leaves the object");
 }
 
 #[test]
 fn rule_7_a_finger_that_only_lifts_off_is_a_valid_regrasp() {
     // Fewer holding fingers: the file ends with finger 2 in the air, three holding.
-    let v = truncated(REGRASP_FIRST + 20);
+    let v = truncated(regrasp_first() + 20);
     assert_valid(&v);
 }
 
@@ -227,11 +225,11 @@ fn rule_7_a_finger_that_only_lands_is_a_valid_regrasp() {
 
 #[test]
 fn rule_7_a_regrasp_finger_holding_at_neither_end() {
-    let mut v = truncated(REGRASP_FIRST + 20);
-    let last = REGRASP_FIRST + 19;
-    v["waypoints"][REGRASP_FIRST]["contacts"].as_array_mut().unwrap().retain(|c| c["finger"] != 2);
+    let mut v = truncated(regrasp_first() + 20);
+    let last = regrasp_first() + 19;
+    v["waypoints"][regrasp_first()]["contacts"].as_array_mut().unwrap().retain(|c| c["finger"] != 2);
     assert_eq!(v["waypoints"][last]["contacts"].as_array().unwrap().len(), 3);
-    assert_violation(&v, Rule::Regrasp, Some(REGRASP_FIRST), "holds neither at the segment's start nor at its end");
+    assert_violation(&v, Rule::Regrasp, Some(regrasp_first()), "holds neither at the segment's start nor at its end");
 }
 
 #[test]
@@ -239,9 +237,9 @@ fn rule_8_skipped_waypoints() {
     let mut v = fx();
     let removed = 3;
     v["waypoints"].as_array_mut().unwrap().drain(TRANSFER_MIDDLE..TRANSFER_MIDDLE + removed);
-    v["segments"][0]["last"] = json!(16 - removed);
-    v["segments"][1]["first"] = json!(REGRASP_FIRST - removed);
-    v["segments"][1]["last"] = json!(LAST - removed);
+    v["segments"][0]["last"] = json!(regrasp_first() - 1 - removed);
+    v["segments"][1]["first"] = json!(regrasp_first() - removed);
+    v["segments"][1]["last"] = json!(last() - removed);
     assert_violation(&v, Rule::Continuity, Some(TRANSFER_MIDDLE), "object turns");
 }
 
@@ -266,7 +264,7 @@ fn time_stamps_and_limits_that_hold_are_valid() {
 fn time_stamps_a_joint_faster_than_its_limit() {
     // Finger 2 moves in the regrasp: squeeze one step to a millisecond.
     let mut v = timed();
-    let w = (REGRASP_FIRST + 2..LAST)
+    let w = (regrasp_first() + 2..last())
         .find(|&w| {
             let step = |j: usize| {
                 (v["waypoints"][w]["joints"][2][j].as_f64().unwrap()
@@ -276,7 +274,7 @@ fn time_stamps_a_joint_faster_than_its_limit() {
             (0..3).any(|j| step(j) > 0.005)
         })
         .expect("finger 2 moves");
-    for k in w..=LAST {
+    for k in w..=last() {
         v["waypoints"][k]["t"] = json!(k as f64 - 1.0 + 1e-3);
     }
     assert_violation(&v, Rule::Continuity, Some(w), "time stamps: finger 2 joint");

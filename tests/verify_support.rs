@@ -24,15 +24,26 @@ pub fn truncated(waypoints: usize) -> Value {
     v
 }
 
-/// The first two segments (a transfer of 17 waypoints, a regrasp of finger 2 over 75).
+/// The first two segments of the solution: a transfer over waypoints `0..regrasp_first()`,
+/// then a regrasp up to `last()`.
 pub fn fixture() -> &'static Value {
     static FILE: OnceLock<Value> = OnceLock::new();
     FILE.get_or_init(|| {
-        let v = truncated(92);
-        let kinds: Vec<&str> = v["segments"].as_array().unwrap().iter().map(|s| s["kind"].as_str().unwrap()).collect();
+        let segments = solution()["segments"].as_array().unwrap();
+        let kinds: Vec<&str> = segments[..2].iter().map(|s| s["kind"].as_str().unwrap()).collect();
         assert_eq!(kinds, ["transfer", "regrasp"], "the sphere's seed-0 solution starts differently");
-        v
+        truncated(segments[1]["last"].as_u64().unwrap() as usize + 1)
     })
+}
+
+/// The fixture's first regrasp waypoint (the transfer ends just before it).
+pub fn regrasp_first() -> usize {
+    fixture()["segments"][1]["first"].as_u64().unwrap() as usize
+}
+
+/// The fixture's last waypoint.
+pub fn last() -> usize {
+    fixture()["waypoints"].as_array().unwrap().len() - 1
 }
 
 /// The whole seed-0 sphere solution, solved once in a temporary directory that is removed.
