@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-use dexcore::bench::{grasp_generation, seed_range, try_run_scene, BenchSettings, RunRecord, Summary};
+use dexcore::bench::{grasp_generation, run_scene, seed_range, BenchSettings, RunRecord, Summary};
 use dexcore::manipulation::Method;
 use dexcore::manipulation::PlanningWorld;
 use dexcore::scene::limits::{check_alpha, check_time_limit};
@@ -126,7 +126,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
                     threads: args.threads,
                     solve_threads: args.solve_threads,
                 };
-                let runs = try_run_scene(scene, &world, &settings, &|| progress.tick(), Some(&interrupt))
+                let runs = run_scene(scene, &world, &settings, &|| progress.tick(), Some(&interrupt))
                     .map_err(|e| Failure { message: e.to_string(), code: 1 })?;
                 if runs.is_empty() {
                     break 'scenes;

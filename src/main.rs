@@ -80,17 +80,9 @@ pub fn resolve_scene(name: &str) -> Result<PathBuf, Failure> {
     Ok(dexcore::scene::resolve(name)?)
 }
 
-/// Most threads a command may be asked for: beyond this no machine gains, and each thread
-/// costs a stack.
-const MAX_THREADS: usize = 256;
-
-/// Checks a thread count option.
+/// Checks a thread count option ([`dexcore::scene::limits::MAX_THREADS`]).
 pub fn check_threads(option: &str, threads: usize) -> Result<usize, Failure> {
-    if threads <= MAX_THREADS {
-        Ok(threads)
-    } else {
-        Err(Failure::input(format!("{option} must be at most {MAX_THREADS}, got {threads}")))
-    }
+    dexcore::scene::limits::check_threads(threads).map_err(|reason| Failure::input(format!("{option} {reason}")))
 }
 
 /// Checks, before any work, that `path` (given by `option`) can be written: an existing

@@ -109,46 +109,14 @@ pub fn seed_range(seed_base: u64, runs: u64) -> Result<std::ops::Range<u64>, Ben
     }
 }
 
-/// Runs one scene over its seeds. `on_done` is called after each run (a progress bar).
-///
-/// # Panics
-/// When a run panics (re-raised with its scene and seed), or the seeds pass `u64::MAX`.
-#[must_use]
-pub fn run_scene(
-    scene: &Scene,
-    world: &PlanningWorld,
-    settings: &BenchSettings,
-    on_done: &(dyn Fn() + Sync),
-) -> Vec<RunRecord> {
-    run_scene_interruptible(scene, world, settings, on_done, None)
-}
-
-/// [`run_scene`] that stops when `interrupt` becomes true: the running solves end as
-/// interrupted (neither solved nor censored) and the remaining seeds are not run.
-///
-/// # Panics
-/// As [`run_scene`]; use [`try_run_scene`] to have those as errors.
-#[must_use]
-pub fn run_scene_interruptible(
-    scene: &Scene,
-    world: &PlanningWorld,
-    settings: &BenchSettings,
-    on_done: &(dyn Fn() + Sync),
-    interrupt: Option<&Arc<AtomicBool>>,
-) -> Vec<RunRecord> {
-    match run_all(scene, world, settings, on_done, interrupt) {
-        Ok(runs) => runs.into_iter().map(|(r, _)| r).collect(),
-        Err(e) => panic!("{e}"),
-    }
-}
-
-/// [`run_scene_interruptible`] whose failures are errors, and which keeps only the runs that
-/// finished (solved or stopped by their limits), not those an interrupt cut short.
+/// Runs one scene over its seeds; `on_done` is called after each run (a progress bar). When
+/// `interrupt` becomes true the running solves end as interrupted and the remaining seeds
+/// are not run; only the runs that finished (solved or stopped by their limits) are kept.
 ///
 /// # Errors
 /// [`BenchError::SeedOverflow`] before any run; [`BenchError::RunPanicked`] for the first
 /// seed (in seed order) whose run panicked, after the other runs finished.
-pub fn try_run_scene(
+pub fn run_scene(
     scene: &Scene,
     world: &PlanningWorld,
     settings: &BenchSettings,

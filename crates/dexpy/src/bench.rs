@@ -7,13 +7,13 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use dexcore::bench::{
-    grasp_generation as core_grasp_generation, run_scene_interruptible, BenchSettings, RunRecord, Summary,
+    grasp_generation as core_grasp_generation, run_scene, seed_range, BenchError, BenchSettings, RunRecord, Summary,
 };
 use dexcore::manipulation::Method;
 use dexcore::manipulation::PlanningWorld;
 use dexcore::math::Real;
 use dexcore::Scene;
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -100,6 +100,10 @@ pub fn bench<'py>(
     if runs == 0 {
         return Err(PyValueError::new_err("runs must be at least 1"));
     }
+    seed_range(seed_base, runs).map_err(|e| PyValueError::new_err(format!("seed_base and runs: {e}")))?;
+    for (name, n) in [("threads", threads), ("solve_threads", solve_threads)] {
+        dexcore::scene::limits::check_threads(n).map_err(|reason| PyValueError::new_err(format!("{name} {reason}")))?;
+    }
     let alphas: Vec<Option<Real>> = match alpha {
         None => vec![None],
         Some(a) => a.into_vec().into_iter().map(Some).collect(),
@@ -117,9 +121,12 @@ pub fn bench<'py>(
                 let settings = BenchSettings { runs, seed_base, time_limit, alpha, method, threads, solve_threads };
                 let (scene, world, interrupt_ref) = (&**scene, &**world, &interrupt);
                 let runs = run_interruptible(py, &interrupt, move || {
-                    run_scene_interruptible(scene, world, &settings, &|| {}, Some(interrupt_ref))
+                    run_scene(scene, world, &settings, &|| {}, Some(interrupt_ref))
                 })?;
-                records.extend(runs);
+                records.extend(runs.map_err(|e| match e {
+                    BenchError::SeedOverflow { .. } => PyValueError::new_err(e.to_string()),
+                    BenchError::RunPanicked { .. } => PyRuntimeError::new_err(e.to_string()),
+                })?);
             }
         }
     }

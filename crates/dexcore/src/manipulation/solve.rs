@@ -67,13 +67,24 @@ pub fn solve(scene: &Scene, options: &SolveOptions) -> Solution {
     solve_in(&world, scene, options)
 }
 
+/// `seconds` after `start`: no time for a negative or NaN limit, a far future (a century)
+/// for one too large to represent or beyond a century. The front ends bound time limits (`scene::limits`); a
+/// library caller may pass anything.
+fn deadline_after(start: Instant, seconds: Real) -> Instant {
+    const FAR: Duration = Duration::from_secs(100 * 365 * 24 * 3600);
+    let limit =
+        if seconds > 0.0 { Duration::try_from_secs_f64(seconds).unwrap_or(FAR).min(FAR) } else { Duration::ZERO };
+    // A clock that cannot hold the limit holds a day at least.
+    start.checked_add(limit).or_else(|| start.checked_add(Duration::from_secs(86_400))).unwrap_or(start)
+}
+
 /// Solves a scene in an already built world.
 #[must_use]
 pub fn solve_in(world: &PlanningWorld, scene: &Scene, options: &SolveOptions) -> Solution {
     let started = Instant::now();
     let seed = options.seed.unwrap_or(scene.planner.seed);
     let time_limit = options.time_limit.unwrap_or(scene.planner.time_limit);
-    let deadline = started + Duration::from_secs_f64(time_limit.max(0.0));
+    let deadline = deadline_after(started, time_limit);
     let alpha = options.alpha.map_or(scene.planner.alpha, AlphaSchedule::Fixed);
     let node_limit = options.node_limit.unwrap_or(scene.planner.node_limit);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -104,7 +115,7 @@ pub fn solve_in(world: &PlanningWorld, scene: &Scene, options: &SolveOptions) ->
     // The classical baseline is the thesis's (4.2.1): no guide.
     if scene.planner.guide == Guide::ObjectPath && options.method == Method::Gsn {
         let t = Instant::now();
-        let share = started + Duration::from_secs_f64(time_limit.max(0.0) * OBJECT_PATH_TIME_SHARE);
+        let share = deadline_after(started, time_limit * OBJECT_PATH_TIME_SHARE);
         stats.object_path =
             guide_generator(world, &mut generator, &start.object_pose, &goal.object_pose, seed, share.min(deadline));
         stats.time_s.object_path = t.elapsed().as_secs_f64();

@@ -334,7 +334,8 @@ pub struct Scene {
     /// fingertips roll on the object ([`crate::contact::rolling`]).
     pub rolling: bool,
     /// Where the finger gaits re-land a finger when the contacts roll
-    /// (`[contact] rolling_landing`).
+    /// (`[contact] rolling_landing`; by default against the rolling, and on the path's
+    /// contacts when the contacts do not roll).
     pub rolling_landing: RollingLanding,
 }
 
@@ -380,6 +381,7 @@ impl Scene {
         let planner = planner_from_spec(&spec, &checks)?;
         let rolling = rolling_from_spec(&spec, &checks, &hand)?;
         let rolling_landing = match spec.contact.rolling_landing.as_deref() {
+            None if !rolling => RollingLanding::Path,
             None | Some("against_rolling") => RollingLanding::AgainstRolling,
             Some("path") => RollingLanding::Path,
             Some(other) => {
@@ -430,8 +432,14 @@ fn hand_from_spec(spec: &SceneSpec, checks: &Checks, dir: &Path) -> Result<Hand>
     load_hand(&path).map_err(|e| name_field(e, checks, "hand"))
 }
 
+/// Most triangles the obstacles' export meshes may have in all. An obstacle's mesh is only
+/// exported (primitives are checked in closed form), far cheaper per triangle than an
+/// object's surface; a thin plate's box mesh is subdivided to the plate's thickness and
+/// alone holds tens of thousands.
+const MAX_OBSTACLE_TRIANGLES: usize = 10 * MAX_TRIANGLES;
+
 /// The obstacles, their count bounded before any is built and their meshes together within
-/// the triangle budget of one mesh.
+/// [`MAX_OBSTACLE_TRIANGLES`].
 fn obstacles_from_spec(spec: &SceneSpec, checks: &Checks, dir: &Path) -> Result<Vec<(BodyShape, Isometry3)>> {
     checks.count("obstacle", spec.obstacles.len(), 0..=MAX_OBSTACLES, "the number of obstacles")?;
     let mut triangles = 0;
@@ -445,10 +453,10 @@ fn obstacles_from_spec(spec: &SceneSpec, checks: &Checks, dir: &Path) -> Result<
         let exported =
             shape.kind.mesh(OBSTACLE_TOLERANCE).map_err(|e| checks.invalid(format!("{field}.shape"), e.to_string()))?;
         triangles += exported.triangles.len();
-        if triangles > MAX_TRIANGLES {
+        if triangles > MAX_OBSTACLE_TRIANGLES {
             return Err(checks.invalid(
                 format!("{field}.shape"),
-                format!("the obstacles' meshes have more than {MAX_TRIANGLES} triangles in all"),
+                format!("the obstacles' meshes have more than {MAX_OBSTACLE_TRIANGLES} triangles in all"),
             ));
         }
         out.push((shape, pose));
@@ -611,7 +619,7 @@ fn planner_from_spec(spec: &SceneSpec, checks: &Checks) -> Result<PlannerParams>
     });
     let alpha = match p.alpha.unwrap_or(AlphaSpec::Fixed(DEFAULT_ALPHA)) {
         AlphaSpec::Fixed(a) => AlphaSchedule::Fixed(probability(checks, "planner.alpha", a)?),
-        AlphaSpec::Schedule { start, step, min } => {
+        AlphaSpec::Decreasing { start, step, min } => {
             let start = probability(checks, "planner.alpha.start", start)?;
             let min = probability(checks, "planner.alpha.min", min)?;
             let step = checks.within("planner.alpha.step", step, 0.0, 1.0, "a decrement of alpha")?;

@@ -36,6 +36,9 @@ pub const NODE_LIMITS: RangeInclusive<usize> = 2..=10_000_000;
 pub const CONE_EDGES: RangeInclusive<usize> = 3..=64;
 /// Most obstacles of a scene (each is a collision body tested at every step).
 pub const MAX_OBSTACLES: usize = 64;
+/// Most threads a solve or a bench may be asked for: beyond this no machine gains, and each
+/// thread costs a stack.
+pub const MAX_THREADS: usize = 256;
 /// Largest reach of the hand, in object radii: the pose zone's voxels are a quarter of the
 /// object's radius, so its grid grows as the cube of this ratio (40: about 650 voxels a side).
 pub const MAX_REACH_PER_OBJECT_RADIUS: Real = 40.0;
@@ -64,6 +67,18 @@ pub fn check_alpha(alpha: Real) -> Result<Real, String> {
         Ok(alpha)
     } else {
         Err(format!("must lie strictly between 0 and 1, got {}", Num(alpha)))
+    }
+}
+
+/// Checks a thread count.
+///
+/// # Errors
+/// The reason, when `threads` exceeds [`MAX_THREADS`].
+pub fn check_threads(threads: usize) -> Result<usize, String> {
+    if threads <= MAX_THREADS {
+        Ok(threads)
+    } else {
+        Err(format!("must be at most {MAX_THREADS}, got {threads}"))
     }
 }
 

@@ -182,8 +182,8 @@ pub struct EndpointSpec {
 pub enum AlphaSpec {
     /// Constant probability of exploring GS_n.
     Fixed(Real),
-    /// `{ start, step, min }`.
-    Schedule {
+    /// `{ start, step, min }`: [`AlphaSchedule::Decreasing`](crate::scene::AlphaSchedule::Decreasing).
+    Decreasing {
         /// Initial value.
         start: Real,
         /// Decrement per merge attempt.
@@ -217,7 +217,7 @@ impl<'de> Deserialize<'de> for AlphaSpec {
             }
             fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<AlphaSpec, A::Error> {
                 let s = AlphaScheduleSpec::deserialize(de::value::MapAccessDeserializer::new(map))?;
-                Ok(AlphaSpec::Schedule { start: s.start, step: s.step, min: s.min })
+                Ok(AlphaSpec::Decreasing { start: s.start, step: s.step, min: s.min })
             }
         }
         d.deserialize_any(V)

@@ -13,6 +13,8 @@ use crate::path::World;
 const WORKSPACE_SAMPLES: usize = 4000;
 /// The zone's own fixed seed: one zone per world, whatever the solve's seed.
 const ZONE_SEED: u64 = 0x5eed_2007;
+/// Most voxels in the zone's grid (a few bit sets of this many bits: tens of megabytes).
+const MAX_ZONE_VOXELS: usize = 1 << 28;
 /// Voxels per object radius in the pose zone's grid.
 const VOXELS_PER_RADIUS: Real = 4.0;
 
@@ -39,7 +41,7 @@ impl PoseZone {
         let centroid = world.surface.centroid();
         let inradius =
             if world.surface.contains(&centroid) { world.surface.distance_to_surface(&centroid) } else { 0.0 };
-        let voxel = reach / VOXELS_PER_RADIUS;
+        let mut voxel = reach / VOXELS_PER_RADIUS;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(ZONE_SEED);
         let tips: Vec<Vec<Point3>> =
             world.hand.fingers.iter().map(|f| fingertip_samples(f, WORKSPACE_SAMPLES, &mut rng)).collect();
@@ -52,7 +54,15 @@ impl PoseZone {
                 upper = upper.sup(&(p + Vector3::repeat(radius(f))));
             }
         }
-        let dims: [usize; 3] = std::array::from_fn(|k| (((upper[k] - lower[k]) / voxel).ceil() as usize).max(1));
+        let dims_at = |voxel: Real| -> [usize; 3] {
+            std::array::from_fn(|k| (((upper[k] - lower[k]) / voxel).ceil() as usize).max(1))
+        };
+        // A hand far larger than its object would ask for a grid beyond any memory: coarser
+        // voxels then, never more than the cap.
+        while voxel < Real::MAX && dims_at(voxel).iter().fold(1usize, |n, &d| n.saturating_mul(d)) > MAX_ZONE_VOXELS {
+            voxel *= 2.0;
+        }
+        let dims = dims_at(voxel);
         let grid = Grid { lower, voxel, dims };
         let half_diagonal = 0.5 * voxel * (3.0 as Real).sqrt();
         let mut feasible: Option<Bits> = None;
