@@ -54,6 +54,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from . import Scene, Solution, Trajectory, endpoint_grasp
+from ._poses import apply_pose, quaternion_matrices
 
 __all__ = [
     "ReplayResult",
@@ -164,20 +165,6 @@ def _qconj(q: np.ndarray) -> np.ndarray:
     return q * np.array([1.0, -1.0, -1.0, -1.0])
 
 
-def _qmat(q: np.ndarray) -> np.ndarray:
-    """Rotation matrices (..., 3, 3) of unit quaternions (..., 4)."""
-    w, x, y, z = np.moveaxis(q, -1, 0)
-    r = np.empty(q.shape[:-1] + (3, 3))
-    r[..., 0, 0] = 1 - 2 * (y * y + z * z)
-    r[..., 0, 1] = 2 * (x * y - w * z)
-    r[..., 0, 2] = 2 * (x * z + w * y)
-    r[..., 1, 0] = 2 * (x * y + w * z)
-    r[..., 1, 1] = 1 - 2 * (x * x + z * z)
-    r[..., 1, 2] = 2 * (y * z - w * x)
-    r[..., 2, 0] = 2 * (x * z - w * y)
-    r[..., 2, 1] = 2 * (y * z + w * x)
-    r[..., 2, 2] = 1 - 2 * (x * x + y * y)
-    return r
 
 
 def _qangle(q: np.ndarray) -> np.ndarray:
@@ -199,17 +186,13 @@ def _axis_angle_quat(axis: np.ndarray, angle: float) -> np.ndarray:
 
 
 def _pose_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    p = a[..., :3] + np.einsum("...ij,...j->...i", _qmat(a[..., 3:]), b[..., :3])
+    p = a[..., :3] + np.einsum("...ij,...j->...i", quaternion_matrices(a[..., 3:]), b[..., :3])
     return np.concatenate([p, _qmul(a[..., 3:], b[..., 3:])], axis=-1)
 
 
 def _pose_inv(a: np.ndarray) -> np.ndarray:
     qi = _qconj(a[..., 3:])
-    return np.concatenate([-np.einsum("...ij,...j->...i", _qmat(qi), a[..., :3]), qi], axis=-1)
-
-
-def _transform(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
-    return points @ _qmat(pose[3:]).T + pose[:3]
+    return np.concatenate([-np.einsum("...ij,...j->...i", quaternion_matrices(qi), a[..., :3]), qi], axis=-1)
 
 
 # ---------------------------------------------------------------------------------------
@@ -694,7 +677,7 @@ class _Targets:
         if key in self.cache:
             return self.cache[key].copy()
         pose = self.object_poses[i]
-        rot = _qmat(pose[3:])
+        rot = quaternion_matrices(pose[3:])
         points = self.points[i, fingers] @ rot.T + pose[:3]
         normals = self.normals[i, fingers] @ rot.T
         out[fingers] = _balanced_forces(points, normals, rot @ self.com + pose[:3], self.weight, self.grip,
@@ -708,14 +691,14 @@ class _Targets:
         held = self.mask[i] if held is None else held
         forces = self.forces(i, held)
         pose = self.object_poses[i]
-        rot = _qmat(pose[3:])
+        rot = quaternion_matrices(pose[3:])
         target = self.joints[i].copy()
         for f in np.flatnonzero(held):
             links = self.world.fingers[f].links
             point = rot @ self.points[i, f] + pose[:3]
             for k, link in enumerate(links):
                 lp = self.link_poses[i, f, k]
-                axis = _qmat(lp[3:]) @ link.axis
+                axis = quaternion_matrices(lp[3:]) @ link.axis
                 column = np.cross(axis, point - lp[:3])
                 target[f, k] += float(column @ forces[f]) / self.kp
         return _joint_vector(self.world, target)
@@ -866,8 +849,8 @@ class _Probe:
 def _errors(world: _World, simulated: np.ndarray, planned: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     """Centre distance (mm) and rotation angle (deg) between simulated and planned poses."""
     centre = _centroid(world)
-    sim_centre = np.einsum("nij,j->ni", _qmat(simulated[:, 3:]), centre) + simulated[:, :3]
-    plan_centre = np.einsum("nij,j->ni", _qmat(planned[:, 3:]), centre) + planned[:, :3]
+    sim_centre = np.einsum("nij,j->ni", quaternion_matrices(simulated[:, 3:]), centre) + simulated[:, :3]
+    plan_centre = np.einsum("nij,j->ni", quaternion_matrices(planned[:, 3:]), centre) + planned[:, :3]
     position = 1000.0 * np.linalg.norm(sim_centre - plan_centre, axis=1)
     angle = np.degrees(_qangle(_qmul(_qconj(planned[:, 3:]), simulated[:, 3:])))
     return position, angle
@@ -937,8 +920,8 @@ def replay(motion: Motion, speed: Optional[float] = None, gravity: bool = True,
             if dropped_at is None:
                 if forces[waypoint].any():
                     held_since = t
-                sim_c = _transform(centre[None, :], object_poses[waypoint])[0]
-                plan_c = _transform(centre[None, :], planned[waypoint])[0]
+                sim_c = apply_pose(object_poses[waypoint], centre[None, :])[0]
+                plan_c = apply_pose(planned[waypoint], centre[None, :])[0]
                 if np.linalg.norm(sim_c - plan_c) > settings.drop_distance or t - held_since > settings.drop_time:
                     dropped_at = waypoint
             waypoint += 1

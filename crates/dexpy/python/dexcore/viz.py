@@ -32,6 +32,7 @@ from matplotlib import animation  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # type: ignore[import-untyped,import-not-found,unused-ignore]  # noqa: E402
 
 from . import Grasp, Scene, Solution, Trajectory  # noqa: E402
+from ._poses import apply_pose, quaternion_matrices  # noqa: E402
 
 __all__ = [
     "animate",
@@ -78,23 +79,12 @@ def _trajectory(motion: Motion) -> Trajectory:
 
 def _rotations(poses: np.ndarray) -> np.ndarray:
     """Rotation matrices (..., 3, 3) of poses (..., 7) ``[x, y, z, qw, qx, qy, qz]``."""
-    w, x, y, z = poses[..., 3], poses[..., 4], poses[..., 5], poses[..., 6]
-    r = np.empty(poses.shape[:-1] + (3, 3))
-    r[..., 0, 0] = 1 - 2 * (y * y + z * z)
-    r[..., 0, 1] = 2 * (x * y - w * z)
-    r[..., 0, 2] = 2 * (x * z + w * y)
-    r[..., 1, 0] = 2 * (x * y + w * z)
-    r[..., 1, 1] = 1 - 2 * (x * x + z * z)
-    r[..., 1, 2] = 2 * (y * z - w * x)
-    r[..., 2, 0] = 2 * (x * z - w * y)
-    r[..., 2, 1] = 2 * (y * z + w * x)
-    r[..., 2, 2] = 1 - 2 * (x * x + y * y)
-    return r
+    return quaternion_matrices(poses[..., 3:7])
 
 
 def _transform(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
     """Body-frame points (n, 3) to world points under ``pose`` (7,)."""
-    return points @ _rotations(pose).T + pose[:3]
+    return apply_pose(pose, points)
 
 
 def simplify_mesh(vertices: np.ndarray, triangles: np.ndarray, max_triangles: int) -> Tuple[np.ndarray, np.ndarray]:
