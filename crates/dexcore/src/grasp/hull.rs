@@ -9,7 +9,8 @@
 //! `p` of `P` along its normal; if `p` is not beyond `F` (up to the termination
 //! tolerance `t`) then `F`'s plane supports `P`, so `ε <= c_F + t`, while `Q ⊆ P` gives
 //! `ε >= ε_Q = c_F`: done, the result is a lower bound exact to `t`. Otherwise insert `p`
-//! (beneath-beyond: remove the facets it sees, cone the horizon to it). Each step adds a new vertex, so at most `m` steps;
+//! (beneath-beyond: remove the facets it sees, cone the horizon to it). Each step adds a new
+//! vertex, so at most `m` steps;
 //! usually only the facets near the closest one are ever built. The same rule, started
 //! from any full-dimensional simplex, first grows `Q` until it contains the origin.
 //!

@@ -3,7 +3,8 @@
 //!
 //! It is the distance from the origin to the nearest facet plane of `H(W)`, computed
 //! exactly (to `1e-13` times the largest wrench norm, see
-//! [`TOLERANCE_LADDER`](super::TOLERANCE_LADDER)) by the partial hull expansion of the `hull` module. With torques divided
+//! [`TOLERANCE_LADDER`](super::TOLERANCE_LADDER)) by the partial hull expansion of the `hull`
+//! module. With torques divided
 //! by the object radius and unit edge forces, `ε` is the magnitude of the smallest
 //! disturbance wrench, in every direction, that unit-bounded contact forces can resist.
 //! It is meant for ranking and reporting, on demand: the boolean tests are much cheaper.

@@ -54,15 +54,17 @@ const SMOOTHING_GAIN: Real = 0.02;
 /// The object alone, free-flying among the palm and the obstacles: positions in the pose
 /// zone of grasp generation (where fingers can touch the object at all; a valid state stays
 /// in it), every finger reaching the object deep inside its workspace as at the endpoints
-/// ([`ReachMap`](crate::manipulation::sampling::reach::ReachMap)), rotations uniform, the roadmap's pose metric (eq. 3.11), and transfer-like local
-/// paths (position linear, SLERP) checked at `resolution`, returning the last valid state.
+/// ([`ReachMap`](crate::manipulation::sampling::reach::ReachMap)), rotations uniform, the
+/// roadmap's pose metric (eq. 3.11), and transfer-like local paths (position linear,
+/// SLERP) checked at `resolution`, returning the last valid state.
 pub struct FreeObject<'a> {
     world: &'a PlanningWorld,
     zone: &'a PoseZone,
     resolution: Resolution,
     /// Poses within [`AVOID_RADIUS`] of these are invalid (where an earlier path stalled).
     avoid: &'a [Isometry3],
-    /// Per finger, the surface samples it must reach ([`ReachMap::thresholds`](crate::manipulation::sampling::reach::ReachMap::thresholds)).
+    /// Per finger, the surface samples it must reach
+    /// ([`ReachMap::thresholds`](crate::manipulation::sampling::reach::ReachMap::thresholds)).
     reach: Vec<usize>,
     /// Per finger, the surface-sample leaf where its last reach test found its samples.
     first_leaf: Vec<usize>,
