@@ -10,7 +10,7 @@
 //!   form of eq. 5.22), the reference the tests hold the numerical method to.
 //! - The configuration (5.2.1): a contact is its point on the object; on a fingertip of a
 //!   three-joint finger the point (u_d, v_d) and the spin psi follow from the object pose and
-//!   that point by the fingertip IK, as the thesis notes, so [`Configuration`] is unchanged
+//!   that point by the fingertip IK, as the thesis notes, so [`Configuration`](crate::config::Configuration) is unchanged
 //!   and the fingertip point is read from the forward kinematics ([`fingertip_point`]).
 //! - The transfer local method (5.2.2.3, Algorithm 7), one step from object pose `p(t)` to
 //!   `p(t + dt)` per holding finger ([`roll_finger`]): line 2, the object's contact point

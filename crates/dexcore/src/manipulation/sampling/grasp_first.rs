@@ -59,7 +59,7 @@ pub const POSITION_TRIES: usize = 64;
 pub const SPIN_STEPS: usize = 8;
 
 /// Contact sets (object frame) whose every (n-1)-finger sub-grasp is force closure under the
-/// planning model: what [`PlanningWorld::is_stable`] asks of a grasp by all n fingers.
+/// planning model: what [`World::is_stable`](crate::path::World::is_stable) asks of a grasp by all n fingers.
 #[derive(Clone, Debug)]
 pub struct StableGrasps {
     fingers: usize,
