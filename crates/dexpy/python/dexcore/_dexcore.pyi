@@ -172,6 +172,11 @@ class Scene:
     @staticmethod
     def from_toml(text: str, path: Optional[_Path] = None) -> Scene:
         """Builds a scene from TOML text; ``path`` names it and anchors relative paths."""
+    @staticmethod
+    def resolve(name: str) -> Path:
+        """The scene file a name or path designates, as `dex` resolves it: the path as given,
+        else `scenes/NAME[.toml]` under the current directory, then under `$DEXCORE_SCENES`,
+        then the bundled scenes. Raises `FileNotFoundError` naming the places looked in."""
     @property
     def name(self) -> str: ...
     @property
