@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import csv
+import os
+import shutil
+import tempfile
+from typing import Iterator
 
 import pytest
 
@@ -14,6 +18,28 @@ SPHERE = SCENES / "sphere.toml"
 # Far above the sphere's solve times (well under a second), so that no run of the small
 # batches below reaches it however loaded the machine is: records then do not depend on time.
 TIME_LIMIT = 30.0
+
+
+@pytest.fixture(scope="module", autouse=True)
+def ray_temp_dir() -> Iterator[None]:
+    """Ray's session files in a directory of these tests, removed after them, not in the
+    system's /tmp/ray (Ray reads RAY_TMPDIR when it starts; the path stays short, as its
+    sockets need)."""
+    directory = tempfile.mkdtemp(prefix="dxr")
+    before = os.environ.get("RAY_TMPDIR")
+    os.environ["RAY_TMPDIR"] = directory
+    yield
+    try:
+        import ray
+
+        ray.shutdown()
+    except ImportError:
+        pass
+    if before is None:
+        del os.environ["RAY_TMPDIR"]
+    else:
+        os.environ["RAY_TMPDIR"] = before
+    shutil.rmtree(directory, ignore_errors=True)
 
 
 @pytest.fixture(scope="module")
