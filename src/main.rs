@@ -11,12 +11,27 @@ use std::process::ExitCode;
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
-/// `println!` that ignores a closed standard output (`dex ... | head`) instead of panicking.
+/// `println!` of a report line that ignores a closed stream (`dex ... | head`) instead of
+/// panicking; the lines go to standard error once standard output carries data
+/// ([`reports_to_stderr`]).
 macro_rules! out {
     ($($arg:tt)*) => {{
         use std::io::Write as _;
-        let _ = writeln!(std::io::stdout(), $($arg)*);
+        if $crate::REPORTS_TO_STDERR.load(std::sync::atomic::Ordering::Relaxed) {
+            let _ = writeln!(std::io::stderr(), $($arg)*);
+        } else {
+            let _ = writeln!(std::io::stdout(), $($arg)*);
+        }
     }};
+}
+
+/// Whether report lines go to standard error (standard output carries a trajectory).
+static REPORTS_TO_STDERR: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Sends every later report line to standard error, keeping standard output for data
+/// (`dex solve --out -`).
+pub fn reports_to_stderr() {
+    REPORTS_TO_STDERR.store(true, std::sync::atomic::Ordering::Relaxed);
 }
 
 mod bench;

@@ -3,13 +3,14 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
+use std::time::Instant;
 
 use dexcore::manipulation::solve::solve_in;
 use dexcore::manipulation::PlanningWorld;
 use dexcore::manipulation::{Method, SolveOptions, SolveStatus};
 use dexcore::scene::limits::{check_alpha, check_time_limit};
 use dexcore::scene::{Guide, Sampler};
-use dexcore::trajectory::{export, ExportOptions};
+use dexcore::trajectory::{export, io, Encoding, ExportOptions, TrajectoryFile};
 use dexcore::Scene;
 
 use crate::{check_threads, check_writable, resolve_scene, Failure};
@@ -42,9 +43,14 @@ pub struct SolveArgs {
     /// Threads of this one solve (deterministic for a given seed and thread count).
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
-    /// Where to write the trajectory (default: SCENE-NAME.json in the current directory).
-    #[arg(long)]
+    /// Where to write the trajectory (default: SCENE-NAME.json in the current directory): a
+    /// file name ending in `.gz` is written gzip-compressed, `-` is standard output (the
+    /// report then goes to standard error).
+    #[arg(long, conflicts_with = "no_out")]
     pub out: Option<PathBuf>,
+    /// Write no trajectory (the report and exit code only).
+    #[arg(long)]
+    pub no_out: bool,
     /// Write zeros for wall-clock times so that runs are identical byte for byte.
     #[arg(long)]
     pub reproducible: bool,
@@ -67,7 +73,7 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
         check_alpha(a).map_err(|reason| Failure::input(format!("--alpha {reason}")))?;
     }
     check_threads("--threads", args.threads)?;
-    let out = Output::choose(args.out.as_deref(), &scene.name)?;
+    let out = Output::choose(args.out.as_deref(), args.no_out, &scene.name)?;
     let world = PlanningWorld::new(&scene);
     let seed = args.seed.unwrap_or(scene.planner.seed);
     let interrupt = Arc::new(AtomicBool::new(false));
@@ -122,42 +128,107 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
         return Err(Failure { message: format!("{}: {verdict}", scene.name), code: 3 });
     }
     out!("  transfers {}, regrasps {}, object path length {:.4}", s.transfers, s.regrasps, s.object_path_length);
+    if matches!(out, Output::Nowhere) {
+        return Ok(());
+    }
+    let started = Instant::now();
     let file = export(&scene, &world, &solution, seed, ExportOptions { reproducible: args.reproducible })?;
-    let text =
-        serde_json::to_string(&file).map_err(|e| Failure::input(format!("cannot encode the trajectory: {e}")))?;
-    out.write(&text)?;
-    out!("  trajectory: {} ({} waypoints)", out.path.display(), file.waypoints.len());
+    let bytes = out.write(&file)?;
+    out!(
+        "  trajectory: {} ({} waypoints, {:.1} MB, exported and written in {:.3} s)",
+        out.name(),
+        file.waypoints.len(),
+        bytes as f64 / 1e6,
+        started.elapsed().as_secs_f64()
+    );
     Ok(())
 }
 
 /// Where the trajectory goes, decided and checked before the solve starts.
-struct Output {
-    path: PathBuf,
-    /// Named by `--out` (else derived from the scene name).
-    explicit: bool,
+enum Output {
+    /// A file, gzip-compressed when its name ends in `.gz`.
+    File {
+        path: PathBuf,
+        /// Named by `--out` (else derived from the scene name).
+        explicit: bool,
+    },
+    /// Standard output (`--out -`).
+    Stdout,
+    /// No trajectory (`--no-out`).
+    Nowhere,
 }
 
 impl Output {
     /// `--out` if given, else the scene's name made a safe file name in the current directory
-    /// (an existing file there said); either checked writable now, not after a long solve.
-    fn choose(out: Option<&Path>, scene_name: &str) -> Result<Output, Failure> {
+    /// (an existing file there said); a file is checked writable now, not after a long solve.
+    fn choose(out: Option<&Path>, no_out: bool, scene_name: &str) -> Result<Output, Failure> {
+        if no_out {
+            return Ok(Output::Nowhere);
+        }
         let Some(path) = out else {
             let path = PathBuf::from(format!("{}.json", safe_file_stem(scene_name)));
             if path.exists() {
                 eprintln!("note: {} exists and will be replaced (use --out to choose another file)", path.display());
             }
             check_writable("output", &path)?;
-            return Ok(Output { path, explicit: false });
+            return Ok(Output::File { path, explicit: false });
         };
+        if path == Path::new("-") {
+            crate::reports_to_stderr();
+            return Ok(Output::Stdout);
+        }
         check_writable("--out", path)?;
-        Ok(Output { path: path.to_path_buf(), explicit: true })
+        Ok(Output::File { path: path.to_path_buf(), explicit: true })
     }
 
-    fn write(&self, text: &str) -> Result<(), Failure> {
-        std::fs::write(&self.path, text).map_err(|e| {
-            let option = if self.explicit { "--out " } else { "" };
-            Failure::input(format!("{option}{}: cannot write: {e}", self.path.display()))
-        })
+    /// The destination as the report names it.
+    fn name(&self) -> String {
+        match self {
+            Output::File { path, .. } => path.display().to_string(),
+            Output::Stdout => "standard output".to_string(),
+            Output::Nowhere => "none".to_string(),
+        }
+    }
+
+    /// Writes `file`; returns the bytes written.
+    fn write(&self, file: &TrajectoryFile) -> Result<u64, Failure> {
+        match self {
+            Output::File { path, explicit } => {
+                let option = if *explicit { "--out " } else { "" };
+                let fail = |e: &dyn std::fmt::Display| {
+                    Failure::input(format!("{option}{}: cannot write: {e}", path.display()))
+                };
+                let handle = std::fs::File::create(path).map_err(|e| fail(&e))?;
+                let mut counted = CountingWriter { inner: handle, bytes: 0 };
+                io::write_to(file, &mut counted, Encoding::for_path(path)).map_err(|e| fail(&e))?;
+                Ok(counted.bytes)
+            }
+            Output::Stdout => {
+                let mut counted = CountingWriter { inner: std::io::stdout().lock(), bytes: 0 };
+                io::write_to(file, &mut counted, Encoding::Json)
+                    .map_err(|e| Failure::input(format!("--out -: cannot write to standard output: {e}")))?;
+                Ok(counted.bytes)
+            }
+            Output::Nowhere => Ok(0),
+        }
+    }
+}
+
+/// A writer that counts the bytes through it (the report states the file's size).
+struct CountingWriter<W> {
+    inner: W,
+    bytes: u64,
+}
+
+impl<W: std::io::Write> std::io::Write for CountingWriter<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.bytes += n as u64;
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush()
     }
 }
 

@@ -2,15 +2,14 @@
 
 use std::path::Path;
 
-use dexcore::files::FileKind;
-use dexcore::trajectory::{parse, verify};
+use dexcore::trajectory::{io, parse, verify};
 
 use crate::Failure;
 
-/// Runs the command: exit 0 when every rule holds, 1 on any violation (each printed with its
+/// Runs the command on a plain or gzip-compressed file: exit 0 when every rule holds, 1 on any violation (each printed with its
 /// rule and waypoint), 2 on a file that cannot be read or parsed (its line, column and field).
 pub fn run(path: &Path) -> Result<(), Failure> {
-    let text = dexcore::files::read_text(path, FileKind::Trajectory).map_err(|e| Failure::input(e.to_string()))?;
+    let text = io::read_text(path).map_err(|e| Failure::input(e.to_string()))?;
     let file = parse(&text).map_err(|e| {
         let field = if e.field.is_empty() { "the file".to_string() } else { e.field.clone() };
         Failure::input(format!(

@@ -348,7 +348,8 @@ impl PySolution {
         Ok(PyTrajectory { file })
     }
 
-    /// Writes the trajectory file, as `dex solve --out PATH [--reproducible]`.
+    /// Writes the trajectory file, as `dex solve --out PATH [--reproducible]` (gzip-compressed
+    /// when `path` ends in `.gz`).
     #[pyo3(signature = (path, reproducible = false))]
     fn to_json(&self, py: Python<'_>, path: PathBuf, reproducible: bool) -> PyResult<()> {
         let file = if reproducible { Arc::new(self.export(py, true)?) } else { self.file(py)? };

@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use dexcore::math::Real;
 use dexcore::trajectory::format::{PoseJson, TrajectoryFile};
-use dexcore::trajectory::{verify, Rule, Violation};
+use dexcore::trajectory::{verify, Encoding, Rule, Violation};
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayDyn};
 use pyo3::exceptions::{PyFileNotFoundError, PyOSError};
@@ -194,10 +194,11 @@ pub(crate) fn verify_file(py: Python<'_>, file: &Arc<TrajectoryFile>) -> Vec<PyV
 
 /// Writes a file as `dex solve` does.
 pub(crate) fn write_file(py: Python<'_>, file: &TrajectoryFile, path: &Path) -> PyResult<()> {
-    let text = py
-        .detach(|| serde_json::to_string(file))
-        .map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("cannot encode the trajectory: {e}")))?;
-    py.detach(|| std::fs::write(path, text)).map_err(|e| io_error(path, "cannot write", &e))
+    py.detach(|| {
+        let out = std::fs::File::create(path).map_err(|e| io_error(path, "cannot write", &e))?;
+        dexcore::trajectory::io::write_to(file, out, Encoding::for_path(path))
+            .map_err(|e| io_error(path, "cannot write", &e))
+    })
 }
 
 fn io_error(path: &Path, what: &str, e: &std::io::Error) -> PyErr {
@@ -246,11 +247,13 @@ impl PyTrajectory {
 
 #[pymethods]
 impl PyTrajectory {
-    /// Reads a trajectory file. Raises `TrajectoryError` (a `ValueError`, with `file`,
-    /// `line`, `column`) when it is not one, `FileNotFoundError` when it does not exist.
+    /// Reads a trajectory file, plain JSON or gzip-compressed (told by its bytes, not its
+    /// name). Raises `TrajectoryError` (a `ValueError`, with `file`, `line`, `column`) when it
+    /// is not one, `FileNotFoundError` when it does not exist, `OSError` when it is not a
+    /// regular file, over the size cap, a broken gzip stream or not text.
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        let text = py.detach(|| std::fs::read_to_string(&path)).map_err(|e| io_error(&path, "cannot read", &e))?;
+        let text = py.detach(|| dexcore::trajectory::io::read_text(&path)).map_err(crate::errors::py_err)?;
         let file = py.detach(|| parse(&text, &path))?;
         Ok(PyTrajectory { file: Arc::new(file) })
     }
@@ -264,7 +267,8 @@ impl PyTrajectory {
         Ok(PyTrajectory { file: Arc::new(file) })
     }
 
-    /// Writes the file (compact JSON, as `dex solve --out`).
+    /// Writes the file (compact JSON, as `dex solve --out`; gzip-compressed when `path` ends
+    /// in `.gz`).
     fn to_json(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
         write_file(py, &self.file, &path)
     }

@@ -3,6 +3,7 @@ errors, the GIL released, Ctrl-C, and the overhead over the planner's own time."
 
 from __future__ import annotations
 
+import gzip
 import json
 import signal
 import subprocess
@@ -111,6 +112,12 @@ def test_json_round_trip(sphere_solution: dexcore.Solution, sphere_file: Path, t
     sphere_solution.to_json(tmp_path / "r2.json", reproducible=True)
     assert (tmp_path / "r1.json").read_bytes() == (tmp_path / "r2.json").read_bytes()
     assert json.loads((tmp_path / "r1.json").read_text())["stats"]["time_s"]["total"] == 0.0
+    # A .gz name compresses; load tells the forms apart by their bytes, not their names.
+    sphere_solution.to_json(tmp_path / "r.json.gz", reproducible=True)
+    packed = (tmp_path / "r.json.gz").read_bytes()
+    assert packed[:2] == b"\x1f\x8b" and gzip.decompress(packed) == (tmp_path / "r1.json").read_bytes()
+    (tmp_path / "renamed.json").write_bytes(packed)
+    assert dexcore.Trajectory.load(tmp_path / "renamed.json").segments == t.segments
 
 
 def test_verify_accepts_the_solution_and_rejects_a_corruption(sphere_solution: dexcore.Solution, sphere_file: Path, tmp_path: Path) -> None:
@@ -135,6 +142,11 @@ def test_trajectory_errors(tmp_path: Path) -> None:
     assert str(e) == f"{SCENES / 'sphere.toml'}:1:1: not a dexcore-trajectory/1 file: expected value at line 1 column 1"
     with pytest.raises(FileNotFoundError, match="cannot read"):
         dexcore.Trajectory.load(tmp_path / "none.json")
+    cut = tmp_path / "cut.json.gz"
+    cut.write_bytes(gzip.compress(b'{"format": "dexcore-trajectory/1"}')[:12])
+    with pytest.raises(OSError, match="the trajectory is not a valid gzip stream") as broken:
+        dexcore.Trajectory.load(cut)
+    assert broken.value.file == str(cut)
 
 
 def test_planner_arguments_are_checked(sphere_scene: dexcore.Scene) -> None:

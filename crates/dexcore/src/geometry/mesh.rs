@@ -14,7 +14,9 @@
 mod obj;
 mod stl;
 
-use std::collections::HashMap;
+/// aHash: keyed per process like the standard hasher (no crafted mesh can make the grid
+/// quadratic), and several times faster on the small integer keys of vertex cells and edges.
+type HashMap<K, V> = std::collections::HashMap<K, V, ahash::RandomState>;
 use std::path::Path;
 
 use crate::math::{Isometry3, Point3, Real, Vector3};
@@ -241,15 +243,21 @@ impl TriangleMesh {
             // All vertices coincide (or there are none): one class.
             return vec![0; self.vertices.len()];
         }
-        // A hash grid of cell size eps: duplicates lie in the same or an adjacent cell.
-        let cell = |p: &Point3| p.coords.map(|x| (x / eps).floor() as i64);
-        let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::with_capacity(self.vertices.len());
+        // A hash grid of cell side 2 eps: the points within eps of p lie in p's cell and, along
+        // each axis, the neighbour on the side of p's half of its cell: eight cells.
+        let side = 2.0 * eps;
+        let mut grid: HashMap<[i64; 3], Vec<u32>> =
+            HashMap::with_capacity_and_hasher(self.vertices.len(), Default::default());
         let mut classes = Vec::with_capacity(self.vertices.len());
         for (i, p) in self.vertices.iter().enumerate() {
-            let c = cell(p);
-            let best = NEIGHBOUR_CELLS
-                .iter()
-                .filter_map(|d| grid.get(&[c.x + d[0], c.y + d[1], c.z + d[2]]))
+            let scaled = p.coords / side;
+            let c = scaled.map(|x| x.floor() as i64);
+            let toward = scaled.zip_map(&c, |x, c| if x - c as Real >= 0.5 { 1 } else { -1 });
+            let best = (0..8)
+                .filter_map(|k| {
+                    let pick = |axis: usize| if k >> axis & 1 == 1 { toward[axis] } else { 0 };
+                    grid.get(&[c.x + pick(0), c.y + pick(1), c.z + pick(2)])
+                })
                 .flatten()
                 .copied()
                 .filter(|&r| (self.vertices[r as usize] - p).norm() <= eps)
@@ -262,17 +270,6 @@ impl TriangleMesh {
         classes
     }
 }
-
-/// The 27 offsets of a grid cell and its neighbours.
-const NEIGHBOUR_CELLS: [[i64; 3]; 27] = {
-    let mut out = [[0; 3]; 27];
-    let mut k = 0;
-    while k < 27 {
-        out[k] = [(k % 3) as i64 - 1, ((k / 3) % 3) as i64 - 1, (k / 9) as i64 - 1];
-        k += 1;
-    }
-    out
-};
 
 /// `(b - a) x (c - a)`: twice the area times the unit normal.
 pub(crate) fn scaled_normal([a, b, c]: &[Point3; 3]) -> Vector3 {
@@ -338,7 +335,8 @@ fn edge_defect(canon: &[[u32; 3]]) -> Option<String> {
 
 /// How every undirected edge is used.
 fn edge_uses(canon: &[[u32; 3]]) -> HashMap<(u32, u32), EdgeUse> {
-    let mut edges: HashMap<(u32, u32), EdgeUse> = HashMap::with_capacity(canon.len() * 3 / 2 + 1);
+    let mut edges: HashMap<(u32, u32), EdgeUse> =
+        HashMap::with_capacity_and_hasher(canon.len() * 3 / 2 + 1, Default::default());
     for (t, tri) in canon.iter().enumerate() {
         for e in directed_edges(tri) {
             let u = edges.entry(edge_key(e)).or_insert(EdgeUse { count: 0, forward: 0, first: 0, second: 0 });

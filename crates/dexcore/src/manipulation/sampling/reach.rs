@@ -119,30 +119,28 @@ impl Workspace {
     #[must_use]
     pub fn eroded(&self, k: usize) -> Self {
         let mut w = self.clone();
+        let strides = self.strides();
+        let mut src = Vec::new();
         for axis in 0..3 {
-            let src = w.cells.clone();
+            src.clone_from(&w.cells);
             let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
+            let (n, step) = (w.dims[axis], strides[axis]);
             for i in 0..w.dims[a] {
                 for j in 0..w.dims[b] {
-                    let at = |m: usize| {
-                        let mut c = [0; 3];
-                        (c[axis], c[a], c[b]) = (m, i, j);
-                        c
-                    };
+                    let line = i * strides[a] + j * strides[b];
                     let mut m = 0;
-                    while m < w.dims[axis] {
-                        if !src[w.index(at(m))] {
+                    while m < n {
+                        if !src[line + m * step] {
                             m += 1;
                             continue;
                         }
                         let start = m;
-                        while m < w.dims[axis] && src[w.index(at(m))] {
+                        while m < n && src[line + m * step] {
                             m += 1;
                         }
                         // Run start..m; keep start+k ..< m-k.
                         for r in start..m {
-                            let idx = w.index(at(r));
-                            w.cells[idx] = r >= start + k && r + k < m;
+                            w.cells[line + r * step] = r >= start + k && r + k < m;
                         }
                     }
                 }
@@ -155,33 +153,64 @@ impl Workspace {
         (c[0] * self.dims[1] + c[1]) * self.dims[2] + c[2]
     }
 
+    /// How far apart in `cells` neighbours along each axis are.
+    fn strides(&self) -> [usize; 3] {
+        [self.dims[1] * self.dims[2], self.dims[2], 1]
+    }
+
     /// The workspace with, per voxel, the Chebyshev distance in voxels to its nearest set
-    /// voxel, up to `DISTANCE_CAP` (beyond it, the cap), for [`Workspace::may_hold_ball`]:
-    /// a breadth-first search from every set voxel over the 26 neighbours.
+    /// voxel, up to `DISTANCE_CAP` (beyond it, the cap), for [`Workspace::may_hold_ball`].
+    /// The Chebyshev distance is separable, `min_y max_k |x_k - y_k|` taken one axis at a
+    /// time: a distance along the lines of the last axis, then twice the windowed transform
+    /// `d'(x) = min_t max(|t|, d(x + t e_k))`. Capping after each pass changes nothing, as
+    /// `min(c, max(a, b)) = max(min(c, a), min(c, b))`, so windows of `DISTANCE_CAP - 1`
+    /// on each side suffice.
     #[must_use]
     pub fn with_distances(mut self) -> Self {
-        let mut distance = vec![DISTANCE_CAP; self.cells.len()];
-        let mut frontier: Vec<usize> = (0..self.cells.len()).filter(|&i| self.cells[i]).collect();
-        frontier.iter().for_each(|&i| distance[i] = 0);
+        let cap = DISTANCE_CAP;
+        let strides = self.strides();
         let [d0, d1, d2] = self.dims;
-        for d in 1..DISTANCE_CAP {
-            let mut next = Vec::new();
-            for &i in &frontier {
-                let (a, b, c) = (i / (d1 * d2), (i / d2) % d1, i % d2);
-                for na in a.saturating_sub(1)..(a + 2).min(d0) {
-                    for nb in b.saturating_sub(1)..(b + 2).min(d1) {
-                        for nc in c.saturating_sub(1)..(c + 2).min(d2) {
-                            let n = self.index([na, nb, nc]);
-                            if distance[n] > d {
-                                distance[n] = d;
-                                next.push(n);
+        // Along the last axis: the distance to the nearest set voxel of the line, by a
+        // forward and a backward sweep.
+        let mut distance = vec![cap; self.cells.len()];
+        for (out, cells) in distance.chunks_exact_mut(d2.max(1)).zip(self.cells.chunks_exact(d2.max(1))) {
+            let mut run = cap;
+            for (d, &set) in out.iter_mut().zip(cells) {
+                run = if set { 0 } else { (run + 1).min(cap) };
+                *d = run;
+            }
+            let mut run = cap;
+            for (d, &set) in out.iter_mut().zip(cells).rev() {
+                run = if set { 0 } else { (run + 1).min(cap) };
+                *d = (*d).min(run);
+            }
+        }
+        // Then along axes 1 and 0, a whole row (axis 1) or plane (axis 0) at a time: the
+        // cells are laid out as [outer][n][row], so the voxels at offset t along the axis are
+        // one contiguous row away, and the inner loops run over rows.
+        let reach = usize::from(cap - 1);
+        let mut src = Vec::new();
+        for (n, row) in [(d1, strides[1]), (d0, strides[0])] {
+            src.clone_from(&distance);
+            if row == 0 || n == 0 {
+                continue;
+            }
+            for (block, src_block) in distance.chunks_exact_mut(n * row).zip(src.chunks_exact(n * row)) {
+                for m in 0..n {
+                    let out = &mut block[m * row..(m + 1) * row];
+                    for t in 1..=reach {
+                        let t8 = t as u8;
+                        for near in [m.checked_sub(t), Some(m + t).filter(|&k| k < n)].into_iter().flatten() {
+                            let other = &src_block[near * row..(near + 1) * row];
+                            for (d, &v) in out.iter_mut().zip(other) {
+                                *d = (*d).min(t8.max(v));
                             }
                         }
                     }
                 }
             }
-            frontier = next;
         }
+        debug_assert_eq!(distance.len(), d0 * d1 * d2);
         self.distance = distance;
         self
     }
@@ -536,6 +565,53 @@ mod tests {
                 }
             }
             e
+        }
+    }
+
+    #[test]
+    fn distances_are_the_capped_chebyshev_distances_to_the_set() {
+        // Sparse random sets and a real finger's workspace, against the definition.
+        use rand::Rng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let tips: Vec<Point3> =
+            (0..12).map(|_| Point3::from(Vector3::from_fn(|_, _| rng.random_range(0.0..0.08)))).collect();
+        let scene = crate::scene::Scene::load(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sphere.toml"),
+        )
+        .expect("bundled scene");
+        let finger = Workspace::of_finger(&scene.hand.fingers[0]).eroded(4);
+        let mut empty = Workspace::from_tips(&tips[..2]);
+        empty.cells.iter_mut().for_each(|c| *c = false);
+        for w in [Workspace::from_tips(&tips), finger, empty] {
+            let d = w.clone().with_distances().distance;
+            let reach = isize::from(DISTANCE_CAP) - 1;
+            let mut checked = 0;
+            for i in (0..w.cells.len()).step_by(7) {
+                let c = w.coords(i).map(|x| x as isize);
+                // The nearest set voxel within the cube the cap allows, by brute force.
+                let mut exact = usize::from(DISTANCE_CAP);
+                for x in -reach..=reach {
+                    for y in -reach..=reach {
+                        for z in -reach..=reach {
+                            let n = [c[0] + x, c[1] + y, c[2] + z];
+                            if (0..3).all(|k| n[k] >= 0 && (n[k] as usize) < w.dims[k])
+                                && w.cells[w.index(n.map(|v| v as usize))]
+                            {
+                                exact = exact.min(x.unsigned_abs().max(y.unsigned_abs()).max(z.unsigned_abs()));
+                            }
+                        }
+                    }
+                }
+                assert_eq!(usize::from(d[i]), exact, "voxel {c:?}");
+                checked += 1;
+            }
+            assert!(checked > 100);
+        }
+    }
+
+    impl Workspace {
+        fn coords(&self, i: usize) -> [usize; 3] {
+            [i / (self.dims[1] * self.dims[2]), (i / self.dims[2]) % self.dims[1], i % self.dims[2]]
         }
     }
 
