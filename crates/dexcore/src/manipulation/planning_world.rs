@@ -61,6 +61,26 @@ impl PlanningWorld {
     pub fn grasp_first(&self) -> &GraspFirstMap {
         self.grasp_first.get_or_init(|| GraspFirstMap::new(self))
     }
+
+    /// Builds the sampling structures a solve is about to use when it may use `threads`
+    /// threads: the reach map (and the grasp-first map, which is built on it) on a second
+    /// thread while this one builds the pose zone. Each structure is the same whichever
+    /// thread builds it, so a solve's results do not depend on this; with one thread, or
+    /// nothing to build beside the pose zone, they are built on first use as before.
+    pub fn prepare(&self, threads: usize, reach_map: bool, grasp_first: bool) {
+        if threads < 2 || !(reach_map || grasp_first) {
+            return;
+        }
+        std::thread::scope(|s| {
+            s.spawn(|| {
+                self.reach_map();
+                if grasp_first {
+                    self.grasp_first();
+                }
+            });
+            self.pose_zone();
+        });
+    }
 }
 
 impl std::ops::Deref for PlanningWorld {

@@ -24,7 +24,7 @@ use crate::math::{Isometry3, Real};
 use crate::path::{gsn_path_is_valid, Resolution, Scratch};
 use crate::planner::shortcut::{shortcut_with, Shortcuts};
 use crate::planner::Budget;
-use crate::scene::{AlphaSchedule, Endpoint, EndpointContacts, Guide, Scene};
+use crate::scene::{AlphaSchedule, Endpoint, EndpointContacts, Guide, Sampler, Scene};
 
 /// Grasp-generation attempts for an `auto` endpoint.
 pub const ENDPOINT_ATTEMPTS: usize = 5000;
@@ -89,6 +89,9 @@ pub fn solve_in(world: &PlanningWorld, scene: &Scene, options: &SolveOptions) ->
     let node_limit = options.node_limit.unwrap_or(scene.planner.node_limit);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut scratch = Scratch::default();
+    let gsn = options.method == Method::Gsn;
+    let grasp_first = gsn && scene.planner.sampler() == Sampler::GraspFirst;
+    world.prepare(options.threads, gsn && scene.planner.guide == Guide::ObjectPath, grasp_first);
     let mut generator = GraspGenerator::new(world);
     // The classical baseline samples as the thesis does (4.2.1).
     if options.method == Method::Gsn {
