@@ -122,6 +122,20 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
         return Err(Failure { message: format!("{}: {verdict}", scene.name), code: 3 });
     }
     out!("  transfers {}, regrasps {}, object path length {:.4}", s.transfers, s.regrasps, s.object_path_length);
+    let mut solution = solution;
+    solution.measure_quality(&world);
+    if let Some(q) = &solution.stats.quality {
+        let ratio = q.regrasp_ratio.map_or_else(|| "-".to_string(), |r| format!("{r:.2}"));
+        let per = |v: &[usize]| v.iter().map(ToString::to_string).collect::<Vec<_>>().join("/");
+        out!(
+            "  quality: regrasps {} against a bound of {} (regrasps / bound {ratio}; per finger {} against {}), {} waypoints, execution time {:.2} s",
+            q.regrasps, q.regrasp_bound, per(&q.regrasps_per_finger), per(&q.regrasp_bound_per_finger), q.waypoints, q.execution_time_s
+        );
+        out!(
+            "  motion: object path length {:.4} (eq. 3.11), translation {:.4} m, rotation {:.3} rad; fingertip travel {:.3} m",
+            q.object_path_length, q.object_translation_m, q.object_rotation_rad, q.fingertip_travel_m
+        );
+    }
     let file = export(&scene, &world, &solution, seed, ExportOptions { reproducible: args.reproducible })?;
     let text =
         serde_json::to_string(&file).map_err(|e| Failure::input(format!("cannot encode the trajectory: {e}")))?;

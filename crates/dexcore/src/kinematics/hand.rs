@@ -26,6 +26,8 @@ pub struct Hand {
     pub palm: Palm,
     /// The fingers, in file order.
     pub fingers: Vec<Finger>,
+    /// The joints' speed and acceleration limits (the hand file's `[dynamics]`).
+    pub dynamics: super::JointDynamics,
 }
 
 impl Hand {

@@ -6,7 +6,9 @@
 //! - [`IkSolver`]: the closed-form solver of abduction-flexion-flexion fingers (the thesis's
 //!   hand, one consistent solution as 2.1.3 asks) and damped least squares for any other chain.
 //! - [`Hand`]: the palm and its fingers.
+//! - [`JointDynamics`]: the joints' speed and acceleration limits.
 
+mod dynamics;
 mod finger;
 mod hand;
 mod ik;
@@ -15,6 +17,7 @@ mod ik;
 /// the IK and of path interpolation, far below any resolution of the planner or the verifier.
 pub const LIMIT_TOLERANCE: crate::math::Real = 1e-9;
 
+pub use dynamics::{JointDynamics, DEFAULT_ACCELERATION_LIMIT, DEFAULT_VELOCITY_LIMIT};
 pub use finger::{Finger, Joint, LinkGeometry, MAX_DOF, MAX_FINGERS};
 pub use hand::{Hand, Palm, MAX_LINKS};
 pub use ik::IkSolver;

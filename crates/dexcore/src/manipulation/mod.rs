@@ -12,15 +12,20 @@
 //!   [`World`](crate::path::World), the sampling structures built on first use, and the
 //!   planner's policies.
 //! - [`solve`](mod@solve): one whole solve and its statistics; [`solution`]: what it returns.
+//! - [`quality`]: how good a solution is (regrasps against a lower bound, motion, execution
+//!   time); [`timing`]: its time stamps under the hand's joint limits.
 pub mod graph;
 pub mod local;
 mod planning_world;
+pub mod quality;
 pub mod sampling;
 pub mod solution;
 pub mod solve;
+pub mod timing;
 
 pub use graph::roadmap::Method;
 pub use planning_world::PlanningWorld;
+pub use quality::Quality;
 pub use sampling::grasp_generation::{GenerationStats, GraspGenerator};
 pub use solution::{Segment, SegmentKind, Solution, SolveStats, SolveStatus};
 pub use solve::{solve, solve_in, SolveOptions};

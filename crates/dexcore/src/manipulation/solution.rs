@@ -69,6 +69,9 @@ pub struct SolveStats {
     pub generation: crate::manipulation::GenerationStats,
     /// The object planned alone to guide GS_n sampling.
     pub object_path: ObjectPathStats,
+    /// The solution's quality ([`Solution::measure_quality`]); absent until measured.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub quality: Option<crate::manipulation::Quality>,
 }
 
 /// How planning the object alone went (see [`crate::manipulation::sampling::object_path`]).
@@ -122,5 +125,13 @@ impl Solution {
     #[must_use]
     pub fn solved(&self) -> bool {
         self.status == SolveStatus::Solved
+    }
+
+    /// Measures the solution's quality into `stats.quality` ([`crate::manipulation::quality`]),
+    /// once; nothing when unsolved.
+    pub fn measure_quality(&mut self, world: &crate::path::World) {
+        if self.solved() && self.stats.quality.is_none() {
+            self.stats.quality = Some(crate::manipulation::quality::measure(world, &self.segments));
+        }
     }
 }

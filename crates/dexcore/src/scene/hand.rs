@@ -60,7 +60,8 @@ pub fn load_hand_text(text: &str, file: &Path, dir: &Path) -> Result<Hand> {
     for (i, f) in spec.fingers.iter().enumerate() {
         fingers.push(explicit_finger(f, i, &checks)?);
     }
-    Ok(Hand { name: spec.name, palm, fingers })
+    let dynamics = super::dynamics::from_spec(spec.dynamics.as_ref(), &checks)?;
+    Ok(Hand { name: spec.name, palm, fingers, dynamics })
 }
 
 /// The numbers of fingers and links, checked before any finger is built.

@@ -10,6 +10,7 @@
 
 mod build;
 mod checks;
+mod dynamics;
 mod hand;
 pub mod limits;
 mod resolve;

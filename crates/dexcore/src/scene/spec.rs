@@ -379,4 +379,16 @@ pub struct HandSpec {
     /// Explicitly placed fingers (after the ring's).
     #[serde(default, rename = "finger")]
     pub fingers: Vec<FingerSpec>,
+    /// The joints' speed and acceleration limits (defaults when absent).
+    pub dynamics: Option<DynamicsSpec>,
+}
+
+/// The hand file's `[dynamics]` table: limits of every joint, for timed trajectories.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DynamicsSpec {
+    /// Largest joint speed (rad/s).
+    pub velocity_limit: Option<Real>,
+    /// Largest joint acceleration (rad/s^2).
+    pub acceleration_limit: Option<Real>,
 }

@@ -8,7 +8,8 @@ use crate::geometry::BodyShape;
 use crate::geometry::{primitives, TriangleMesh};
 use crate::grasp::ContactKind;
 use crate::kinematics::LinkGeometry;
-use crate::manipulation::{SegmentKind, Solution};
+use crate::manipulation::timing::time_stamps;
+use crate::manipulation::{quality, SegmentKind, Solution};
 use crate::math::{Isometry3, Point3, Real, UnitQuaternion, Vector3};
 
 use crate::path::World;
@@ -106,10 +107,12 @@ pub fn export(
                 tip_radius: f.tip_radius,
                 joint_limits: f.joints.iter().map(|j| j.limits).collect(),
                 tip_centre: Some(f.tip.coords.into()),
-                velocity_limits: None,
+                velocity_limits: Some(vec![world.hand.dynamics.velocity_limit; f.dof()]),
             })
         })
         .collect::<crate::Result<_>>()?;
+    // The timing of the hand's joint limits, one stamp per waypoint in the order written.
+    let times = time_stamps(world, &solution.segments);
     let mut waypoints = Vec::new();
     let mut segments = Vec::new();
     let mut link_poses = Vec::new();
@@ -135,7 +138,7 @@ pub fn export(
                         c.map(|c| ContactJson { finger: f, point: c.point.coords.into(), normal: c.normal.into() })
                     })
                     .collect(),
-                t: None,
+                t: times.get(waypoints.len()).copied(),
             });
         }
         let (kind, finger) = match s.kind {
@@ -145,6 +148,9 @@ pub fn export(
         segments.push(SegmentJson { kind: kind.into(), first, last: waypoints.len() - 1, finger });
     }
     let mut stats = solution.stats.clone();
+    if solution.solved() && stats.quality.is_none() {
+        stats.quality = Some(quality::measure(world, &solution.segments));
+    }
     if options.reproducible {
         stats.time_s = Default::default();
     }

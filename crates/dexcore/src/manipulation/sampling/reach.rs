@@ -48,6 +48,14 @@ const BALL_SLACK: Real = 1e-9;
 /// deeper erosion makes the path detour and the solves slower.
 pub const DEPTH_FRACTION: Real = 0.12;
 
+/// The [`SURFACE_SAMPLES`] fixed uniform samples of `world`'s object surface the map is built
+/// on (the same whatever the solve's seed).
+#[must_use]
+pub fn surface_samples(world: &World) -> Vec<SurfacePoint> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(SURFACE_SEED);
+    (0..SURFACE_SAMPLES).map(|_| world.surface.sample(&mut rng)).collect()
+}
+
 /// `count` fingertip centres of `finger` (palm frame) at joint values drawn uniformly within
 /// its limits from `rng`: the sampled workspace the pose zone and the reach map are built on.
 pub fn fingertip_samples(finger: &crate::kinematics::Finger, count: usize, rng: &mut impl rand::Rng) -> Vec<Point3> {
@@ -328,8 +336,7 @@ impl ReachMap {
     /// The map of `world` (deterministic: fixed-seed samplings).
     #[must_use]
     pub fn new(world: &World) -> Self {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(SURFACE_SEED);
-        let mut samples: Vec<SurfacePoint> = (0..SURFACE_SAMPLES).map(|_| world.surface.sample(&mut rng)).collect();
+        let mut samples = surface_samples(world);
         let full: Vec<Workspace> = world.hand.fingers.iter().map(Workspace::of_finger).collect();
         let workspaces = full
             .iter()
