@@ -193,6 +193,31 @@ fn print_summary(s: &Summary, runs: &[RunRecord], args: &BenchArgs) {
         s.split[2],
         s.split[3]
     );
+    let (r, b, q) = (&s.regrasps, &s.regrasp_bound, &s.regrasp_ratio);
+    let ratio = if s.zero_bounds == s.solved {
+        "-".to_string()
+    } else {
+        format!("median {:.2}  mean {:.2}  max {:.2}", q.median, q.mean, q.max)
+    };
+    let zero =
+        if s.zero_bounds > 0 { format!(" ({} runs with bound 0, no ratio)", s.zero_bounds) } else { String::new() };
+    out!(
+        "  regrasps  median {:.1}  mean {:.1}  max {:.0};  bound median {:.1}  mean {:.1};  regrasps / bound {ratio}{zero}",
+        r.median,
+        r.mean,
+        r.max,
+        b.median,
+        b.mean
+    );
+    let (e, f, w) = (&s.execution_time, &s.fingertip_travel, &s.waypoints);
+    out!(
+        "  execution time (s)  median {:.2}  mean {:.2}  max {:.2};  fingertip travel median {:.3} m;  waypoints median {:.0}",
+        e.median,
+        e.mean,
+        e.max,
+        f.median,
+        w.median
+    );
 }
 
 /// With both methods run, the ratio of their mean times over all runs (the thesis's
@@ -254,14 +279,16 @@ fn run_grasp_gen(args: &BenchArgs, scenes: &[Scene]) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Every run as CSV: scene, method, alpha (empty: the scene's), seed, outcome, times, counts.
+/// Every run as CSV: scene, method, alpha (empty: the scene's), seed, outcome, times, counts,
+/// quality (the regrasp ratio empty when the bound is 0 or the run unsolved).
 fn csv(records: &[RunRecord]) -> String {
-    let mut text = String::from("scene,method,alpha,seed,solved,censored,time_s,explore_s,merge_s,decompose_s,smooth_s,nodes,components,transfers,regrasps\n");
+    let mut text = String::from("scene,method,alpha,seed,solved,censored,time_s,explore_s,merge_s,decompose_s,smooth_s,nodes,components,transfers,regrasps,regrasp_bound,regrasp_ratio,waypoints,object_path_length,object_translation_m,object_rotation_rad,fingertip_travel_m,execution_time_s\n");
     for r in records {
         let alpha = r.alpha.map(|a| a.to_string()).unwrap_or_default();
+        let ratio = r.regrasp_ratio.map(|q| format!("{q:.4}")).unwrap_or_default();
         let _ = writeln!(
             text,
-            "{},{},{alpha},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{}",
+            "{},{},{alpha},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{},{},{ratio},{},{:.4},{:.4},{:.4},{:.4},{:.3}",
             r.scene,
             r.method.name(),
             r.seed,
@@ -275,7 +302,14 @@ fn csv(records: &[RunRecord]) -> String {
             r.nodes,
             r.components,
             r.transfers,
-            r.regrasps
+            r.regrasps,
+            r.regrasp_bound,
+            r.waypoints,
+            r.object_path_length,
+            r.object_translation_m,
+            r.object_rotation_rad,
+            r.fingertip_travel_m,
+            r.execution_time_s
         );
     }
     text

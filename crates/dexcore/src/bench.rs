@@ -73,6 +73,23 @@ pub struct RunRecord {
     pub transfers: usize,
     /// Regrasps in the solution.
     pub regrasps: usize,
+    /// The fewest regrasps along the solution's object path
+    /// ([`crate::manipulation::quality`]); 0 when unsolved.
+    pub regrasp_bound: usize,
+    /// `regrasps / regrasp_bound`; `None` when unsolved or the bound is 0.
+    pub regrasp_ratio: Option<Real>,
+    /// Waypoints of the solution (0 when unsolved).
+    pub waypoints: usize,
+    /// Object path length, eq. 3.11 metric (0 when unsolved).
+    pub object_path_length: Real,
+    /// Object translation along the path (m).
+    pub object_translation_m: Real,
+    /// Object rotation along the path (rad).
+    pub object_rotation_rad: Real,
+    /// Fingertip travel, summed over fingers (m).
+    pub fingertip_travel_m: Real,
+    /// Execution time under the hand's joint limits (s; 0 when unsolved).
+    pub execution_time_s: Real,
 }
 
 /// Why a benchmark could not run or finish.
@@ -146,9 +163,12 @@ fn run_all(
             interrupt: interrupt.cloned(),
             ..SolveOptions::default()
         };
-        let s = solve_in(world, scene, &options);
+        let mut s = solve_in(world, scene, &options);
+        // Measured after the solve's clock stopped, so not in its times.
+        s.measure_quality(world);
         on_done();
         let t = &s.stats.time_s;
+        let q = s.stats.quality.clone().unwrap_or_default();
         let record = RunRecord {
             scene: scene.name.clone(),
             method: settings.method,
@@ -165,6 +185,14 @@ fn run_all(
             components: s.stats.components,
             transfers: s.stats.transfers,
             regrasps: s.stats.regrasps,
+            regrasp_bound: q.regrasp_bound,
+            regrasp_ratio: q.regrasp_ratio,
+            waypoints: q.waypoints,
+            object_path_length: q.object_path_length,
+            object_translation_m: q.object_translation_m,
+            object_rotation_rad: q.object_rotation_rad,
+            fingertip_travel_m: q.fingertip_travel_m,
+            execution_time_s: q.execution_time_s,
         };
         (record, s.status == SolveStatus::Interrupted)
     };
@@ -277,6 +305,20 @@ pub struct Summary {
     pub nodes: Spread,
     /// Mean phase times over solved runs (s): explore, merge, decompose, smooth.
     pub split: [Real; 4],
+    /// Regrasps per solution over solved runs.
+    pub regrasps: Spread,
+    /// The regrasp bound over solved runs.
+    pub regrasp_bound: Spread,
+    /// `regrasps / regrasp_bound` over solved runs with a bound above 0.
+    pub regrasp_ratio: Spread,
+    /// Solved runs whose bound is 0 (no ratio).
+    pub zero_bounds: usize,
+    /// Execution time over solved runs (s).
+    pub execution_time: Spread,
+    /// Fingertip travel over solved runs (m).
+    pub fingertip_travel: Spread,
+    /// Waypoints over solved runs.
+    pub waypoints: Spread,
 }
 
 impl Summary {
@@ -303,6 +345,13 @@ impl Summary {
             time_all: Spread::of(records.iter().map(|r| r.time_s).collect()),
             nodes: Spread::of(solved.iter().map(|r| r.nodes as Real).collect()),
             split: [mean(|r| r.explore_s), mean(|r| r.merge_s), mean(|r| r.decompose_s), mean(|r| r.smooth_s)],
+            regrasps: Spread::of(solved.iter().map(|r| r.regrasps as Real).collect()),
+            regrasp_bound: Spread::of(solved.iter().map(|r| r.regrasp_bound as Real).collect()),
+            regrasp_ratio: Spread::of(solved.iter().filter_map(|r| r.regrasp_ratio).collect()),
+            zero_bounds: solved.iter().filter(|r| r.regrasp_bound == 0).count(),
+            execution_time: Spread::of(solved.iter().map(|r| r.execution_time_s).collect()),
+            fingertip_travel: Spread::of(solved.iter().map(|r| r.fingertip_travel_m).collect()),
+            waypoints: Spread::of(solved.iter().map(|r| r.waypoints as Real).collect()),
         }
     }
 }
@@ -415,7 +464,15 @@ mod tests {
             nodes,
             components: 1,
             transfers: 1,
-            regrasps: 1,
+            regrasps: 4 * nodes,
+            regrasp_bound: if seed == 2 { 0 } else { nodes },
+            regrasp_ratio: (seed != 2).then_some(4.0),
+            waypoints: 100,
+            object_path_length: 1.0,
+            object_translation_m: 0.0,
+            object_rotation_rad: 3.0,
+            fingertip_travel_m: 0.5,
+            execution_time_s: time_s * 10.0,
         }
     }
 
@@ -427,5 +484,10 @@ mod tests {
         assert_eq!(s.time_all.max, 60.0);
         assert_eq!((s.nodes.min, s.nodes.max), (10.0, 30.0));
         assert_eq!(s.split[0], 1.0);
+        // Quality over solved runs only; the ratio over runs whose bound is not 0.
+        assert_eq!((s.regrasps.min, s.regrasps.max), (40.0, 120.0));
+        assert_eq!((s.regrasp_ratio.min, s.regrasp_ratio.max), (4.0, 4.0));
+        assert_eq!(s.zero_bounds, 1);
+        assert_eq!(s.execution_time.median, 20.0);
     }
 }

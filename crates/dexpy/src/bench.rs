@@ -76,7 +76,10 @@ fn load_scenes(py: Python<'_>, scenes: &[Bound<'_, PyAny>]) -> PyResult<Vec<(Arc
 ///
 /// Returns one dict per run with the columns of `dex bench --csv`: `scene`, `method`,
 /// `alpha`, `seed`, `solved`, `censored`, `time_s`, `explore_s`, `merge_s`, `decompose_s`,
-/// `smooth_s`, `nodes`, `components`, `transfers`, `regrasps`; `pandas.DataFrame(rows)`
+/// `smooth_s`, `nodes`, `components`, `transfers`, `regrasps`, and the solution's quality:
+/// `regrasp_bound` (the fewest regrasps along its object path), `regrasp_ratio` (`None`
+/// when the bound is 0), `waypoints`, `object_path_length`, `object_translation_m`,
+/// `object_rotation_rad`, `fingertip_travel_m`, `execution_time_s`; `pandas.DataFrame(rows)`
 /// takes it as is, and :func:`summarize` gives the tables. Ctrl-C stops the runs
 /// (`KeyboardInterrupt`).
 #[pyfunction]
@@ -155,14 +158,24 @@ fn record_from(row: &Bound<'_, PyAny>) -> PyResult<RunRecord> {
         components: get("components")?.extract()?,
         transfers: get("transfers")?.extract()?,
         regrasps: get("regrasps")?.extract()?,
+        regrasp_bound: get("regrasp_bound")?.extract()?,
+        regrasp_ratio: get("regrasp_ratio")?.extract()?,
+        waypoints: get("waypoints")?.extract()?,
+        object_path_length: get("object_path_length")?.extract()?,
+        object_translation_m: get("object_translation_m")?.extract()?,
+        object_rotation_rad: get("object_rotation_rad")?.extract()?,
+        fingertip_travel_m: get("fingertip_travel_m")?.extract()?,
+        execution_time_s: get("execution_time_s")?.extract()?,
     })
 }
 
 /// The tables of `dex bench` from :func:`bench` rows: one dict per scene, method and alpha
 /// (in the order first met), with `runs`, `solved`, `censored`, `time_solved` and `time_all`
 /// (`{"min", "mean", "median", "max"}`, s; censored runs counted at the time they stopped in
-/// `time_all`), `nodes` (over solved runs) and `split` (mean explore, merge, decompose and
-/// smooth times of the solved runs, s).
+/// `time_all`), `nodes` (over solved runs), `split` (mean explore, merge, decompose and
+/// smooth times of the solved runs, s), and over solved runs `regrasps`, `regrasp_bound`,
+/// `regrasp_ratio` (over runs whose bound is not 0; `zero_bounds` counts the others),
+/// `execution_time` (s), `fingertip_travel` (m) and `waypoints`.
 #[pyfunction]
 pub fn summarize<'py>(py: Python<'py>, rows: Vec<Bound<'py, PyAny>>) -> PyResult<Vec<Bound<'py, PyAny>>> {
     let records = rows.iter().map(record_from).collect::<PyResult<Vec<RunRecord>>>()?;

@@ -189,7 +189,11 @@ impl PyPlanner {
             threads: self.threads,
         };
         let (world, scene) = (&*self.world, &*self.scene);
-        let solution = run_interruptible(py, &interrupt, || solve_in(world, scene, &options))?;
+        let solution = run_interruptible(py, &interrupt, || {
+            let mut s = solve_in(world, scene, &options);
+            s.measure_quality(world);
+            s
+        })?;
         match &solution.status {
             SolveStatus::InvalidStart(why) => return Err(endpoint_error(&self.scene.file, "start", why)),
             SolveStatus::InvalidGoal(why) => return Err(endpoint_error(&self.scene.file, "goal", why)),
@@ -273,11 +277,35 @@ impl PySolution {
     /// (`explore`, `merge`, `decompose`, `smooth`, `total`), `nodes_generated`,
     /// `graph_nodes`, `components`, `transfers`, `regrasps`, `object_path_length`,
     /// `merge_attempts`, `decomposition_failures`, `alpha`, `generation` (attempts and
-    /// rejections by cause).
+    /// rejections by cause), `object_path`, and when solved `quality` (as :attr:`quality`).
     #[getter]
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let v = serde_json::to_value(&self.solution.stats).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         json_to_py(py, &v)
+    }
+
+    /// The solution's quality, `None` when unsolved: `regrasps`, `transfers`, `waypoints`,
+    /// `object_path_length` (eq. 3.11), `object_translation_m`, `object_rotation_rad`,
+    /// `fingertip_travel_m`, `execution_time_s` (under the hand's joint limits),
+    /// `regrasps_per_finger`, `regrasp_bound` (the fewest regrasps any plan along the same
+    /// object path needs), `regrasp_bound_per_finger`, `regrasp_ratio` (`None` when the
+    /// bound is 0).
+    #[getter]
+    fn quality<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        let Some(q) = &self.solution.stats.quality else { return Ok(None) };
+        let v = serde_json::to_value(q).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        json_to_py(py, &v).map(Some)
+    }
+
+    /// Time stamps of the waypoints (s from the first), `(N,)` float64: the timing of the
+    /// hand's joint speed and acceleration limits (`[dynamics]` of the hand file); `None`
+    /// when unsolved.
+    #[getter]
+    fn times<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyArray1<Real>>>> {
+        if !self.solution.solved() {
+            return Ok(None);
+        }
+        self.with_arrays(py, |a| a.times(py))
     }
 
     /// Object pose per waypoint, `(N, 7)` float64 `[x, y, z, qw, qx, qy, qz]`.

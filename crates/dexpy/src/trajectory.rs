@@ -129,6 +129,17 @@ impl Arrays<'_> {
     pub fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         json_to_py(py, &self.file.stats)
     }
+
+    /// The waypoints' time stamps, `None` unless every waypoint has one.
+    pub fn times<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<Real>>> {
+        let t: Option<Vec<Real>> = self.file.waypoints.iter().map(|w| w.t).collect();
+        t.map(|t| Array1::from(t).into_pyarray(py))
+    }
+
+    /// `stats["quality"]`, `None` when the file has none.
+    pub fn quality<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.file.stats.get("quality").filter(|q| q.is_object()).map(|q| json_to_py(py, q)).transpose()
+    }
 }
 
 fn pose_array<'py>(py: Python<'py>, p: &PoseJson) -> Bound<'py, PyArray1<Real>> {
@@ -387,6 +398,7 @@ impl PyTrajectory {
                 let lim = &f.joint_limits;
                 d.set_item("joint_limits", Array2::from_shape_fn((lim.len(), 2), |(i, k)| lim[i][k]).into_pyarray(py))?;
                 d.set_item("tip_centre", f.tip_centre.map(|c| convert::vec3_array(py, c)))?;
+                d.set_item("velocity_limits", f.velocity_limits.clone().map(|v| Array1::from(v).into_pyarray(py)))?;
                 Ok(d)
             })
             .collect()
@@ -452,6 +464,21 @@ impl PyTrajectory {
     #[getter]
     fn segments<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         self.arrays().segments(py)
+    }
+
+    /// Time stamps (s from the first waypoint), `(N,)` float64, from the waypoints' `t`
+    /// (the timing of the hand's joint limits in dexcore's files); `None` when the file
+    /// has none.
+    #[getter]
+    fn times<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<Real>>> {
+        self.arrays().times(py)
+    }
+
+    /// The solution's quality as the file stores it (`stats["quality"]`: `regrasps`,
+    /// `regrasp_bound`, `regrasp_ratio`, `execution_time_s`, ...), `None` when absent.
+    #[getter]
+    fn quality<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.arrays().quality(py)
     }
 
     fn __len__(&self) -> usize {

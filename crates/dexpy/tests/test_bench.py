@@ -11,7 +11,9 @@ import dexcore
 from conftest import SCENES, dex_binary
 
 COLUMNS = ["scene", "method", "alpha", "seed", "solved", "censored", "time_s", "explore_s", "merge_s",
-           "decompose_s", "smooth_s", "nodes", "components", "transfers", "regrasps"]
+           "decompose_s", "smooth_s", "nodes", "components", "transfers", "regrasps", "regrasp_bound",
+           "regrasp_ratio", "waypoints", "object_path_length", "object_translation_m", "object_rotation_rad",
+           "fingertip_travel_m", "execution_time_s"]
 
 
 def test_bench_rows(sphere_scene: dexcore.Scene, sphere_solution: dexcore.Solution) -> None:
@@ -24,6 +26,10 @@ def test_bench_rows(sphere_scene: dexcore.Scene, sphere_solution: dexcore.Soluti
     st = sphere_solution.stats
     for r in rows:
         assert (r["nodes"], r["transfers"], r["regrasps"]) == (st["nodes_generated"], st["transfers"], st["regrasps"])
+        # The quality columns are the solution's own measures.
+        q = st["quality"]
+        for key in ("regrasp_bound", "waypoints", "execution_time_s", "fingertip_travel_m"):
+            assert r[key] == pytest.approx(q[key]), key
         parts = r["explore_s"] + r["merge_s"] + r["decompose_s"] + r["smooth_s"]
         assert 0 < parts <= r["time_s"] + 1e-9
 
@@ -45,7 +51,8 @@ def test_threaded_records_are_the_serial_ones_of_dex_bench(sphere_scene: dexcore
     text = lambda v: str(v).lower() if isinstance(v, bool) else str(v)  # noqa: E731  (as the CSV writes it)
     assert len(serial) == len(threaded) == 2
     for a, b in zip(serial, threaded):
-        for key in ("scene", "method", "seed", "solved", "censored", "nodes", "components", "transfers", "regrasps"):
+        for key in ("scene", "method", "seed", "solved", "censored", "nodes", "components", "transfers", "regrasps",
+                    "regrasp_bound", "waypoints"):
             assert a[key] == text(b[key]), key
 
 

@@ -156,19 +156,29 @@ pub fn finger_bound(world: &World, f: usize, poses: &[Isometry3], candidates: &[
     let (centre, radius) = finger.reach_sphere();
     let tips: Vec<Point3> = candidates.iter().map(|c| c.above(finger.tip_radius)).collect();
     let mut q = finger.mid_range();
-    let mut holdable = |c: usize, k: usize| {
+    let holdable = |c: usize, k: usize| {
         let target = poses[k] * tips[c];
         (target - centre).norm() <= radius && finger.inverse(&target, &mut q)
     };
+    fewest_switches(candidates.len(), poses.len(), holdable)
+}
+
+/// The fewest switches between `candidates` points over `poses` poses when point `c` can
+/// be held at pose `k` iff `holdable(c, k)`, a switch is made at a pose where both points
+/// can be held, and a point is held at every pose where one can be: from the first pose
+/// where some point can be held, hold the one whose run of holdable poses reaches farthest,
+/// switch at its run's end, and so on (greedy interval covering, optimal). Where no point
+/// held at a pose can be held at the next, the finger must take another there: one switch.
+pub fn fewest_switches(candidates: usize, poses: usize, mut holdable: impl FnMut(usize, usize) -> bool) -> usize {
     // Per candidate, the last run of holdable poses found: (first, last).
-    let mut runs: Vec<Option<(usize, usize)>> = vec![None; candidates.len()];
-    let Some(last) = poses.len().checked_sub(1) else { return 0 };
+    let mut runs: Vec<Option<(usize, usize)>> = vec![None; candidates];
+    let Some(last) = poses.checked_sub(1) else { return 0 };
     let mut at = 0;
     let mut holds = 0usize;
     loop {
         let mut best: Option<usize> = None;
-        for c in 0..candidates.len() {
-            let end = match runs[c] {
+        for (c, run) in runs.iter_mut().enumerate() {
+            let end = match *run {
                 Some((a, e)) if a <= at && at <= e => e,
                 _ => {
                     if !holdable(c, at) {
@@ -178,7 +188,7 @@ pub fn finger_bound(world: &World, f: usize, poses: &[Isometry3], candidates: &[
                     while e < last && holdable(c, e + 1) {
                         e += 1;
                     }
-                    runs[c] = Some((at, e));
+                    *run = Some((at, e));
                     e
                 }
             };
@@ -200,4 +210,32 @@ pub fn finger_bound(world: &World, f: usize, poses: &[Isometry3], candidates: &[
         }
     }
     holds.saturating_sub(1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fewest_switches;
+
+    /// `fewest_switches` over runs given as inclusive pose ranges per candidate.
+    fn switches(runs: &[&[(usize, usize)]], poses: usize) -> usize {
+        fewest_switches(runs.len(), poses, |c, k| runs[c].iter().any(|&(a, b)| a <= k && k <= b))
+    }
+
+    #[test]
+    fn greedy_interval_covering_by_hand() {
+        // One point held all along: no switch.
+        assert_eq!(switches(&[&[(0, 9)]], 10), 0);
+        // 0-4, then at 4 the run reaching farthest (3-8 rather than 2-6), then 7-9: two.
+        assert_eq!(switches(&[&[(0, 4)], &[(3, 8)], &[(2, 6)], &[(7, 9)]], 10), 2);
+        // Holding 0-6 first (not 0-4) saves nothing here: 0-6 then 6-9 is one switch.
+        assert_eq!(switches(&[&[(0, 4)], &[(0, 6)], &[(6, 9)], &[(3, 8)]], 10), 1);
+        // A point holdable in two runs: each run is a hold of its own.
+        assert_eq!(switches(&[&[(0, 3), (6, 9)], &[(3, 6)]], 10), 2);
+        // Runs that do not overlap: the finger must take another point at the next pose.
+        assert_eq!(switches(&[&[(0, 4)], &[(5, 9)]], 10), 1);
+        // Nothing holdable at the start: the first hold is where one is.
+        assert_eq!(switches(&[&[(3, 9)]], 10), 0);
+        assert_eq!(switches(&[], 10), 0);
+        assert_eq!(switches(&[&[(0, 0)]], 0), 0);
+    }
 }

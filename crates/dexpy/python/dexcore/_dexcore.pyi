@@ -299,7 +299,8 @@ class Trajectory:
     def palm(self) -> Dict[str, Any]: ...
     @property
     def fingers(self) -> List[Dict[str, Any]]:
-        """``[{"links": [{"vertices", "triangles"}], "tip_link", "tip_radius", "joint_limits", "tip_centre"}]``."""
+        """``[{"links": [{"vertices", "triangles"}], "tip_link", "tip_radius", "joint_limits", "tip_centre",
+        "velocity_limits"}]``."""
     @property
     def object_poses(self) -> _F64:
         """``(N, 7)``."""
@@ -325,6 +326,12 @@ class Trajectory:
     def segment_kinds(self) -> List[str]: ...
     @property
     def segments(self) -> List[Dict[str, Any]]: ...
+    @property
+    def times(self) -> Optional[_F64]:
+        """``(N,)`` time stamps (s), None when the file has none."""
+    @property
+    def quality(self) -> Optional[Dict[str, Any]]:
+        """``stats["quality"]``, None when absent."""
     def __len__(self) -> int: ...
 
 @final
@@ -360,6 +367,12 @@ class Solution:
     def segment_kinds(self) -> List[str]: ...
     @property
     def segments(self) -> List[Dict[str, Any]]: ...
+    @property
+    def quality(self) -> Optional[Dict[str, Any]]:
+        """regrasps, regrasp_bound, regrasp_ratio, execution_time_s, fingertip_travel_m, ...; None when unsolved."""
+    @property
+    def times(self) -> Optional[_F64]:
+        """``(N,)`` time stamps (s) under the hand's joint limits; None when unsolved."""
     def trajectory(self, reproducible: bool = False) -> Trajectory: ...
     def to_json(self, path: _Path, reproducible: bool = False) -> None: ...
     def verify(self) -> List[Violation]: ...
@@ -402,11 +415,13 @@ def bench(
 ) -> List[Dict[str, Any]]:
     """One dict per run, the columns of ``dex bench --csv``: scene, method, alpha, seed,
     solved, censored, time_s, explore_s, merge_s, decompose_s, smooth_s, nodes, components,
-    transfers, regrasps."""
+    transfers, regrasps, regrasp_bound, regrasp_ratio, waypoints, object_path_length,
+    object_translation_m, object_rotation_rad, fingertip_travel_m, execution_time_s."""
 
 def summarize(rows: Sequence[Dict[str, Any]]) -> List[Dict[str, Any]]:
     """The tables of ``dex bench`` per scene, method and alpha: runs, solved, censored,
-    time_solved, time_all, nodes (each ``{"min", "mean", "median", "max"}``), split."""
+    time_solved, time_all, nodes, regrasps, regrasp_bound, regrasp_ratio, execution_time,
+    fingertip_travel, waypoints (each ``{"min", "mean", "median", "max"}``), zero_bounds, split."""
 
 def grasp_generation(scene: Scene, runs: int = 100, seed: int = 0, sampler: Optional[str] = None) -> Dict[str, Any]:
     """Thesis table 4.6: the cost of one random valid GS_n configuration."""

@@ -3,7 +3,10 @@
 - :func:`render_keyframes`: a strip of keyframes like thesis figures 4.5-4.13: palm,
   fingers, object and obstacles, the contact points, the lifted finger highlighted.
 - :func:`render_grasps`: grasps of a scene (sampled, or the start and goal) drawn alike.
-- :func:`animate`: the whole motion as a GIF (or MP4 when ffmpeg is present).
+- :func:`animate`: the whole motion as a GIF (or MP4 when ffmpeg is present), optionally
+  played in real time from the waypoints' time stamps.
+- :func:`plot_timeline`: per finger, its holds and regrasps against time (from
+  :func:`timeline_bars`).
 - :func:`plot_alpha_sweep`: solve time, nodes and success against alpha (figures 4.14-4.16).
 - :func:`plot_bench`: time distributions per scene and method from :func:`dexcore.bench`.
 - :func:`show`: the motion in a live meshcat viewer, when meshcat is installed.
@@ -38,12 +41,15 @@ __all__ = [
     "animate",
     "keyframe_indices",
     "frame_indices",
+    "frame_indices_in_time",
+    "plot_timeline",
     "plot_alpha_sweep",
     "plot_bench",
     "render_grasps",
     "render_keyframes",
     "show",
     "simplify_mesh",
+    "timeline_bars",
 ]
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -306,6 +312,16 @@ def frame_indices(count: int, frames: int) -> List[int]:
     return sorted(set(np.linspace(0, count - 1, max(1, min(frames, count))).round().astype(int).tolist()))
 
 
+def frame_indices_in_time(times: Sequence[float], frames: int) -> List[int]:
+    """At most ``frames`` waypoints at evenly spaced times (the last waypoint at or after
+    each time), first and last included: the frames of a real-time playback."""
+    t = np.asarray(times, dtype=float)
+    if len(t) == 0:
+        return []
+    targets = np.linspace(t[0], t[-1], max(1, min(frames, len(t))))
+    return sorted(set(np.clip(np.searchsorted(t, targets, side="left"), 0, len(t) - 1).tolist()) | {0, len(t) - 1})
+
+
 def _draw(ax: Any, scene: _Scene, i: int, elev: float, azim: float, caption: bool = True) -> None:
     tris, colours = scene.faces(i)
     ax.add_collection3d(Poly3DCollection(tris, facecolors=colours, edgecolors="none", linewidths=0.0))
@@ -391,17 +407,34 @@ def animate(
     motion: Motion,
     path: PathLike,
     frames: int = 80,
-    fps: int = 12,
+    fps: float = 12,
     size: float = 4.0,
     dpi: int = 80,
     elev: float = 18.0,
     azim: float = -60.0,
+    real_time: bool = False,
+    speed: float = 1.0,
 ) -> Path:
     """Writes the whole motion as an animation: GIF (Pillow) for a ``.gif`` path, MP4 for
     ``.mp4`` (needs ffmpeg; ``RuntimeError`` without it). At most ``frames`` frames, evenly
-    spaced over the waypoints (first and last included), ``fps`` per second. Returns the
-    path written."""
-    scene = _Scene.from_trajectory(_trajectory(motion))
+    spaced over the waypoints (first and last included), ``fps`` per second. With
+    ``real_time=True`` the frames are evenly spaced in time instead, from the waypoints' time
+    stamps (the timing of the hand's joint limits; ``ValueError`` when the motion has none),
+    and played so that the animation lasts the plan's execution time divided by ``speed``
+    (``fps`` is then ignored). Returns the path written."""
+    traj = _trajectory(motion)
+    scene = _Scene.from_trajectory(traj)
+    steps = frame_indices(scene.n, frames)
+    if real_time:
+        times = traj.times
+        if times is None:
+            raise ValueError("the motion has no time stamps: it cannot be played in real time")
+        if not speed > 0:
+            raise ValueError(f"speed must be > 0, got {speed}")
+        steps = frame_indices_in_time(times, frames)
+        duration = float(times[-1] - times[0]) / speed
+        if len(steps) > 1 and duration > 0:
+            fps = (len(steps) - 1) / duration
     out = Path(path)
     suffix = out.suffix.lower()
     if suffix == ".gif":
@@ -412,7 +445,6 @@ def animate(
         writer = animation.FFMpegWriter(fps=fps)
     else:
         raise ValueError(f"{out}: unknown animation format {suffix!r}, expected .gif or .mp4")
-    steps = frame_indices(scene.n, frames)
     fig = plt.figure(figsize=(size, size))
     ax = fig.add_subplot(1, 1, 1, projection="3d", computed_zorder=False)
     try:
@@ -428,6 +460,76 @@ def animate(
 
 # ---------------------------------------------------------------------------------------
 # Statistics plots
+
+
+def timeline_bars(motion: Motion) -> Dict[int, List[Tuple[str, float, float]]]:
+    """Per finger, its ``("hold", start, end)`` and ``("regrasp", start, end)`` spans in
+    time order, covering the motion: a regrasp spans its segment (lift-off, free motion,
+    landing), a hold the time between two regrasps of that finger (or the motion's start or
+    end). Times are the waypoints' time stamps (s), or waypoint indices when the motion has
+    none."""
+    traj = _trajectory(motion)
+    times = traj.times
+    at = (lambda i: float(times[i])) if times is not None else float  # noqa: E731
+    end = at(len(traj) - 1) if len(traj) else 0.0
+    bars: Dict[int, List[Tuple[str, float, float]]] = {f: [] for f in range(len(traj.fingers))}
+    since = {f: 0.0 for f in bars}
+    for seg in traj.segments:
+        f = seg["finger"]
+        if seg["kind"] != "regrasp" or f is None:
+            continue
+        a, b = at(seg["first"]), at(seg["last"])
+        if a > since[f]:
+            bars[f].append(("hold", since[f], a))
+        bars[f].append(("regrasp", a, b))
+        since[f] = b
+    for f in bars:
+        if end > since[f]:
+            bars[f].append(("hold", since[f], end))
+    return bars
+
+
+def plot_timeline(motion: Motion, path: Optional[PathLike] = None, title: Optional[str] = None, dpi: int = 100,
+                  ax: Any = None) -> Optional[Path]:
+    """Draws, per finger, its holds (blue) and regrasps (red) against time (s, from the time
+    stamps; waypoint index when there are none), one lane per finger, with the plan's
+    regrasps and execution time in the title. Writes ``path`` and returns it; with ``ax``
+    (a matplotlib Axes) draws into it instead and writes ``path`` only when given."""
+    traj = _trajectory(motion)
+    bars = timeline_bars(traj)
+    own = ax is None
+    fig = plt.figure(figsize=(8.0, 0.5 * len(bars) + 1.4)) if own else ax.figure
+    try:
+        if own:
+            ax = fig.add_subplot(1, 1, 1)
+        colours = {"hold": "#4c78a8", "regrasp": "#e45756"}
+        for f, spans in bars.items():
+            for kind in ("hold", "regrasp"):
+                xs = [(a, b - a) for k, a, b in spans if k == kind]
+                if xs:
+                    ax.broken_barh(xs, (f - 0.35, 0.7), facecolors=colours[kind], label=kind if f == 0 else None)
+        ax.set_yticks(list(bars))
+        ax.set_yticklabels([f"finger {f}" for f in bars])
+        ax.set_ylim(-0.6, len(bars) - 0.4)
+        ax.invert_yaxis()
+        timed = traj.times is not None
+        ax.set_xlabel("time (s)" if timed else "waypoint")
+        regrasps = sum(1 for k in traj.segment_kinds if k == "regrasp")
+        q = traj.quality or {}
+        extra = f", bound {q['regrasp_bound']}" if "regrasp_bound" in q else ""
+        span = f", {float(traj.times[-1]):.1f} s" if timed and len(traj) else ""
+        ax.set_title(title or f"{traj.scene}: {regrasps} regrasps{extra}{span}", fontsize=10)
+        ax.legend(loc="upper right", fontsize=8)
+        ax.grid(True, axis="x", alpha=0.3)
+        if path is None:
+            return None
+        out = Path(path)
+        fig.tight_layout()
+        fig.savefig(out, dpi=dpi)
+        return out
+    finally:
+        if own:
+            plt.close(fig)
 
 
 def _rows(data: Any) -> List[Dict[str, Any]]:
