@@ -312,7 +312,7 @@ def frame_indices(count: int, frames: int) -> List[int]:
     return sorted(set(np.linspace(0, count - 1, max(1, min(frames, count))).round().astype(int).tolist()))
 
 
-def frame_indices_in_time(times: Sequence[float], frames: int) -> List[int]:
+def frame_indices_in_time(times: Union[Sequence[float], np.ndarray], frames: int) -> List[int]:
     """At most ``frames`` waypoints at evenly spaced times (the last waypoint at or after
     each time), first and last included: the frames of a real-time playback."""
     t = np.asarray(times, dtype=float)
@@ -438,11 +438,12 @@ def animate(
     out = Path(path)
     suffix = out.suffix.lower()
     if suffix == ".gif":
-        writer: Any = animation.PillowWriter(fps=fps)
+        # A fractional rate is fine for matplotlib (a real-time playback needs one); its stubs say int.
+        writer: Any = animation.PillowWriter(fps=fps)  # type: ignore[arg-type,unused-ignore]
     elif suffix in (".mp4", ".m4v", ".mov"):
         if not animation.writers.is_available("ffmpeg"):
             raise RuntimeError(f"{out}: writing {suffix} needs ffmpeg, which is not installed; write a .gif instead")
-        writer = animation.FFMpegWriter(fps=fps)
+        writer = animation.FFMpegWriter(fps=fps)  # type: ignore[arg-type,unused-ignore]
     else:
         raise ValueError(f"{out}: unknown animation format {suffix!r}, expected .gif or .mp4")
     fig = plt.figure(figsize=(size, size))
@@ -512,12 +513,12 @@ def plot_timeline(motion: Motion, path: Optional[PathLike] = None, title: Option
         ax.set_yticklabels([f"finger {f}" for f in bars])
         ax.set_ylim(-0.6, len(bars) - 0.4)
         ax.invert_yaxis()
-        timed = traj.times is not None
-        ax.set_xlabel("time (s)" if timed else "waypoint")
+        times = traj.times
+        ax.set_xlabel("time (s)" if times is not None else "waypoint")
         regrasps = sum(1 for k in traj.segment_kinds if k == "regrasp")
         q = traj.quality or {}
         extra = f", bound {q['regrasp_bound']}" if "regrasp_bound" in q else ""
-        span = f", {float(traj.times[-1]):.1f} s" if timed and len(traj) else ""
+        span = f", {float(times[-1]):.1f} s" if times is not None and len(times) else ""
         ax.set_title(title or f"{traj.scene}: {regrasps} regrasps{extra}{span}", fontsize=10)
         ax.legend(loc="upper right", fontsize=8)
         ax.grid(True, axis="x", alpha=0.3)
