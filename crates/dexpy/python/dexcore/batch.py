@@ -44,7 +44,12 @@ Record = Dict[str, Any]
 
 # The columns of a record, in the order of `dex bench --csv`.
 COLUMNS = ["scene", "method", "alpha", "seed", "solved", "censored", "time_s", "explore_s", "merge_s",
-           "decompose_s", "smooth_s", "nodes", "components", "transfers", "regrasps"]
+           "decompose_s", "smooth_s", "nodes", "components", "transfers", "regrasps", "regrasp_bound",
+           "regrasp_ratio", "waypoints", "object_path_length", "object_translation_m", "object_rotation_rad",
+           "fingertip_travel_m", "execution_time_s"]
+# The solution's quality columns (`Solution.quality`), as `bench` writes them: zeros and no
+# ratio for a run without a solution.
+QUALITY_COLUMNS = COLUMNS[COLUMNS.index("regrasp_bound"):]
 # The wall-clock fields, which differ between two runs of the same seed.
 TIME_FIELDS = ("time_s", "explore_s", "merge_s", "decompose_s", "smooth_s")
 
@@ -64,7 +69,7 @@ def _scene_path(scene: Union[Scene, PathLike]) -> str:
 
 def _record_of(scene: Scene, seed: int, method: str, alpha: Optional[float], solution: Any) -> Record:
     """The record `bench` writes for a run, from a Planner's solution."""
-    stats, times = solution.stats, solution.stats["time_s"]
+    stats, times, quality = solution.stats, solution.stats["time_s"], solution.quality
     return {
         "scene": scene.name, "method": method, "alpha": alpha, "seed": seed,
         "solved": solution.status == "solved", "censored": solution.status == "no_solution_within_limits",
@@ -72,6 +77,7 @@ def _record_of(scene: Scene, seed: int, method: str, alpha: Optional[float], sol
         "decompose_s": times["decompose"], "smooth_s": times["smooth"],
         "nodes": stats["nodes_generated"], "components": stats["components"],
         "transfers": stats["transfers"], "regrasps": stats["regrasps"],
+        **{c: (quality or {}).get(c, None if c == "regrasp_ratio" else 0) for c in QUALITY_COLUMNS},
     }
 
 
