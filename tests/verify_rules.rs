@@ -215,8 +215,13 @@ fn rule_7_a_finger_that_only_lands_is_a_valid_regrasp() {
     let waypoints: Vec<Value> = v["waypoints"].as_array().unwrap()[keep..].to_vec();
     let n = waypoints.len();
     v["waypoints"] = json!(waypoints);
+    // Time stamps count from the new first waypoint.
+    let t0 = v["waypoints"][0]["t"].as_f64();
     for w in v["waypoints"].as_array_mut().unwrap() {
         w["segment"] = json!(0);
+        if let (Some(t0), Some(t)) = (t0, w["t"].as_f64()) {
+            w["t"] = json!(t - t0);
+        }
     }
     v["segments"] = json!([{"kind": "regrasp", "first": 0, "last": n - 1, "finger": 2}]);
     v["start"]["object_pose"] = v["waypoints"][0]["object_pose"].clone();
