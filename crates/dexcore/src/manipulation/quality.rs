@@ -175,6 +175,8 @@ pub fn fewest_switches(candidates: usize, poses: usize, mut holdable: impl FnMut
     let Some(last) = poses.checked_sub(1) else { return 0 };
     let mut at = 0;
     let mut holds = 0usize;
+    // The last pose of the last hold counted.
+    let mut held_to: Option<usize> = None;
     loop {
         let mut best: Option<usize> = None;
         for (c, run) in runs.iter_mut().enumerate() {
@@ -195,13 +197,16 @@ pub fn fewest_switches(candidates: usize, poses: usize, mut holdable: impl FnMut
             best = Some(best.map_or(end, |b| b.max(end)));
         }
         match best {
+            // No point reaches past this pose, where the last hold ends: that hold is kept,
+            // and the next one, from the next pose, is a switch.
+            Some(end) if end == at && held_to == Some(at) && at < last => at += 1,
             Some(end) => {
                 holds += 1;
+                held_to = Some(end);
                 if end >= last {
                     break;
                 }
-                // The switch is at `end`, the last pose the point can be held at; a point
-                // held at this pose alone is left for one held from the next.
+                // The switch is at `end`, the last pose the point can be held at.
                 at = if end > at { end } else { at + 1 };
             }
             // No point holdable here (never after a hold, which is holdable where it ends).
