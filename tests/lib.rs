@@ -6,6 +6,7 @@ mod fuzz_scene;
 mod layers;
 mod motion;
 mod output;
+mod quality;
 mod rolling;
 mod rolling_model;
 mod solve_verify;
