@@ -195,6 +195,10 @@ pub fn fewest_switches(candidates: usize, poses: usize, mut holdable: impl FnMut
                 }
             };
             best = Some(best.map_or(end, |b| b.max(end)));
+            if end >= last {
+                // No point can reach farther: the rest need not be walked.
+                break;
+            }
         }
         match best {
             // No point reaches past this pose, where the last hold ends: that hold is kept,
