@@ -1,11 +1,26 @@
 //! Fingertip inverse kinematics (thesis 2.1.3): a closed form for abduction-flexion-flexion
 //! fingers with one consistent solution, damped least squares for any other chain.
+//!
+//! A chain with more joints than the tip position needs has a family of solutions for each
+//! target; 2.1.3 asks for a consistent choice. The numerical solver keeps to the branch of
+//! its warm start (the previous waypoint's joints): a warm start that already reaches the
+//! target is returned unchanged, and every step carries a null-space term toward it, so a
+//! motion followed sample by sample moves the redundant joints only as much as the target
+//! asks and re-solving a holding finger at its own contact never moves it.
 
 use super::finger::{Finger, MAX_DOF};
 use crate::math::{Matrix3, Point3, Real, Vector3};
 
-/// Reach tolerance of the numerical solver (metres).
+/// Reach tolerance of the numerical solver (metres): a descent stops below it.
 const DLS_TOLERANCE: Real = 1e-9;
+/// A solution is accepted within this distance of the target (metres), and a warm start
+/// already this close is kept as it is (so that solving again from a solution returns it).
+const DLS_ACCEPT: Real = 1e-8;
+/// Gain of the null-space step toward the warm start.
+const NULL_SPACE_GAIN: Real = 0.5;
+/// Largest null-space step per iteration (rad): the step is null only to first order, and
+/// larger ones keep the tip from converging.
+const NULL_SPACE_STEP: Real = 0.02;
 /// Damping of the least-squares step (metres).
 const DLS_DAMPING: Real = 1e-3;
 /// Iterations per start of the numerical solver.
@@ -108,13 +123,22 @@ fn wrap_angle(a: Real) -> Real {
     r
 }
 
-/// Damped least squares from the warm start, then from fixed postures; deterministic.
+/// Damped least squares from the warm start, then from fixed postures; deterministic. The
+/// descent from the warm start is drawn toward it in the chain's null space, so the solution
+/// found is the one of the warm start's branch nearest to it; a warm start within
+/// [`DLS_ACCEPT`] of the target is the solution.
 fn damped_least_squares(finger: &Finger, target: &Point3, q: &mut [Real]) -> bool {
     let dof = finger.dof();
     let mut trial = [0.0; MAX_DOF];
+    let mut rest = [0.0; MAX_DOF];
     let warm_ok = finger.within_limits(&q[..dof], 0.0) && q[..dof].iter().all(|v| v.is_finite());
+    if warm_ok && (finger.tip_centre(&q[..dof]) - target).norm() < DLS_ACCEPT {
+        return true;
+    }
+    rest[..dof].copy_from_slice(&q[..dof]);
     let starts = usize::from(warm_ok) + DLS_RESTARTS.len();
     for s in 0..starts {
+        let toward = (warm_ok && s == 0).then_some(&rest[..dof]);
         if warm_ok && s == 0 {
             trial[..dof].copy_from_slice(&q[..dof]);
         } else {
@@ -123,7 +147,7 @@ fn damped_least_squares(finger: &Finger, target: &Point3, q: &mut [Real]) -> boo
                 *t = j.limits[0] + f * (j.limits[1] - j.limits[0]);
             }
         }
-        if dls_descend(finger, target, &mut trial[..dof]) {
+        if dls_descend_tool(finger, &finger.tip, target, &mut trial[..dof], DampingRule::Fixed, toward) {
             q[..dof].copy_from_slice(&trial[..dof]);
             return true;
         }
@@ -143,17 +167,13 @@ pub fn solve_tool_point(finger: &Finger, tool: &Point3, target: &Point3, q: &mut
     }
     let mut trial = [0.0; MAX_DOF];
     trial[..dof].copy_from_slice(&q[..dof]);
-    if dls_descend_tool(finger, tool, target, &mut trial[..dof], DampingRule::Adaptive) {
+    let rest = trial;
+    if dls_descend_tool(finger, tool, target, &mut trial[..dof], DampingRule::Adaptive, Some(&rest[..dof])) {
         q[..dof].copy_from_slice(&trial[..dof]);
         true
     } else {
         false
     }
-}
-
-/// One damped-least-squares descent with joint clamping; true when the target is reached.
-fn dls_descend(finger: &Finger, target: &Point3, q: &mut [Real]) -> bool {
-    dls_descend_tool(finger, &finger.tip, target, q, DampingRule::Fixed)
 }
 
 /// The damping of a least-squares descent.
@@ -168,8 +188,19 @@ enum DampingRule {
     Adaptive,
 }
 
-/// [`dls_descend`] for any point `tool` of the last link (its frame).
-fn dls_descend_tool(finger: &Finger, tool: &Point3, target: &Point3, q: &mut [Real], damping: DampingRule) -> bool {
+/// One damped-least-squares descent with joint clamping putting `tool`, a point of the last
+/// link (its frame), at `target`; true when it is reached. With `rest`, each step also moves
+/// the joints toward `rest` in the null space of the tip's Jacobian (the redundant joints
+/// of a chain with more joints than the tip needs), so the descent ends on the solution of
+/// `rest`'s branch nearest it.
+fn dls_descend_tool(
+    finger: &Finger,
+    tool: &Point3,
+    target: &Point3,
+    q: &mut [Real],
+    damping: DampingRule,
+    rest: Option<&[Real]>,
+) -> bool {
     let dof = finger.dof();
     let mut frames = [crate::math::Isometry3::identity(); MAX_DOF];
     for _ in 0..DLS_ITERATIONS {
@@ -195,13 +226,32 @@ fn dls_descend_tool(finger: &Finger, tool: &Point3, target: &Point3, q: &mut [Re
         }
         let Some(inv) = jjt.try_inverse() else { return false };
         let y = inv * error;
+        // (I - J+ J) (rest - q), with J+ = J^T (J J^T + lambda^2)^-1: zero for a chain whose
+        // tip position takes all its joints.
+        let mut toward = [0.0; MAX_DOF];
+        if let Some(rest) = rest.filter(|_| dof > 3) {
+            let mut jz = Vector3::zeros();
+            for i in 0..dof {
+                toward[i] = rest[i] - q[i];
+                jz += columns[i] * toward[i];
+            }
+            let w = inv * jz;
+            let mut largest: Real = 0.0;
+            for i in 0..dof {
+                toward[i] = NULL_SPACE_GAIN * (toward[i] - columns[i].dot(&w));
+                largest = largest.max(toward[i].abs());
+            }
+            if largest > NULL_SPACE_STEP {
+                toward[..dof].iter_mut().for_each(|t| *t *= NULL_SPACE_STEP / largest);
+            }
+        }
         for i in 0..dof {
             let limits = finger.joints[i].limits;
-            q[i] = within(q[i] + columns[i].dot(&y), limits);
+            q[i] = within(q[i] + columns[i].dot(&y) + toward[i], limits);
         }
     }
     finger.forward(q, &mut frames[..dof]);
-    (target - frames[dof - 1] * tool).norm() < DLS_TOLERANCE * 10.0
+    (target - frames[dof - 1] * tool).norm() < DLS_ACCEPT
 }
 
 /// `x` clamped to `[lo, hi]`, as `clamp` but never panicking: NaN limits (or a NaN `x`)
