@@ -12,5 +12,7 @@ pub mod motion;
 mod world;
 
 pub use interpolate::PathKind;
-pub use motion::{check_motion, gsn_path_is_valid, sample_motion, sample_until_blocked, Motion, Resolution};
+pub use motion::{
+    check_motion, gsn_path_is_valid, repose, same_joints, sample_motion, sample_until_blocked, Motion, Resolution,
+};
 pub use world::{Check, EndpointReport, Invalid, ObjectPose, Scratch, Stability, World, PLANNING_FRICTION_MARGIN};

@@ -180,6 +180,60 @@ pub fn sample_until_blocked_by(
     }
 }
 
+/// Joints closer than this (rad) are the same posture: the trajectory format's tolerance for
+/// a finger that keeps its joints, far above the rounding of a closed-form IK solved at two
+/// object poses equal to rounding.
+pub const SAME_JOINTS: Real = 1e-9;
+
+/// Whether two joint vectors are the same posture ([`SAME_JOINTS`]).
+#[must_use]
+pub fn same_joints(a: &[Real], b: &[Real]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() <= SAME_JOINTS)
+}
+
+/// Moves the fingers of `from` to `joints` with the object and every contact fixed: the
+/// self-motion of fingers with more joints than their contact needs (thesis 2.1.3's
+/// redundant chains), from one solution of their IK to another. `joints` must place every
+/// holding finger on its contact of `from`. Samples along the straight line between the two
+/// joint vectors, each holding finger projected back onto its contact by IK warm-started
+/// there (the nearest solution), every sample checked as a configuration (limits, the
+/// hand's collisions) and against the trajectory format's joint step; the last sample is
+/// `joints` exactly. Returns the samples after `from` (none when the joints already agree),
+/// or `None` when the motion is blocked.
+#[must_use]
+pub fn repose(
+    world: &World,
+    scratch: &mut Scratch,
+    from: &Configuration,
+    joints: &[Real],
+    res: &Resolution,
+) -> Option<Vec<Configuration>> {
+    if same_joints(&from.joints, joints) {
+        return Some(Vec::new());
+    }
+    let dq = from.joints.iter().zip(joints).map(|(x, y)| (x - y).abs()).fold(0.0, Real::max);
+    let n = ((dq / res.joint).ceil() as usize).max(1);
+    // Contacts and pose are `from`'s: the grasp's stability is known, the pose free.
+    let check = Check::at_free_pose(Stability::Known(true));
+    let mut out: Vec<Configuration> = Vec::with_capacity(n);
+    for i in 1..=n {
+        let mut next = from.clone();
+        if i == n {
+            next.joints.copy_from_slice(joints);
+        } else {
+            let s = i as Real / n as Real;
+            for (q, (x, y)) in next.joints.iter_mut().zip(from.joints.iter().zip(joints)) {
+                *q = x + (y - x) * s;
+            }
+            world.place_holding_fingers(&mut next).ok()?;
+        }
+        world.check_as(&next, scratch, check).ok()?;
+        continuity(out.last().unwrap_or(from), &next, res).ok()?;
+        out.push(next);
+    }
+    Some(out)
+}
+
 /// Halvings of one step allowed when the joints move faster than the resolution.
 const MAX_STEP_SPLITS: usize = 5;
 

@@ -15,7 +15,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::config::Configuration;
 use crate::geometry::SurfacePoint;
 use crate::manipulation::local::landing::regrasp_onto_targets;
-use crate::manipulation::local::local_planner::{cut_last_transfer, halfway_back};
+use crate::manipulation::local::local_planner::{cut_last_transfer, ends_on, halfway_back};
 use crate::manipulation::local::local_planner::{Blocked, LocalPlanner};
 use crate::manipulation::solution::Segment;
 use crate::math::Real;
@@ -31,7 +31,9 @@ const MAX_DEPTH: usize = 14;
 /// (and dropped from the graph by the solver).
 pub const REGRASPS_PER_EDGE: usize = 400;
 
-/// Decomposes the GS_n path from `a` to `b` into segments, or `None`.
+/// Decomposes the GS_n path from `a` to `b` into segments, or `None`. The segments end on
+/// `b`'s joints ([`ends_on`]), so that the motion decomposed from `b` on starts where they
+/// end.
 pub fn decompose(
     local: &LocalPlanner,
     scratch: &mut Scratch,
@@ -56,7 +58,7 @@ pub fn decompose(
         }
     };
     local.regrasp_budget.set(saved);
-    result
+    result.filter(|s| ends_on(s, b))
 }
 
 /// Regrasps a gait may make per finger on one GS_n edge before Algorithm 5 takes over.
@@ -157,8 +159,19 @@ fn arrive(
     moved: bool,
     rng: &mut ChaCha8Rng,
 ) -> Option<Vec<Segment>> {
-    if let Ok(last) = local.regrasps(scratch, current, b, rng) {
-        return Some(last);
+    // The fingers that already hold `b`'s contacts take `b`'s joints at the end of the
+    // transfer that brought them there (a no-op for closed-form fingers).
+    let mut settled = current.clone();
+    if moved {
+        let transfer = segments.last_mut().expect("moved");
+        if local.settle(scratch, transfer, b).is_some() {
+            settled = transfer.configurations.last().expect("a transfer has samples").clone();
+        }
+    }
+    if let Ok(last) = local.regrasps(scratch, &settled, b, rng) {
+        if ends_on(&last, b) && (!last.is_empty() || ends_on(segments, b)) {
+            return Some(last);
+        }
     }
     if !moved {
         return None;
@@ -230,6 +243,10 @@ fn split(
     let mut mid = configuration_at(&world.surface, a, b, PathKind::Gsn, 0.5);
     world.place_and_check(&mut mid, scratch).ok()?;
     let mut first = split(local, scratch, a, &mid, rng, depth + 1, blocker)?;
+    // The second half starts where the first ends: on `mid`'s joints.
+    if !ends_on(&first, &mid) {
+        return None;
+    }
     first.extend(split(local, scratch, &mid, b, rng, depth + 1, None)?);
     Some(first)
 }

@@ -8,12 +8,12 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::config::Configuration;
 use crate::geometry::SurfacePoint;
-use crate::manipulation::local::regrasp::{finish_regrasp, prepare_regrasp, RegraspFailure};
+use crate::manipulation::local::regrasp::{finish_regrasp, prepare_regrasp, prepare_regrasp_onto, RegraspFailure};
 use crate::manipulation::solution::{Segment, SegmentKind};
 use crate::manipulation::PlanningWorld;
 use crate::math::Real;
 use crate::path::motion::{sample_motion, sample_until_blocked_by};
-use crate::path::{Check, Invalid, PathKind, Resolution, Scratch, Stability};
+use crate::path::{repose, same_joints, Check, Invalid, PathKind, Resolution, Scratch, Stability};
 
 /// Regrasp orders tried before giving up (of at most n! orders).
 const MAX_ORDERS: usize = 6;
@@ -74,9 +74,36 @@ impl<'a> LocalPlanner<'a> {
         Some(Segment { kind: SegmentKind::Transfer, configurations })
     }
 
+    /// Ends `transfer`, at the pose of `target`, on `target`'s joints for every finger that
+    /// holds `target`'s contact: a finger whose IK has a family of solutions (more joints
+    /// than the contact needs) follows the transfer on its own branch and may arrive at
+    /// another solution than the one `target` holds, so it moves to `target`'s along the
+    /// family, the object still ([`repose`]), and the segment after the transfer starts from
+    /// exactly the joints it ends with. A closed-form IK arrives on `target`'s joints, and
+    /// nothing is added. `None` when that motion is blocked.
+    pub fn settle(&self, scratch: &mut Scratch, transfer: &mut Segment, target: &Configuration) -> Option<()> {
+        let end = transfer.configurations.last()?;
+        let world = self.world;
+        if self.world.metric.distance(&end.object_pose, &target.object_pose) > 1e-9 {
+            return None;
+        }
+        let mut joints = end.joints.clone();
+        for f in 0..world.finger_count() {
+            if end.contacts[f].is_some() && same_contact(&end.contacts[f], &target.contacts[f]) {
+                let o = world.joint_offsets[f];
+                let dof = world.hand.fingers[f].dof();
+                joints[o..o + dof].copy_from_slice(&target.joints[o..o + dof]);
+            }
+        }
+        let reposed = repose(world, scratch, end, &joints, &self.resolution)?;
+        transfer.configurations.extend(reposed);
+        Some(())
+    }
+
     /// A transfer from `a` to the pose of `b` that ends on `b` itself: with rolling contacts
     /// (thesis chapter 5) the contacts roll away from `a`'s during the transfer, so the
-    /// fingers are then regrasped onto `b`'s grasp; without rolling the transfer alone.
+    /// fingers are then regrasped onto `b`'s grasp; without rolling the transfer alone,
+    /// settled on `b`'s joints ([`Self::settle`]).
     pub fn transfer_onto(
         &self,
         scratch: &mut Scratch,
@@ -84,8 +111,9 @@ impl<'a> LocalPlanner<'a> {
         b: &Configuration,
         rng: &mut ChaCha8Rng,
     ) -> Option<Vec<Segment>> {
-        let transfer = self.transfer(scratch, a, b)?;
+        let mut transfer = self.transfer(scratch, a, b)?;
         if !self.world.rolling {
+            self.settle(scratch, &mut transfer, b)?;
             return Some(vec![transfer]);
         }
         let reached = transfer.configurations.last()?.clone();
@@ -189,6 +217,9 @@ impl<'a> LocalPlanner<'a> {
     /// A station between two regrasps must be reachable, collision-free and force closure,
     /// and the grasp without the next finger to lift must be force closure (thesis 2.2.2:
     /// the other fingers hold while one moves); it need not have every sub-grasp stable.
+    /// Each station places only the finger that lands (the others keep their joints); at
+    /// `to`'s pose it lands on `to`'s joints when they reach its contact, so that a sequence
+    /// ending on `to` ends on its joints too.
     fn stations(
         &self,
         scratch: &mut Scratch,
@@ -204,8 +235,17 @@ impl<'a> LocalPlanner<'a> {
             if !self.world.is_force_closure(&lifted, scratch) {
                 return None;
             }
-            current.contacts[f] = to.contacts[f];
-            self.world.place_holding_fingers(&mut current).ok()?;
+            let contact = to.contacts[f]?;
+            current.contacts[f] = Some(contact);
+            let world = self.world;
+            if world.metric.distance(&current.object_pose, &to.object_pose) <= 1e-9 {
+                let o = world.joint_offsets[f];
+                let dof = world.hand.fingers[f].dof();
+                current.joints[o..o + dof].copy_from_slice(&to.joints[o..o + dof]);
+            }
+            if !world.place_finger(&current.object_pose, f, &contact, &mut current.joints) {
+                return None;
+            }
             // The pose is `from`'s, free of the palm and obstacles. The last station is the
             // end grasp, from which any finger may lift next; before it, the regrasp planner
             // tests the grasp without the finger about to lift.
@@ -227,12 +267,13 @@ impl<'a> LocalPlanner<'a> {
     ) -> Result<Vec<Segment>, (usize, RegraspFailure)> {
         let mut prepared = Vec::with_capacity(order.len());
         for (k, &f) in order.iter().enumerate() {
-            let target = stations[k + 1].contacts[f].ok_or((f, RegraspFailure::InvalidLanding))?;
             if !self.spend_regrasp() {
                 return Err((f, RegraspFailure::NoPath));
             }
+            let landing = stations[k + 1].clone();
             prepared.push(
-                prepare_regrasp(self.world, scratch, &stations[k], f, &target, &self.resolution).map_err(|e| (f, e))?,
+                prepare_regrasp_onto(self.world, scratch, &stations[k], f, landing, &self.resolution)
+                    .map_err(|e| (f, e))?,
             );
         }
         let mut segments = Vec::with_capacity(order.len());
@@ -254,7 +295,8 @@ impl<'a> LocalPlanner<'a> {
         b: &Configuration,
         rng: &mut ChaCha8Rng,
     ) -> Result<Vec<Segment>, Blocked> {
-        let transfer = self.transfer(scratch, a, b).ok_or(Blocked::Other)?;
+        let mut transfer = self.transfer(scratch, a, b).ok_or(Blocked::Other)?;
+        self.settle(scratch, &mut transfer, b).ok_or(Blocked::Other)?;
         let reached = transfer.configurations.last().ok_or(Blocked::Other)?.clone();
         let mut segments = vec![transfer];
         segments.extend(self.regrasps(scratch, &reached, b, rng)?);
@@ -282,7 +324,7 @@ impl<'a> LocalPlanner<'a> {
         Some(segments)
     }
 
-    /// Either sequence, transfer-regrasp first.
+    /// Either sequence, transfer-regrasp first; either ends on `b`'s joints ([`ends_on`]).
     pub fn connect(
         &self,
         scratch: &mut Scratch,
@@ -290,8 +332,19 @@ impl<'a> LocalPlanner<'a> {
         b: &Configuration,
         rng: &mut ChaCha8Rng,
     ) -> Option<Vec<Segment>> {
-        self.transfer_then_regrasp(scratch, a, b, rng).ok().or_else(|| self.regrasp_then_transfer(scratch, a, b, rng))
+        self.transfer_then_regrasp(scratch, a, b, rng)
+            .ok()
+            .filter(|s| ends_on(s, b))
+            .or_else(|| self.regrasp_then_transfer(scratch, a, b, rng).filter(|s| ends_on(s, b)))
     }
+}
+
+/// Whether `segments` end on `b`'s joints ([`same_joints`]), so that the motion that leaves
+/// `b` (a graph node) starts where they end: no finger moves between two segments. True of
+/// no segments.
+#[must_use]
+pub fn ends_on(segments: &[Segment], b: &Configuration) -> bool {
+    segments.last().and_then(|s| s.configurations.last()).is_none_or(|end| same_joints(&end.joints, &b.joints))
 }
 
 /// All orders of `items`, in lexicographic order of positions (deterministic).

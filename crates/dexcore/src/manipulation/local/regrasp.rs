@@ -370,6 +370,7 @@ pub fn can_lift(world: &World, scratch: &mut Scratch, config: &Configuration, fi
 /// The checks of a regrasp of `finger` from its contact in `from` to `to_contact` that need
 /// no free motion (the others' stability, the landing, the back-offs): cheap next to the
 /// RRT, so a sequence of regrasps can be given up before any of its motions is planned.
+/// Only `finger` is placed on its new contact; the holding fingers keep their joints exactly.
 pub fn prepare_regrasp(
     world: &World,
     scratch: &mut Scratch,
@@ -378,25 +379,60 @@ pub fn prepare_regrasp(
     to_contact: &SurfacePoint,
     res: &Resolution,
 ) -> Result<PreparedRegrasp, RegraspFailure> {
+    others_hold(world, scratch, from, finger)?;
+    let mut landing = from.clone();
+    landing.contacts[finger] = Some(*to_contact);
+    if !world.place_finger(&from.object_pose, finger, to_contact, &mut landing.joints) {
+        return Err(RegraspFailure::InvalidLanding);
+    }
+    prepare_landing(world, scratch, from, finger, landing, res)
+}
+
+/// [`prepare_regrasp`] onto a given landing configuration: `from` with `finger` placed on its
+/// new contact (a station of a regrasp sequence, so that the regrasp ends exactly on it).
+pub fn prepare_regrasp_onto(
+    world: &World,
+    scratch: &mut Scratch,
+    from: &Configuration,
+    finger: usize,
+    landing: Configuration,
+    res: &Resolution,
+) -> Result<PreparedRegrasp, RegraspFailure> {
+    others_hold(world, scratch, from, finger)?;
+    prepare_landing(world, scratch, from, finger, landing, res)
+}
+
+/// `finger` holds in `from`, and the grasp of the others is stable without it.
+fn others_hold(world: &World, scratch: &mut Scratch, from: &Configuration, finger: usize) -> Result<(), RegraspFailure> {
     if from.contacts[finger].is_none() {
         return Err(RegraspFailure::NoClearance);
     }
     let mut others = from.clone();
     others.contacts[finger] = None;
-    if !world.is_stable(&others, scratch) {
-        return Err(RegraspFailure::OthersUnstable);
+    if world.is_stable(&others, scratch) {
+        Ok(())
+    } else {
+        Err(RegraspFailure::OthersUnstable)
     }
-    let mut landing = from.clone();
-    landing.contacts[finger] = Some(*to_contact);
+}
+
+/// The landing's check and the back-offs of a regrasp whose others hold ([`others_hold`]).
+fn prepare_landing(
+    world: &World,
+    scratch: &mut Scratch,
+    from: &Configuration,
+    finger: usize,
+    landing: Configuration,
+    res: &Resolution,
+) -> Result<PreparedRegrasp, RegraspFailure> {
+    let Some(to_contact) = landing.contacts[finger] else { return Err(RegraspFailure::InvalidLanding) };
     // The landed grasp must be force closure; which of its sub-grasps must be too is the
     // caller's choice (the next finger to lift). Here and below the object stands at
     // `from`'s pose, known free of the palm and obstacles: only the hand is checked.
-    if world.place_holding_fingers(&mut landing).is_err()
-        || world.check_as(&landing, scratch, Check::at_free_pose(Stability::HeldGrasp)).is_err()
-    {
+    if world.check_as(&landing, scratch, Check::at_free_pose(Stability::HeldGrasp)).is_err() {
         return Err(RegraspFailure::InvalidLanding);
     }
-    let ends = Ends { from: from.clone(), finger, to_contact: *to_contact, landing };
+    let ends = Ends { from: from.clone(), finger, to_contact, landing };
     let clearance = clearance(world, scratch, &ends, res, 0).ok_or(RegraspFailure::NoClearance)?;
     Ok(PreparedRegrasp { ends, clearance })
 }
