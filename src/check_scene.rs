@@ -1,6 +1,6 @@
 //! `dex check-scene`: load, validate and report.
 
-use dexcore::manipulation::solve::endpoint_configuration;
+use dexcore::manipulation::solve::search_endpoint;
 use dexcore::manipulation::GraspGenerator;
 use dexcore::manipulation::PlanningWorld;
 use dexcore::path::Scratch;
@@ -52,7 +52,8 @@ pub fn run(name: &str) -> Result<(), Failure> {
     let mut scratch = Scratch::default();
     let mut problems = Vec::new();
     for (stream, label, endpoint) in [(1, "start", &scene.start), (2, "goal", &scene.goal)] {
-        if let Some(p) = report_endpoint(&world, label, endpoint, &mut scratch, scene.planner.seed, stream) {
+        let search = (scene.planner.seed, stream, scene.planner.time_limit);
+        if let Some(p) = report_endpoint(&world, label, endpoint, &mut scratch, search) {
             problems.push(p);
         }
     }
@@ -64,14 +65,14 @@ pub fn run(name: &str) -> Result<(), Failure> {
     }
 }
 
-/// Prints one endpoint; returns what makes it unusable, if anything.
+/// Prints one endpoint; returns what makes it unusable, if anything. An `auto` grasp is
+/// searched as `dex solve` searches it: `search` is the seed, the stream and the time (s).
 fn report_endpoint(
     world: &PlanningWorld,
     label: &str,
     endpoint: &Endpoint,
     scratch: &mut Scratch,
-    seed: u64,
-    stream: u64,
+    (seed, stream, time_limit): (u64, u64, f64),
 ) -> Option<String> {
     let t = endpoint.object_pose.translation.vector;
     let (axis, angle) =
@@ -89,30 +90,30 @@ fn report_endpoint(
         out!("  object collides: {} with {}", c.a, c.b);
         return Some(format!("{label}: the object collides with {}", c.b));
     }
-    let sampled: Vec<(usize, dexcore::geometry::SurfacePoint)>;
-    let contacts = match &endpoint.contacts {
-        EndpointContacts::Auto => {
-            let mut generator = GraspGenerator::new(world);
-            match endpoint_configuration(world, endpoint, &mut generator, scratch, seed, stream) {
-                Ok(c) => {
-                    out!(
-                        "  contacts: auto; the planner's grasp for seed {seed}, found in {} attempts:",
-                        generator.stats.attempts
-                    );
-                    sampled = c.contacts.iter().enumerate().filter_map(|(f, p)| p.map(|p| (f, p))).collect();
-                    &sampled
-                }
-                Err(why) => {
-                    out!("  contacts: auto, but {why}");
-                    return Some(format!("{label}: {why}"));
-                }
-            }
+    // The planner's own endpoint (`endpoint_configuration`, what `dex solve` starts from) is
+    // reported: an `auto` grasp with the joints the planner found it with, explicit contacts
+    // placed as the planner places them. Its verdict is the planner's.
+    let mut generator = GraspGenerator::new(world);
+    let now = std::time::Instant::now();
+    let deadline = std::time::Duration::try_from_secs_f64(time_limit).ok().and_then(|d| now.checked_add(d)).unwrap_or(now);
+    let planned = search_endpoint(world, endpoint, &mut generator, scratch, seed, stream, deadline, &|| false)
+        .map_err(|e| e.to_string());
+    let (report, verdict) = match (&endpoint.contacts, planned) {
+        (EndpointContacts::Auto, Ok(c)) => {
+            out!("  contacts: auto; the planner's grasp for seed {seed}, found in {} attempts:", generator.stats.attempts);
+            (world.configuration_report(c, Vec::new(), scratch), None)
         }
-        EndpointContacts::Explicit(list) => list,
+        (EndpointContacts::Auto, Err(why)) => {
+            out!("  contacts: auto, but {why}");
+            return Some(format!("{label}: {why}"));
+        }
+        (EndpointContacts::Explicit(list), planned) => {
+            (world.endpoint_report(&endpoint.object_pose, list, scratch), planned.err())
+        }
     };
-    let report = world.endpoint_report(&endpoint.object_pose, contacts, scratch);
-    for (f, c) in contacts {
-        let reach = if report.unreachable.contains(f) { "UNREACHABLE" } else { "reachable" };
+    for (f, c) in report.configuration.contacts.iter().enumerate() {
+        let Some(c) = c else { continue };
+        let reach = if report.unreachable.contains(&f) { "UNREACHABLE" } else { "reachable" };
         out!("  finger {f}: contact [{:.4}, {:.4}, {:.4}] {reach}", c.point.x, c.point.y, c.point.z);
     }
     match report.collision {
@@ -130,8 +131,7 @@ fn report_endpoint(
         }
     );
     // The planner's own verdict first: it also needs every finger on the object.
-    let mut generator = GraspGenerator::new(world);
-    if let Err(why) = endpoint_configuration(world, endpoint, &mut generator, scratch, seed, stream) {
+    if let Some(why) = verdict {
         out!("  not usable by the planner: {why}");
         return Some(format!("{label}: {why}"));
     }

@@ -94,6 +94,9 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
         SolveStatus::InvalidGoal(why) => return Err(Failure::input(format!("{}: goal: {why}", path.display()))),
     };
     out!("{} (seed {seed}): {verdict}", scene.name);
+    if let Some(why) = &s.endpoint_search {
+        out!("  {why}");
+    }
     out!(
         "  time {:.3} s: explore {:.3}, merge {:.3}, decompose {:.3}, smooth {:.3}",
         t.total,

@@ -148,14 +148,20 @@ fn a_run_out_of_time_ends_with_statistics_and_exit_3() {
 }
 
 #[test]
-fn an_unreachable_goal_is_refused_before_planning() {
+fn an_unreachable_goal_ends_the_solve_before_planning() {
     let dir = temp_dir("unreachable");
     let text = sphere_scene().replace(
         "object_pose = { position = [0.0, 0.0, 0.09], rpy = [3.141592653589793, 0.0, 0.0] }",
         "object_pose = { position = [0.0, 0.0, 0.5], rpy = [3.141592653589793, 0.0, 0.0] }",
     );
     let p = write(&dir, "far.toml", &text);
-    assert_input_error(&["solve", p.to_str().unwrap(), "--time-limit", "5"], &["far.toml", "goal:", "no valid grasp"]);
+    // An `auto` grasp that does not exist is a planning failure (exit 3), found at once when a
+    // finger's reach sphere misses the object.
+    let started = std::time::Instant::now();
+    let out = dex(&["solve", p.to_str().unwrap(), "--time-limit", "5"]);
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+    assert!(stdout(&out).contains("goal: no grasp exists at this pose: finger 0 cannot reach"), "{}", stdout(&out));
+    assert!(started.elapsed().as_secs_f64() < 4.0);
     let check = dex(&["check-scene", p.to_str().unwrap()]);
     assert_eq!(check.status.code(), Some(1), "{}", stderr(&check));
 }

@@ -1,10 +1,13 @@
 //! Integration tests of the `dex` program and the library, one binary (as parry does).
 
 mod bad_input;
+mod check_scene_agrees;
 mod common;
+mod endpoint_search;
 mod fuzz_scene;
 mod layers;
 mod motion;
+mod redundant_fingers;
 mod rolling;
 mod rolling_model;
 mod solve_verify;

@@ -355,6 +355,76 @@ mod tests {
         assert_eq!(q, before);
     }
 
+    /// A four-joint finger (abduction, three flexions): one redundant joint for the tip.
+    fn four_joint_finger() -> Finger {
+        let lengths = [0.0164, 0.054, 0.0384, 0.0267];
+        let limits = [[-0.47, 0.47], [-0.196, 1.61], [-0.174, 1.709], [-0.227, 1.618]];
+        Finger {
+            name: "f".into(),
+            base: Isometry3::identity(),
+            joints: (0..4)
+                .map(|j| Joint {
+                    origin: Isometry3::translation(if j == 0 { 0.0 } else { lengths[j - 1] }, 0.0, 0.0),
+                    axis: if j == 0 { Vector3::z_axis() } else { Vector3::y_axis() },
+                    limits: limits[j],
+                })
+                .collect(),
+            links: (0..4)
+                .map(|j| LinkGeometry { a: Point3::origin(), b: Point3::new(lengths[j], 0.0, 0.0), radius: 0.009 })
+                .collect(),
+            tip: Point3::new(lengths[3], 0.0, 0.0),
+            tip_radius: 0.012,
+            ik: IkSolver::Numerical,
+        }
+    }
+
+    #[test]
+    fn a_redundant_finger_solved_at_its_own_tip_keeps_its_joints_exactly() {
+        let f = four_joint_finger();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
+        for _ in 0..300 {
+            let q = random_q(&f, &mut rng);
+            // A solution as the solver accepts it, off the target by up to its acceptance.
+            let target = f.tip_centre(&q) + Vector3::new(3e-9, -2e-9, 4e-9);
+            let mut again = q.clone();
+            assert!(f.inverse(&target, &mut again));
+            assert_eq!(again, q, "re-solving from a solution moved the finger");
+        }
+    }
+
+    #[test]
+    fn a_redundant_finger_following_its_tip_stays_on_its_branch() {
+        let f = four_joint_finger();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(22);
+        let mut followed = 0;
+        for _ in 0..100 {
+            // A tip path: the tip of a straight joint-space motion, followed by IK in 200
+            // steps from the first posture; the joints must move as little per step as the
+            // tip asks, never jumping to another solution of the family.
+            let (a, b) = (random_q(&f, &mut rng), random_q(&f, &mut rng));
+            let mut q = a.clone();
+            let mut most: Real = 0.0;
+            let mut ok = true;
+            for i in 1..=200 {
+                let s = i as Real / 200.0;
+                let on: Vec<Real> = a.iter().zip(&b).map(|(x, y)| x + (y - x) * s).collect();
+                let before = q.clone();
+                if !f.inverse(&f.tip_centre(&on), &mut q) {
+                    ok = false;
+                    break;
+                }
+                most = most.max(before.iter().zip(&q).map(|(x, y)| (x - y).abs()).fold(0.0, Real::max));
+            }
+            if ok {
+                followed += 1;
+                // The straight motion moves each joint at most 0.02 rad per step (ranges
+                // under 4 rad over 200 steps); the IK's own path may differ by a few times.
+                assert!(most < 0.1, "a step of {most} rad: the IK jumped to another solution");
+            }
+        }
+        assert!(followed >= 80, "{followed} of 100 tip paths followed");
+    }
+
     #[test]
     fn damped_least_squares_reaches_what_forward_kinematics_gives() {
         let f = thesis_finger(IkSolver::Numerical);

@@ -69,6 +69,10 @@ pub struct SolveStats {
     pub generation: crate::manipulation::GenerationStats,
     /// The object planned alone to guide GS_n sampling.
     pub object_path: ObjectPathStats,
+    /// Why an `auto` endpoint grasp was not found in the time (`start: ...` or `goal: ...`),
+    /// when that ended the solve; absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub endpoint_search: Option<String>,
 }
 
 /// How planning the object alone went (see [`crate::manipulation::sampling::object_path`]).

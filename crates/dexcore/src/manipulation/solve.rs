@@ -26,8 +26,12 @@ use crate::planner::shortcut::{shortcut_with, Shortcuts};
 use crate::planner::Budget;
 use crate::scene::{AlphaSchedule, Endpoint, EndpointContacts, Guide, Scene};
 
-/// Grasp-generation attempts for an `auto` endpoint.
+/// Grasp-generation attempts per `auto` endpoint grasp a Python caller asks for by default
+/// (`sample_grasps`); the planner's endpoint search itself is bounded by time, not attempts.
 pub const ENDPOINT_ATTEMPTS: usize = 5000;
+/// How long [`endpoint_configuration`] searches an `auto` endpoint grasp (s); a solve searches
+/// until its own deadline ([`search_endpoint`]).
+pub const ENDPOINT_SEARCH_TIME: Real = 60.0;
 /// Shortcut attempts on the GS_n node path.
 const GSN_SHORTCUTS: usize = 40;
 
@@ -102,13 +106,26 @@ pub fn solve_in(world: &PlanningWorld, scene: &Scene, options: &SolveOptions) ->
 
     // Endpoints, each from its own stream so that adding nodes elsewhere never changes them.
     let t = Instant::now();
-    let start = match endpoint_configuration(world, &scene.start, &mut generator, &mut scratch, seed, START_STREAM) {
-        Ok(c) => c,
-        Err(why) => return finish(SolveStatus::InvalidStart(why), Vec::new(), stats),
+    // An `auto` grasp not found in the time is a planning failure (the statistics say how
+    // the attempts were rejected); explicit contacts that are not valid are bad input.
+    let stop = || options.interrupt.as_deref().is_some_and(|f| f.load(Ordering::Relaxed));
+    let mut search = |endpoint: &Endpoint, stream: u64, label: &str, invalid: fn(String) -> SolveStatus| {
+        search_endpoint(world, endpoint, &mut generator, &mut scratch, seed, stream, deadline, &stop).map_err(|e| match e {
+            EndpointError::Invalid(why) => (invalid(why), None),
+            EndpointError::NotFound(why) if stop() => (SolveStatus::Interrupted, Some(format!("{label}: {why}"))),
+            EndpointError::NotFound(why) => (SolveStatus::NoSolutionWithinLimits, Some(format!("{label}: {why}"))),
+        })
     };
-    let goal = match endpoint_configuration(world, &scene.goal, &mut generator, &mut scratch, seed, GOAL_STREAM) {
-        Ok(c) => c,
-        Err(why) => return finish(SolveStatus::InvalidGoal(why), Vec::new(), stats),
+    let endpoints = search(&scene.start, START_STREAM, "start", SolveStatus::InvalidStart)
+        .and_then(|start| Ok((start, search(&scene.goal, GOAL_STREAM, "goal", SolveStatus::InvalidGoal)?)));
+    let (start, goal) = match endpoints {
+        Ok(both) => both,
+        Err((status, why)) => {
+            stats.generation = generator.stats.clone();
+            stats.time_s.explore = t.elapsed().as_secs_f64();
+            stats.endpoint_search = why;
+            return finish(status, Vec::new(), stats);
+        }
     };
     let endpoint_time = t.elapsed().as_secs_f64();
 
@@ -167,12 +184,32 @@ pub fn solve_in(world: &PlanningWorld, scene: &Scene, options: &SolveOptions) ->
     finish(SolveStatus::Solved, segments, stats)
 }
 
-/// The configuration of an endpoint: explicit contacts placed and checked, or sampled at the
-/// endpoint's pose from a stream derived from the seed ([`START_STREAM`] and [`GOAL_STREAM`]
-/// are what [`solve`] uses).
+/// Why an endpoint has no configuration.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum EndpointError {
+    /// The scene's endpoint cannot be used (explicit contacts that are not valid, an object
+    /// in collision at the pose): bad input.
+    Invalid(String),
+    /// No `auto` grasp was found before the deadline (or the interrupt): a search that ran
+    /// out of time, a planning failure; the attempts and their rejections by cause are in the
+    /// generator's statistics.
+    NotFound(String),
+}
+
+impl std::fmt::Display for EndpointError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            EndpointError::Invalid(why) | EndpointError::NotFound(why) => f.write_str(why),
+        }
+    }
+}
+
+/// The configuration of an endpoint ([`search_endpoint`]), an `auto` grasp searched for
+/// [`ENDPOINT_SEARCH_TIME`] at most ([`START_STREAM`] and [`GOAL_STREAM`] are what [`solve`]
+/// uses).
 ///
 /// # Errors
-/// Why the endpoint cannot be used.
+/// Why the endpoint cannot be used, or that no grasp was found in that time.
 pub fn endpoint_configuration(
     world: &PlanningWorld,
     endpoint: &Endpoint,
@@ -181,22 +218,53 @@ pub fn endpoint_configuration(
     seed: u64,
     stream: u64,
 ) -> Result<Configuration, String> {
+    let deadline = deadline_after(Instant::now(), ENDPOINT_SEARCH_TIME);
+    search_endpoint(world, endpoint, generator, scratch, seed, stream, deadline, &|| false).map_err(|e| e.to_string())
+}
+
+/// The configuration of an endpoint: explicit contacts placed and checked, or an `auto` grasp
+/// sampled at the endpoint's pose from the stream `stream` of `seed`, independent of every
+/// other draw of the solve: the first valid grasp of that stream from which every finger can
+/// back off its contact. The search goes on until one is found, `deadline` passes or `stop`
+/// says so; the clock only ever aborts it, so a grasp found is the same on any machine. The
+/// generator's statistics count its attempts and rejections.
+///
+/// # Errors
+/// [`EndpointError::Invalid`] for an endpoint the scene gets wrong, [`EndpointError::NotFound`]
+/// when the search ends without a grasp.
+#[allow(clippy::too_many_arguments)]
+pub fn search_endpoint(
+    world: &PlanningWorld,
+    endpoint: &Endpoint,
+    generator: &mut GraspGenerator,
+    scratch: &mut Scratch,
+    seed: u64,
+    stream: u64,
+    deadline: Instant,
+    stop: &dyn Fn() -> bool,
+) -> Result<Configuration, EndpointError> {
     match &endpoint.contacts {
         EndpointContacts::Explicit(list) => {
             if list.len() != world.finger_count() {
-                return Err(format!(
+                return Err(EndpointError::Invalid(format!(
                     "the planner starts and ends with every finger on the object (GS_n); {} of {} fingers given",
                     list.len(),
                     world.finger_count()
-                ));
+                )));
             }
             let mut config = world.endpoint_configuration(&endpoint.object_pose, list);
-            world.place_and_check(&mut config, scratch).map_err(|e| e.to_string())?;
+            world.place_and_check(&mut config, scratch).map_err(|e| EndpointError::Invalid(e.to_string()))?;
             Ok(config)
         }
         EndpointContacts::Auto => {
             if let Some(c) = world.checker.check_object(&endpoint.object_pose) {
-                return Err(format!("the object collides with {} at this pose", c.b));
+                return Err(EndpointError::Invalid(format!("the object collides with {} at this pose", c.b)));
+            }
+            if let Some(f) = finger_out_of_reach(world, &endpoint.object_pose) {
+                return Err(EndpointError::NotFound(format!(
+                    "no grasp exists at this pose: finger {f} cannot reach the object (its reach sphere does not meet \
+                     the object's bounding ball)"
+                )));
             }
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             rng.set_stream(stream);
@@ -205,13 +273,45 @@ pub fn endpoint_configuration(
             let liftable = |c: &Configuration, scratch: &mut Scratch| {
                 (0..world.finger_count()).all(|f| can_lift(world, scratch, c, f, &res))
             };
-            (0..ENDPOINT_ATTEMPTS)
-                .find_map(|_| {
-                    generator.attempt_at(&endpoint.object_pose, &mut rng, scratch).filter(|c| liftable(c, scratch))
-                })
-                .ok_or_else(|| format!("no valid grasp found at this pose in {ENDPOINT_ATTEMPTS} attempts"))
+            let before = generator.stats.clone();
+            let mut stuck = 0_u64;
+            loop {
+                if let Some(c) = generator.attempt_at(&endpoint.object_pose, &mut rng, scratch) {
+                    if liftable(&c, scratch) {
+                        return Ok(c);
+                    }
+                    stuck += 1;
+                }
+                if Instant::now() >= deadline || stop() {
+                    let g = &generator.stats;
+                    return Err(EndpointError::NotFound(format!(
+                        "no valid grasp found at this pose within the time limit ({} attempts; rejected: object \
+                         collision {}, out of reach {}, no IK {}, collision {}, unstable {}, a finger that cannot \
+                         back off {})",
+                        g.attempts - before.attempts,
+                        g.object_collision - before.object_collision,
+                        g.out_of_reach - before.out_of_reach,
+                        g.no_ik - before.no_ik,
+                        g.collision - before.collision,
+                        g.unstable - before.unstable,
+                        stuck
+                    )));
+                }
+            }
         }
     }
+}
+
+/// A finger whose reachability sphere (thesis 3.2.2) does not meet the object's bounding ball
+/// at `pose`, grown by the fingertip's radius: no grasp of every finger exists there, and the
+/// search ends at once rather than at the deadline.
+fn finger_out_of_reach(world: &PlanningWorld, pose: &Isometry3) -> Option<usize> {
+    let centre = pose * world.surface.centroid();
+    let radius = world.surface.characteristic_length();
+    world.hand.fingers.iter().position(|f| {
+        let (c, r) = f.reach_sphere();
+        (c - centre).norm() > r + radius + f.tip_radius + 1e-9
+    })
 }
 
 /// Plans the object alone from the start pose to the goal pose ([`OBJECT_PATH_STREAM`])

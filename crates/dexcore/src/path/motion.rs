@@ -180,10 +180,11 @@ pub fn sample_until_blocked_by(
     }
 }
 
-/// Joints closer than this (rad) are the same posture: the trajectory format's tolerance for
-/// a finger that keeps its joints, far above the rounding of a closed-form IK solved at two
-/// object poses equal to rounding.
-pub const SAME_JOINTS: Real = 1e-9;
+/// Joints closer than this (rad) are the same posture: 2e4 times under the trajectory
+/// format's joint step, and above what a closed-form IK gives for two object poses equal to
+/// rounding (near the straight finger, where its arc cosine turns a 1e-16 change of the
+/// target into 1e-8 rad).
+pub const SAME_JOINTS: Real = 1e-6;
 
 /// Whether two joint vectors are the same posture ([`SAME_JOINTS`]).
 #[must_use]

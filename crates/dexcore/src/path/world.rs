@@ -501,7 +501,8 @@ impl World {
         config
     }
 
-    /// Reports reachability, collision and stability of an endpoint with explicit contacts.
+    /// Reports reachability, collision and stability of an endpoint with explicit contacts,
+    /// each finger placed by IK from mid-range, as the planner places them.
     #[must_use]
     pub fn endpoint_report(
         &self,
@@ -516,10 +517,26 @@ impl World {
                 unreachable.push(*f);
             }
         }
+        self.configuration_report(config, unreachable, scratch)
+    }
+
+    /// Reports collision and stability of a configuration whose fingers are placed (an
+    /// endpoint's: the `unreachable` fingers have no IK solution), with the planner's own
+    /// checks on its own joints: a grasp the planner sampled is judged as it was, not re-solved
+    /// from another start (a finger with a family of IK solutions could land elsewhere).
+    #[must_use]
+    pub fn configuration_report(
+        &self,
+        config: Configuration,
+        unreachable: Vec<usize>,
+        scratch: &mut Scratch,
+    ) -> EndpointReport {
+        let pose = config.object_pose;
         self.link_poses(&config.joints, &mut scratch.link_poses);
         let holding = config.holding();
-        let collision = self.checker.check(pose, &scratch.link_poses, &holding);
-        let grasp: Vec<Contact> = contacts.iter().map(|(_, c)| Contact { point: c.point, normal: c.normal }).collect();
+        let collision = self.checker.check(&pose, &scratch.link_poses, &holding);
+        let grasp: Vec<Contact> =
+            config.contacts.iter().flatten().map(|c| Contact { point: c.point, normal: c.normal }).collect();
         let centre = self.surface.centroid();
         let force_closure = scratch.force_closure.is_force_closure(&self.contact_model, &centre, &grasp);
         let epsilon = if force_closure {
@@ -527,12 +544,11 @@ impl World {
         } else {
             0.0
         };
-        let sub_grasps_force_closure = (contacts.len() == self.finger_count())
+        let sub_grasps_force_closure = (grasp.len() == self.finger_count())
             .then(|| scratch.force_closure.all_sub_grasps_force_closure(&self.contact_model, &centre, &grasp));
-        let valid = if unreachable.is_empty() {
-            self.check(&config, scratch)
-        } else {
-            Err(Invalid::Unreachable { finger: unreachable[0] })
+        let valid = match unreachable.first() {
+            Some(&finger) => Err(Invalid::Unreachable { finger }),
+            None => self.check(&config, scratch),
         };
         EndpointReport {
             configuration: config,

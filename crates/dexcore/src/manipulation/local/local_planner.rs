@@ -11,7 +11,7 @@ use crate::geometry::SurfacePoint;
 use crate::manipulation::local::regrasp::{finish_regrasp, prepare_regrasp, prepare_regrasp_onto, RegraspFailure};
 use crate::manipulation::solution::{Segment, SegmentKind};
 use crate::manipulation::PlanningWorld;
-use crate::math::Real;
+use crate::math::{Isometry3, Real};
 use crate::path::motion::{sample_motion, sample_until_blocked_by};
 use crate::path::{repose, same_joints, Check, Invalid, PathKind, Resolution, Scratch, Stability};
 
@@ -84,7 +84,7 @@ impl<'a> LocalPlanner<'a> {
     pub fn settle(&self, scratch: &mut Scratch, transfer: &mut Segment, target: &Configuration) -> Option<()> {
         let end = transfer.configurations.last()?;
         let world = self.world;
-        if self.world.metric.distance(&end.object_pose, &target.object_pose) > 1e-9 {
+        if !same_pose(&end.object_pose, &target.object_pose) {
             return None;
         }
         let mut joints = end.joints.clone();
@@ -217,9 +217,9 @@ impl<'a> LocalPlanner<'a> {
     /// A station between two regrasps must be reachable, collision-free and force closure,
     /// and the grasp without the next finger to lift must be force closure (thesis 2.2.2:
     /// the other fingers hold while one moves); it need not have every sub-grasp stable.
-    /// Each station places only the finger that lands (the others keep their joints); at
-    /// `to`'s pose it lands on `to`'s joints when they reach its contact, so that a sequence
-    /// ending on `to` ends on its joints too.
+    /// The fingers that hold on keep their joints (their IK, solved again at their own
+    /// contacts, returns them); at `to`'s pose the finger that lands starts from `to`'s
+    /// joints, which reach its contact, so that a sequence ending on `to` ends on its joints.
     fn stations(
         &self,
         scratch: &mut Scratch,
@@ -238,14 +238,12 @@ impl<'a> LocalPlanner<'a> {
             let contact = to.contacts[f]?;
             current.contacts[f] = Some(contact);
             let world = self.world;
-            if world.metric.distance(&current.object_pose, &to.object_pose) <= 1e-9 {
+            if same_pose(&current.object_pose, &to.object_pose) {
                 let o = world.joint_offsets[f];
                 let dof = world.hand.fingers[f].dof();
                 current.joints[o..o + dof].copy_from_slice(&to.joints[o..o + dof]);
             }
-            if !world.place_finger(&current.object_pose, f, &contact, &mut current.joints) {
-                return None;
-            }
+            world.place_holding_fingers(&mut current).ok()?;
             // The pose is `from`'s, free of the palm and obstacles. The last station is the
             // end grasp, from which any finger may lift next; before it, the regrasp planner
             // tests the grasp without the finger about to lift.
@@ -337,6 +335,14 @@ impl<'a> LocalPlanner<'a> {
             .filter(|s| ends_on(s, b))
             .or_else(|| self.regrasp_then_transfer(scratch, a, b, rng).filter(|s| ends_on(s, b)))
     }
+}
+
+/// Whether two object poses are the same up to rounding (as a transfer's last sample is its
+/// end pose): compared by their coordinates, since the arc cosine of a rotation angle turns
+/// a rounding of 1e-16 into 1e-8 rad.
+fn same_pose(a: &Isometry3, b: &Isometry3) -> bool {
+    let (qa, qb) = (a.rotation.coords, b.rotation.coords);
+    (a.translation.vector - b.translation.vector).norm() <= 1e-12 && (qa - qb).norm().min((qa + qb).norm()) <= 1e-12
 }
 
 /// Whether `segments` end on `b`'s joints ([`same_joints`]), so that the motion that leaves

@@ -370,7 +370,8 @@ pub fn can_lift(world: &World, scratch: &mut Scratch, config: &Configuration, fi
 /// The checks of a regrasp of `finger` from its contact in `from` to `to_contact` that need
 /// no free motion (the others' stability, the landing, the back-offs): cheap next to the
 /// RRT, so a sequence of regrasps can be given up before any of its motions is planned.
-/// Only `finger` is placed on its new contact; the holding fingers keep their joints exactly.
+/// The holding fingers keep their joints: solved again at their own contacts, their IK
+/// returns them.
 pub fn prepare_regrasp(
     world: &World,
     scratch: &mut Scratch,
@@ -382,7 +383,8 @@ pub fn prepare_regrasp(
     others_hold(world, scratch, from, finger)?;
     let mut landing = from.clone();
     landing.contacts[finger] = Some(*to_contact);
-    if !world.place_finger(&from.object_pose, finger, to_contact, &mut landing.joints) {
+    // The holding fingers already reach their contacts: their IK returns their joints.
+    if world.place_holding_fingers(&mut landing).is_err() {
         return Err(RegraspFailure::InvalidLanding);
     }
     prepare_landing(world, scratch, from, finger, landing, res)
