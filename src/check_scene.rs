@@ -95,12 +95,16 @@ fn report_endpoint(
     // placed as the planner places them. Its verdict is the planner's.
     let mut generator = GraspGenerator::new(world);
     let now = std::time::Instant::now();
-    let deadline = std::time::Duration::try_from_secs_f64(time_limit).ok().and_then(|d| now.checked_add(d)).unwrap_or(now);
+    let deadline =
+        std::time::Duration::try_from_secs_f64(time_limit).ok().and_then(|d| now.checked_add(d)).unwrap_or(now);
     let planned = search_endpoint(world, endpoint, &mut generator, scratch, seed, stream, deadline, &|| false)
         .map_err(|e| e.to_string());
     let (report, verdict) = match (&endpoint.contacts, planned) {
         (EndpointContacts::Auto, Ok(c)) => {
-            out!("  contacts: auto; the planner's grasp for seed {seed}, found in {} attempts:", generator.stats.attempts);
+            out!(
+                "  contacts: auto; the planner's grasp for seed {seed}, found in {} attempts:",
+                generator.stats.attempts
+            );
             (world.configuration_report(c, Vec::new(), scratch), None)
         }
         (EndpointContacts::Auto, Err(why)) => {

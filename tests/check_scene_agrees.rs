@@ -35,7 +35,9 @@ fn contact_lines(world: &PlanningWorld, scene: &dexcore::Scene, seed: u64, strea
             .iter()
             .enumerate()
             .filter_map(|(f, p)| p.map(|p| (f, p)))
-            .map(|(f, c)| format!("  finger {f}: contact [{:.4}, {:.4}, {:.4}] reachable", c.point.x, c.point.y, c.point.z))
+            .map(|(f, c)| {
+                format!("  finger {f}: contact [{:.4}, {:.4}, {:.4}] reachable", c.point.x, c.point.y, c.point.z)
+            })
             .collect(),
     )
 }
@@ -82,7 +84,8 @@ fn explicit_contacts_the_planner_rejects_check_scene_rejects_for_the_same_reason
     let text = std::fs::read_to_string(root().join("tests/fixtures/allegro_sphere.toml")).expect("scene");
     // Four contacts on the sphere's equator, each facing the palm's axis away from its finger:
     // out of the fingers' reach (finger 0 first).
-    let contacts = "contacts = [\n  { finger = 0, point = [-0.03, 0.0, 0.0] },\n  { finger = 1, point = [0.0, -0.03, 0.0] },\n  \
+    let contacts =
+        "contacts = [\n  { finger = 0, point = [-0.03, 0.0, 0.0] },\n  { finger = 1, point = [0.0, -0.03, 0.0] },\n  \
                     { finger = 2, point = [0.03, 0.0, 0.0] },\n  { finger = 3, point = [0.0, 0.03, 0.0] },\n]";
     let (head, goal) = text.split_once("[goal]").expect("a goal table");
     let scene = format!("{}[goal]{goal}", head.replace("contacts = \"auto\"", contacts));

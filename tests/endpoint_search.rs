@@ -52,5 +52,9 @@ fn an_endpoint_without_any_grasp_is_a_planning_failure_within_the_time_limit() {
     // check-scene reports the same search, as a failed check (exit 1).
     let checked = dex(&["check-scene", scene.to_str().expect("utf-8")]);
     assert_eq!(checked.status.code(), Some(1), "{}", stdout(&checked));
-    assert!(stdout(&checked).contains("no valid grasp found at this pose within the time limit"), "{}", stdout(&checked));
+    assert!(
+        stdout(&checked).contains("no valid grasp found at this pose within the time limit"),
+        "{}",
+        stdout(&checked)
+    );
 }

@@ -110,10 +110,12 @@ pub fn solve_in(world: &PlanningWorld, scene: &Scene, options: &SolveOptions) ->
     // the attempts were rejected); explicit contacts that are not valid are bad input.
     let stop = || options.interrupt.as_deref().is_some_and(|f| f.load(Ordering::Relaxed));
     let mut search = |endpoint: &Endpoint, stream: u64, label: &str, invalid: fn(String) -> SolveStatus| {
-        search_endpoint(world, endpoint, &mut generator, &mut scratch, seed, stream, deadline, &stop).map_err(|e| match e {
-            EndpointError::Invalid(why) => (invalid(why), None),
-            EndpointError::NotFound(why) if stop() => (SolveStatus::Interrupted, Some(format!("{label}: {why}"))),
-            EndpointError::NotFound(why) => (SolveStatus::NoSolutionWithinLimits, Some(format!("{label}: {why}"))),
+        search_endpoint(world, endpoint, &mut generator, &mut scratch, seed, stream, deadline, &stop).map_err(|e| {
+            match e {
+                EndpointError::Invalid(why) => (invalid(why), None),
+                EndpointError::NotFound(why) if stop() => (SolveStatus::Interrupted, Some(format!("{label}: {why}"))),
+                EndpointError::NotFound(why) => (SolveStatus::NoSolutionWithinLimits, Some(format!("{label}: {why}"))),
+            }
         })
     };
     let endpoints = search(&scene.start, START_STREAM, "start", SolveStatus::InvalidStart)

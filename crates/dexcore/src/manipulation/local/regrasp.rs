@@ -405,7 +405,12 @@ pub fn prepare_regrasp_onto(
 }
 
 /// `finger` holds in `from`, and the grasp of the others is stable without it.
-fn others_hold(world: &World, scratch: &mut Scratch, from: &Configuration, finger: usize) -> Result<(), RegraspFailure> {
+fn others_hold(
+    world: &World,
+    scratch: &mut Scratch,
+    from: &Configuration,
+    finger: usize,
+) -> Result<(), RegraspFailure> {
     if from.contacts[finger].is_none() {
         return Err(RegraspFailure::NoClearance);
     }
