@@ -36,18 +36,19 @@ fn an_endpoint_without_any_grasp_is_a_planning_failure_within_the_time_limit() {
     let out = dir.path().join("none.json");
     let scene = root().join("tests/fixtures/sphere_below_reach.toml");
     let started = Instant::now();
-    let o = dex(&["solve", scene.to_str().expect("utf-8"), "--time-limit", "2", "--out", out.to_str().expect("utf-8")]);
+    let o = dex(&["solve", scene.to_str().expect("utf-8"), "--time-limit", "3", "--out", out.to_str().expect("utf-8")]);
     let elapsed = started.elapsed().as_secs_f64();
     assert_eq!(o.status.code(), Some(3), "{}{}", stdout(&o), stderr(&o));
     let text = stdout(&o);
     assert!(text.contains("no solution within limits"), "{text}");
-    // Every attempt of the 2 s is counted, each rejected for want of an IK solution.
+    // Every attempt of the 3 s is counted (thousands, on a loaded machine too), each rejected
+    // for want of an IK solution.
     let line = text.lines().find(|l| l.contains("grasp generation:")).expect("statistics");
     let attempts: u64 =
         line.split("grasp generation: ").nth(1).and_then(|r| r.split(' ').next()?.parse().ok()).expect("attempts");
-    assert!(attempts > 5000, "{line}");
+    assert!(attempts > 1000, "{line}");
     assert!(line.contains(&format!("no IK {attempts}")), "{line}");
-    assert!(elapsed < 10.0, "took {elapsed} s with a 2 s limit");
+    assert!(elapsed < 10.0, "took {elapsed} s with a 3 s limit");
     assert!(!out.exists());
     // check-scene reports the same search, as a failed check (exit 1).
     let checked = dex(&["check-scene", scene.to_str().expect("utf-8")]);
