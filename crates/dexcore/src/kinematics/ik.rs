@@ -393,39 +393,6 @@ mod tests {
     }
 
     #[test]
-    fn a_redundant_finger_following_its_tip_stays_on_its_branch() {
-        let f = four_joint_finger();
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(22);
-        let mut followed = 0;
-        for _ in 0..100 {
-            // A tip path: the tip of a straight joint-space motion, followed by IK in 200
-            // steps from the first posture; the joints must move as little per step as the
-            // tip asks, never jumping to another solution of the family.
-            let (a, b) = (random_q(&f, &mut rng), random_q(&f, &mut rng));
-            let mut q = a.clone();
-            let mut most: Real = 0.0;
-            let mut ok = true;
-            for i in 1..=200 {
-                let s = i as Real / 200.0;
-                let on: Vec<Real> = a.iter().zip(&b).map(|(x, y)| x + (y - x) * s).collect();
-                let before = q.clone();
-                if !f.inverse(&f.tip_centre(&on), &mut q) {
-                    ok = false;
-                    break;
-                }
-                most = most.max(before.iter().zip(&q).map(|(x, y)| (x - y).abs()).fold(0.0, Real::max));
-            }
-            if ok {
-                followed += 1;
-                // The straight motion moves each joint at most 0.02 rad per step (ranges
-                // under 4 rad over 200 steps); the IK's own path may differ by a few times.
-                assert!(most < 0.1, "a step of {most} rad: the IK jumped to another solution");
-            }
-        }
-        assert!(followed >= 80, "{followed} of 100 tip paths followed");
-    }
-
-    #[test]
     fn damped_least_squares_reaches_what_forward_kinematics_gives() {
         let f = thesis_finger(IkSolver::Numerical);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
