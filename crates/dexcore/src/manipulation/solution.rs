@@ -72,6 +72,10 @@ pub struct SolveStats {
     /// The solution's quality ([`Solution::measure_quality`]); absent until measured.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub quality: Option<crate::manipulation::Quality>,
+    /// Why an `auto` endpoint grasp was not found in the time (`start: ...` or `goal: ...`),
+    /// when that ended the solve; absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub endpoint_search: Option<String>,
 }
 
 /// How planning the object alone went (see [`crate::manipulation::sampling::object_path`]).
