@@ -5,6 +5,7 @@ mod common;
 mod fuzz_scene;
 mod layers;
 mod motion;
+mod robot_files;
 mod rolling;
 mod rolling_model;
 mod solve_verify;

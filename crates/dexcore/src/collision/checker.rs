@@ -3,7 +3,9 @@
 //! Pairs tested, for a hand state (object pose, every link pose, which fingers hold the object):
 //! - object against palm and obstacles;
 //! - every link against object, palm (except each finger's first link, joined to it),
-//!   obstacles, the links of other fingers, and the non-adjacent links of its own finger.
+//!   obstacles, the links of other fingers, and the non-adjacent links of its own finger;
+//!   less the pairs the hand excludes ([`Hand::exclusions`]: a per-link flag for the palm, a
+//!   per-link bit mask for other links).
 //!
 //! Links are capsules inflated by [`CLEARANCE_MARGIN`], so a valid state keeps that much free
 //! space (and the exported, inscribed meshes keep at least as much). The one allowed contact is a
@@ -20,7 +22,7 @@ use std::sync::Arc;
 use super::mesh_mesh::{MeshObstacle, MeshTree};
 use super::segment::segment_segment_distance_squared;
 use crate::geometry::{BodyShape, ShapeKind};
-use crate::kinematics::{Hand, MAX_LINKS};
+use crate::kinematics::{Hand, HandBody, MAX_LINKS};
 use crate::math::{Isometry3, Point3, Real, Vector3};
 
 /// Free space every non-contact pair keeps (metres).
@@ -197,6 +199,11 @@ pub struct CollisionChecker {
     /// `finger_of[k]` and `index_in_finger[k]` for flat link index `k`.
     finger_of: Vec<usize>,
     index_in_finger: Vec<usize>,
+    /// Whether link `k` is tested against the palm: not a finger's first link (joined to
+    /// it), nor a link the hand excludes from the palm.
+    palm_tested: Vec<bool>,
+    /// Bit `j` of `link_excluded[k]`: the hand excludes links `k` and `j` from each other.
+    link_excluded: Vec<u64>,
     object: SharedShape,
     /// The object's triangle mesh, when it is one (the fast capsule test needs it).
     object_mesh: Option<super::capsule_mesh::CapsuleMeshTester>,
@@ -312,12 +319,39 @@ impl CollisionChecker {
             }
         }
         debug_assert!(links.len() <= MAX_LINKS, "hand loading enforces at most {MAX_LINKS} links");
+        let flat: Vec<usize> = hand
+            .fingers
+            .iter()
+            .scan(0, |offset, f| {
+                let first = *offset;
+                *offset += f.links.len();
+                Some(first)
+            })
+            .collect();
+        let palm_tested = (0..links.len())
+            .map(|k| {
+                let (finger, link) = (finger_of[k], index_in_finger[k]);
+                link > 0 && !hand.excluded(HandBody::Palm, HandBody::Link { finger, link })
+            })
+            .collect();
+        let mut link_excluded = vec![0u64; links.len()];
+        for pair in &hand.exclusions {
+            if let [HandBody::Link { finger: f, link: l }, HandBody::Link { finger: g, link: m }] = *pair {
+                let (a, b) = (flat[f] + l, flat[g] + m);
+                if a < links.len().min(64) && b < links.len().min(64) {
+                    link_excluded[a] |= 1 << b;
+                    link_excluded[b] |= 1 << a;
+                }
+            }
+        }
         let object_inner_radius = inner_radius(&*object, &object_centre);
         CollisionChecker {
             palm: Placed::new(&hand.palm.shape, hand.palm.pose),
             links,
             finger_of,
             index_in_finger,
+            palm_tested,
+            link_excluded,
             object_mesh: object.as_trimesh().cloned().map(super::capsule_mesh::CapsuleMeshTester::new),
             object_tree: None,
             object,
@@ -566,8 +600,8 @@ impl CollisionChecker {
                 return Some(Collision { a: body, b: Body::Object });
             }
         }
-        // Palm, except for the finger's first link which is joined to it.
-        if self.index_in_finger[k] > 0
+        // Palm, except for the finger's first link which is joined to it, and exclusions.
+        if self.palm_tested[k]
             && !spheres_apart(&centre, radius, &self.palm.centre, self.palm.radius)
             && !self.palm.box_clear_of(&capsule.a, &capsule.b, capsule.radius)
             && query::intersection_test(pose, &link.inflated, &self.palm.pose, &*self.palm.shape).unwrap_or(true)
@@ -641,6 +675,9 @@ impl CollisionChecker {
             if same_finger && self.index_in_finger[j].abs_diff(self.index_in_finger[k]) < 2 {
                 continue; // joined by a joint
             }
+            if self.link_excluded[k].checked_shr(j as u32).unwrap_or(0) & 1 == 1 {
+                continue;
+            }
             let (a, b) = (&world[k], &world[j]);
             // Bounding balls first: most pairs of links, of fingers apart, are settled by
             // them (the segment distance was a tenth of the sphere task's instructions).
@@ -675,7 +712,7 @@ impl CollisionChecker {
             if !(holding[self.finger_of[k]] && self.is_tip(k)) {
                 update(query::distance(pose, &link.exact, object_pose, &*self.object));
             }
-            if self.index_in_finger[k] > 0 {
+            if self.palm_tested[k] {
                 update(query::distance(pose, &link.exact, &self.palm.pose, &*self.palm.shape));
             }
             for o in &self.obstacles {
@@ -686,9 +723,9 @@ impl CollisionChecker {
         self.world_capsules(link_poses, &mut world);
         for k in 0..self.links.len() {
             for j in k + 1..self.links.len() {
-                if self.finger_of[j] == self.finger_of[k]
-                    && self.index_in_finger[j].abs_diff(self.index_in_finger[k]) < 2
-                {
+                let joined = self.finger_of[j] == self.finger_of[k]
+                    && self.index_in_finger[j].abs_diff(self.index_in_finger[k]) < 2;
+                if joined || self.link_excluded[k].checked_shr(j as u32).unwrap_or(0) & 1 == 1 {
                     continue;
                 }
                 let d2 = segment_segment_distance_squared(&world[k].a, &world[k].b, &world[j].a, &world[j].b);

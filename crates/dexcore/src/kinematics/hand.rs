@@ -17,6 +17,20 @@ pub struct Palm {
     pub pose: Isometry3,
 }
 
+/// A body of the hand, for collision exclusions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum HandBody {
+    /// The palm.
+    Palm,
+    /// Link `link` of finger `finger`.
+    Link {
+        /// Finger index.
+        finger: usize,
+        /// Link index within the finger.
+        link: usize,
+    },
+}
+
 /// A hand: a fixed palm and `n` fingers.
 #[derive(Clone, Debug)]
 pub struct Hand {
@@ -26,9 +40,20 @@ pub struct Hand {
     pub palm: Palm,
     /// The fingers, in file order.
     pub fingers: Vec<Finger>,
+    /// Pairs of bodies never tested against each other (the robot file's or the hand file's
+    /// collision exclusions), each pair sorted and listed once, on top of the pairs every
+    /// hand skips (a finger's first link and the palm, consecutive links of one finger).
+    pub exclusions: Vec<[HandBody; 2]>,
 }
 
 impl Hand {
+    /// Whether the pair `a`-`b` is excluded from collision tests by [`Hand::exclusions`].
+    #[must_use]
+    pub fn excluded(&self, a: HandBody, b: HandBody) -> bool {
+        let pair = if a <= b { [a, b] } else { [b, a] };
+        self.exclusions.contains(&pair)
+    }
+
     /// Total number of joints.
     #[must_use]
     pub fn dof(&self) -> usize {

@@ -16,5 +16,5 @@ mod ik;
 pub const LIMIT_TOLERANCE: crate::math::Real = 1e-9;
 
 pub use finger::{Finger, Joint, LinkGeometry, MAX_DOF, MAX_FINGERS};
-pub use hand::{Hand, Palm, MAX_LINKS};
+pub use hand::{Hand, HandBody, Palm, MAX_LINKS};
 pub use ik::IkSolver;

@@ -2,19 +2,34 @@
 
 use std::path::Path;
 
+use std::collections::HashMap;
+
 use super::build::{pose_from_spec, shape_from_spec};
+use super::robot::{self, RobotSource};
 use super::checks::Checks;
 use super::limits::MAX_LENGTH;
 use super::spec::{FingerKindSpec, FingerSpec, HandSpec, PoseSpec, RingSpec};
 use super::toml_error::parse_toml;
 use crate::error::{Num, Result};
 use crate::geometry::body_shape::BODY_MESH_TOLERANCE;
+use crate::geometry::BodyShape;
 use crate::kinematics::MAX_LINKS;
-use crate::kinematics::{Finger, Hand, IkSolver, Joint, LinkGeometry, Palm, MAX_DOF, MAX_FINGERS};
+use crate::kinematics::{Finger, Hand, HandBody, IkSolver, Joint, LinkGeometry, Palm, MAX_DOF, MAX_FINGERS};
 use crate::math::{Isometry3, Matrix3, Point3, Real, UnitQuaternion, UnitVector3, Vector3};
 
 /// Built-in hand files, by name.
-pub const BUILTIN_HANDS: &[(&str, &str)] = &[("thesis4", include_str!("../../../../scenes/hands/thesis4.toml"))];
+pub const BUILTIN_HANDS: &[(&str, &str)] = &[
+    ("thesis4", include_str!("../../../../scenes/hands/thesis4.toml")),
+    ("allegro", include_str!("../../../../scenes/hands/allegro.toml")),
+    ("allegro_mjcf", include_str!("../../../../scenes/hands/allegro_mjcf.toml")),
+];
+
+/// The robot description files the built-in hands name, by file name, so that a built-in
+/// hand loads from any directory and from the Python package.
+const BUILTIN_ROBOT_FILES: &[(&str, &str)] = &[
+    ("allegro.urdf", include_str!("../../../../scenes/hands/allegro.urdf")),
+    ("allegro.xml", include_str!("../../../../scenes/hands/allegro.xml")),
+];
 
 /// Tolerance of meshed hand shapes (m).
 const HAND_MESH_TOLERANCE: Real = 2e-5;
@@ -27,7 +42,9 @@ pub fn builtin_hand(name: &str) -> Option<Result<Hand>> {
     BUILTIN_HANDS
         .iter()
         .find(|(n, _)| *n == name)
-        .map(|(n, text)| load_hand_text(text, Path::new(&format!("<built-in hand {n}>")), Path::new(".")))
+        .map(|(n, text)| {
+            load_hand_from(text, Path::new(&format!("<built-in hand {n}>")), Path::new("."), RobotSource::Embedded(BUILTIN_ROBOT_FILES))
+        })
 }
 
 /// Loads a hand file.
@@ -46,21 +63,124 @@ pub fn load_hand(path: &Path) -> Result<Hand> {
 /// # Errors
 /// [`Error::Parse`] or [`Error::Invalid`] naming the file and field.
 pub fn load_hand_text(text: &str, file: &Path, dir: &Path) -> Result<Hand> {
+    load_hand_from(text, file, dir, RobotSource::Dir(dir))
+}
+
+fn load_hand_from(text: &str, file: &Path, dir: &Path, source: RobotSource<'_>) -> Result<Hand> {
     let spec: HandSpec = parse_toml(text, file)?;
     let checks = Checks { file };
     check_counts(&spec, &checks)?;
-    let shape = shape_from_spec(&spec.palm.shape, &checks, "palm.shape", dir, HAND_MESH_TOLERANCE)?;
+    let robot = spec.robot.as_ref().map(|r| robot::load(r, file, source)).transpose()?;
+    let (shape, pose) = match (&spec.palm, robot.as_ref().and_then(|r| r.palm.clone())) {
+        (Some(palm), _) => (
+            shape_from_spec(&palm.shape, &checks, "palm.shape", dir, HAND_MESH_TOLERANCE)?,
+            pose_from_spec(&palm.pose, &checks, "palm.pose")?,
+        ),
+        (None, Some((kind, pose))) => {
+            (BodyShape::new(kind, HAND_MESH_TOLERANCE).map_err(|r| checks.invalid("robot.palm", r))?, pose)
+        }
+        (None, None) => {
+            let why = match &spec.robot {
+                Some(r) => format!("the palm link `{}` has no collision geometry: give a [palm] table", r.palm),
+                None => "is missing: give a [palm] table (or a [robot] whose palm link has collision geometry)".into(),
+            };
+            return Err(checks.invalid(if spec.robot.is_some() { "robot.palm" } else { "palm" }, why));
+        }
+    };
     // The mesh the palm is exported with: one that cannot be made is an error now, not after a solve.
     shape.kind.mesh(BODY_MESH_TOLERANCE).map_err(|e| checks.invalid("palm.shape", e.to_string()))?;
-    let palm = Palm { shape, pose: pose_from_spec(&spec.palm.pose, &checks, "palm.pose")? };
+    let palm = Palm { shape, pose };
     let mut fingers = Vec::new();
+    let mut bodies: HashMap<String, HandBody> = HashMap::new();
+    let mut file_exclusions = Vec::new();
+    if let Some(r) = robot {
+        fingers.extend(r.fingers);
+        bodies = r.bodies;
+        file_exclusions = r.exclusions;
+    }
     if let Some(ring) = &spec.ring {
         fingers.extend(ring_fingers(ring, &checks)?);
     }
     for (i, f) in spec.fingers.iter().enumerate() {
         fingers.push(explicit_finger(f, i, &checks)?);
     }
-    Ok(Hand { name: spec.name, palm, fingers })
+    check_built_counts(&fingers, &checks)?;
+    let exclusions = exclusions(&spec, &fingers, &bodies, &file_exclusions, &checks)?;
+    Ok(Hand { name: spec.name, palm, fingers, exclusions })
+}
+
+/// The numbers of fingers and links of the built hand (a robot file's are known only now).
+fn check_built_counts(fingers: &[Finger], checks: &Checks) -> Result<()> {
+    if !(2..=MAX_FINGERS).contains(&fingers.len()) {
+        return Err(checks.invalid("finger", format!("a hand needs 2 to {MAX_FINGERS} fingers, found {}", fingers.len())));
+    }
+    let links: usize = fingers.iter().map(|f| f.links.len()).sum();
+    if links > MAX_LINKS {
+        return Err(
+            checks.invalid("finger", format!("a hand may have at most {MAX_LINKS} links in all, found {links}"))
+        );
+    }
+    let mut names: Vec<&str> = fingers.iter().map(|f| f.name.as_str()).collect();
+    names.sort_unstable();
+    if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
+        return Err(checks.invalid("finger", format!("two fingers are named `{}`", w[0])));
+    }
+    Ok(())
+}
+
+/// The hand's collision exclusions: the robot file's and the hand file's `exclude`, by name
+/// (`palm`, a robot file's link, `FINGER[K]`), each pair sorted and listed once.
+fn exclusions(
+    spec: &HandSpec,
+    fingers: &[Finger],
+    bodies: &HashMap<String, HandBody>,
+    from_file: &[[String; 2]],
+    checks: &Checks,
+) -> Result<Vec<[HandBody; 2]>> {
+    let lookup = |name: &str| -> Option<HandBody> {
+        if name == "palm" {
+            return Some(HandBody::Palm);
+        }
+        if let Some(b) = bodies.get(name) {
+            return Some(*b);
+        }
+        let (finger, rest) = name.rsplit_once('[')?;
+        let link: usize = rest.strip_suffix(']')?.parse().ok()?;
+        let f = fingers.iter().position(|f| f.name == finger)?;
+        (link < fingers[f].links.len()).then_some(HandBody::Link { finger: f, link })
+    };
+    let robot_file = spec.robot.as_ref().map_or("", |r| r.file.as_str());
+    let mut out: Vec<[HandBody; 2]> = Vec::new();
+    let given = from_file.iter().map(|p| (p, true)).chain(spec.exclude.iter().map(|p| (p, false)));
+    for (i, (pair, in_robot_file)) in given.enumerate() {
+        let field = if in_robot_file { "robot.file".to_string() } else { format!("exclude[{}]", i - from_file.len()) };
+        let where_ = if in_robot_file { format!(" (an exclusion of {robot_file})") } else { String::new() };
+        let (a, b) = (lookup(&pair[0]), lookup(&pair[1]));
+        let (Some(a), Some(b)) = (a, b) else {
+            // A robot file may exclude pairs of links outside the hand (a forearm).
+            if in_robot_file {
+                continue;
+            }
+            let missing = if a.is_none() { &pair[0] } else { &pair[1] };
+            return Err(checks.invalid(
+                field,
+                format!("no body `{missing}`: give `palm`, a link of the robot file, or FINGER[K]{where_}"),
+            ));
+        };
+        let mut ends = [a, b];
+        if ends[0] == ends[1] {
+            if in_robot_file {
+                continue;
+            }
+            return Err(checks.invalid(field, format!("`{}` and `{}` are the same body", pair[0], pair[1])));
+        }
+        ends.sort();
+        if !out.contains(&ends) {
+            out.push(ends);
+        }
+    }
+    out.sort();
+    Ok(out)
 }
 
 /// The numbers of fingers and links, checked before any finger is built.
@@ -69,7 +189,7 @@ fn check_counts(spec: &HandSpec, checks: &Checks) -> Result<()> {
         Some(r) => checks.count("ring.count", r.count, 1..=MAX_FINGERS, "the number of ring fingers")?,
         None => 0,
     };
-    let fingers = ring + spec.fingers.len();
+    let fingers = ring + spec.fingers.len() + spec.robot.as_ref().map_or(0, |r| r.fingers.len());
     if !(2..=MAX_FINGERS).contains(&fingers) {
         return Err(checks.invalid("finger", format!("a hand needs 2 to {MAX_FINGERS} fingers, found {fingers}")));
     }

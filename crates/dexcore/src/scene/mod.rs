@@ -13,6 +13,7 @@ mod checks;
 mod hand;
 pub mod limits;
 mod resolve;
+mod robot;
 pub mod spec;
 mod toml_error;
 

@@ -364,6 +364,43 @@ pub struct PalmSpec {
     pub pose: PoseSpec,
 }
 
+/// A finger of a robot description file: the chain from the palm link to `tip_link`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotFingerSpec {
+    /// Finger name.
+    pub name: String,
+    /// The link (URDF) or body (MJCF) carrying the fingertip.
+    pub tip_link: String,
+    /// Fingertip ball centre in the tip link's frame (m).
+    pub tip_centre: [Real; 3],
+    /// Fingertip ball radius (m).
+    pub tip_radius: Real,
+}
+
+/// `[robot]`: a hand read from a URDF or MJCF file, with what such a file cannot say.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSpec {
+    /// The URDF or MJCF file, relative to the hand file (the format is read from its root
+    /// element, `<robot>` or `<mujoco>`).
+    pub file: String,
+    /// The palm link (URDF) or body (MJCF); its frame is the world frame.
+    pub palm: String,
+    /// Joints held at a value (rad; m for a prismatic joint): they become fixed joints.
+    #[serde(default)]
+    pub freeze: std::collections::BTreeMap<String, Real>,
+    /// Joint limits `[lo, hi]` (rad) replacing the file's; needed for continuous joints.
+    #[serde(default)]
+    pub limits: std::collections::BTreeMap<String, [Real; 2]>,
+    /// `package://NAME` directories, relative to the hand file, for mesh file names.
+    #[serde(default)]
+    pub packages: std::collections::BTreeMap<String, String>,
+    /// The fingers, in hand order.
+    #[serde(rename = "finger")]
+    pub fingers: Vec<RobotFingerSpec>,
+}
+
 /// A whole hand file.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -372,8 +409,14 @@ pub struct HandSpec {
     pub name: String,
     /// What it models.
     pub description: Option<String>,
-    /// The palm.
-    pub palm: PalmSpec,
+    /// The palm; with `[robot]`, optional (by default the palm link's collision geometry).
+    pub palm: Option<PalmSpec>,
+    /// Fingers from a robot description file (placed first).
+    pub robot: Option<RobotSpec>,
+    /// Pairs of bodies never tested against each other: `"palm"`, a robot file's link
+    /// name, or `"FINGER[K]"` (link `K` of the finger named `FINGER`).
+    #[serde(default)]
+    pub exclude: Vec<[String; 2]>,
     /// Symmetric fingers (placed first).
     pub ring: Option<RingSpec>,
     /// Explicitly placed fingers (after the ring's).
