@@ -9,6 +9,12 @@ use dexcore::Scene;
 
 use crate::{resolve_scene, Failure};
 
+/// Joint samples and voxel edge (m) of the fingertip workspace estimate: on the Allegro-like
+/// hand's four-joint fingers 100 000 samples in 5 mm voxels give 96% of the volume that
+/// 400 000 samples give (finer voxels need far more samples to fill).
+const WORKSPACE_SAMPLES: usize = 100_000;
+const WORKSPACE_VOXEL: f64 = 0.005;
+
 /// Runs the command; a start or goal that the planner could not use is a failure (exit 1).
 pub fn run(name: &str) -> Result<(), Failure> {
     let path = resolve_scene(name)?;
@@ -26,6 +32,21 @@ pub fn run(name: &str) -> Result<(), Failure> {
         scene.hand.dof(),
         dofs.join("+")
     );
+    if !scene.hand.exclusions.is_empty() {
+        out!("  {} collision exclusions", scene.hand.exclusions.len());
+    }
+    for (f, finger) in scene.hand.fingers.iter().enumerate() {
+        let w = finger.workspace(WORKSPACE_SAMPLES, WORKSPACE_VOXEL);
+        out!(
+            "  finger {f} ({}): {} joints, reach {:.4} m, fingertip workspace {:.3e} m^3 ({} joint samples in {} mm voxels)",
+            finger.name,
+            finger.dof(),
+            w.reach,
+            w.volume,
+            w.samples,
+            w.voxel * 1e3
+        );
+    }
     let s = &scene.object.surface;
     out!(
         "object: {}; radius {:.4} m about its centroid, area {:.6} m^2",

@@ -340,6 +340,10 @@ impl Workspace {
             std::fs::copy(root().join("scenes/meshes").join(mesh), dir.join("meshes").join(mesh)).unwrap();
         }
         std::fs::copy(root().join("scenes/hands/thesis4.toml"), dir.join("hand.toml")).unwrap();
+        // The robot files the bundled adapters name, beside the mutated hand file.
+        for robot in ["allegro.urdf", "allegro.xml"] {
+            std::fs::copy(root().join("scenes/hands").join(robot), dir.join(robot)).unwrap();
+        }
         #[cfg(unix)]
         {
             for link in ["zero.obj", "zero.toml"] {

@@ -169,7 +169,10 @@ fn bad_robot_files_are_refused_naming_the_file_the_element_and_the_reason() {
     let mesh = urdf_hand(B2_REVOLUTE)
         .replace(r#"<link name="a2"/>"#, r#"<link name="a2"><collision><geometry><mesh filename="package://t/meshes/a2.stl"/></geometry></collision></link>"#);
     let e = try_load(d, &mesh, ADAPTER).unwrap_err();
-    assert!(e.starts_with(&format!("{}: link `a2`: mesh `package://t/meshes/a2.stl`: not found", urdf.display())), "{e}");
+    assert!(
+        e.starts_with(&format!("{}: link `a2`: mesh `package://t/meshes/a2.stl`: not found", urdf.display())),
+        "{e}"
+    );
     // Two fingers sharing a moving link.
     let e = try_load(d, &urdf_hand(B2_REVOLUTE), &ADAPTER.replace("\"b2\"", "\"a2\"")).unwrap_err();
     assert!(e.contains("fingers `a` and `b` share joint `ja1`"), "{e}");
@@ -180,9 +183,8 @@ fn bad_robot_files_are_refused_naming_the_file_the_element_and_the_reason() {
     let e = try_load(d, &urdf_hand(&extra), ADAPTER).unwrap_err();
     assert!(e.contains("joint `jc` moves link `c`, which is in no finger"), "{e}");
     // A link with two parents.
-    let twice = format!(
-        "{B2_REVOLUTE}<joint name=\"jx\" type=\"fixed\"><parent link=\"a1\"/><child link=\"b1\"/></joint>"
-    );
+    let twice =
+        format!("{B2_REVOLUTE}<joint name=\"jx\" type=\"fixed\"><parent link=\"a1\"/><child link=\"b1\"/></joint>");
     let e = try_load(d, &urdf_hand(&twice), ADAPTER).unwrap_err();
     assert!(e.contains("link `b1` is the child of two joints, `jb1` and `jx`: the robot is not a tree"), "{e}");
     // A tip link wider than its fingertip.
@@ -193,8 +195,9 @@ fn bad_robot_files_are_refused_naming_the_file_the_element_and_the_reason() {
     let e = try_load(d, &wide, ADAPTER).unwrap_err();
     assert!(e.contains("link `a2` (the tip of finger `a`): its collision geometry reaches"), "{e}");
     // Exclusions name bodies that exist.
-    let e = try_load(d, &urdf_hand(B2_REVOLUTE), &ADAPTER.replace("[robot]", "exclude = [[\"palm\", \"zz\"]]\n[robot]"))
-        .unwrap_err();
+    let e =
+        try_load(d, &urdf_hand(B2_REVOLUTE), &ADAPTER.replace("[robot]", "exclude = [[\"palm\", \"zz\"]]\n[robot]"))
+            .unwrap_err();
     assert!(e.contains("field `exclude[0]`: no body `zz`"), "{e}");
 }
 
@@ -246,8 +249,11 @@ fn mutated_robot_files_never_panic() {
     use rand::Rng;
     let mut errors = 0;
     for i in 0..300 {
-        let (text, name, hand) =
-            if i % 2 == 0 { (&urdf, "allegro.urdf", "allegro.toml") } else { (&mjcf, "allegro.xml", "allegro_mjcf.toml") };
+        let (text, name, hand) = if i % 2 == 0 {
+            (&urdf, "allegro.urdf", "allegro.toml")
+        } else {
+            (&mjcf, "allegro.xml", "allegro_mjcf.toml")
+        };
         let mut t = text.clone();
         for _ in 0..rng.random_range(1..4) {
             let at = rng.random_range(0..t.len());
@@ -269,4 +275,43 @@ fn mutated_robot_files_never_panic() {
         }
     }
     assert!(errors > 50, "{errors} of 300 mutated files refused");
+}
+
+#[test]
+fn urdf_disable_collisions_and_hand_file_exclusions_reach_the_checker() {
+    let dir = temp_dir("robot_exclude");
+    let d = dir.path();
+    let robot =
+        urdf_hand(B2_REVOLUTE).replace("</robot>", r#"<disable_collisions link1="a1" link2="b1" reason="x"/></robot>"#);
+    let adapter = ADAPTER.replace("[robot]", "exclude = [[\"palm\", \"b[1]\"]]\n[robot]");
+    let hand = try_load(d, &robot, &adapter).unwrap();
+    let (a1, b1, b2) = (
+        HandBody::Link { finger: 0, link: 0 },
+        HandBody::Link { finger: 1, link: 0 },
+        HandBody::Link { finger: 1, link: 1 },
+    );
+    assert_eq!(hand.exclusions, [[HandBody::Palm, b2], [a1, b1]]);
+    assert!(hand.excluded(b1, a1) && !hand.excluded(HandBody::Palm, a1));
+}
+
+#[test]
+fn the_verifier_skips_the_files_collision_exclusions_and_checks_their_indices() {
+    use dexcore::trajectory::format::ExclusionJson;
+    let path = crate::common::solve("sphere", 1, 60, "robot-exclusions").expect("sphere seed 1 solves");
+    let mut file = crate::common::load(&path);
+    assert!(file.collision_exclusions.is_empty(), "the thesis hand has no exclusions");
+    // The palm moved onto finger 0's link 1 at the first waypoint: a collision there.
+    file.palm.pose = file.waypoints[0].link_poses[0][1];
+    let palm_hits = |file: &dexcore::trajectory::TrajectoryFile| {
+        dexcore::trajectory::verify(file)
+            .iter()
+            .filter(|v| v.waypoint == Some(0) && v.message.contains("finger 0 link 1") && v.message.contains("palm"))
+            .count()
+    };
+    assert!(palm_hits(&file) > 0, "{:?}", &dexcore::trajectory::verify(&file)[..3]);
+    file.collision_exclusions = vec![ExclusionJson { a: [0, 1], b: None }];
+    assert_eq!(palm_hits(&file), 0);
+    file.collision_exclusions = vec![ExclusionJson { a: [0, 9], b: None }];
+    let v = dexcore::trajectory::verify(&file);
+    assert!(v.iter().any(|v| v.message == "collision_exclusions[0]: finger 0 has no link 9"), "{:?}", &v[..1]);
 }

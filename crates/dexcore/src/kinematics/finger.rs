@@ -158,6 +158,47 @@ impl Finger {
     }
 }
 
+/// A finger's reach and fingertip workspace, estimated by sampling ([`Finger::workspace`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Workspace {
+    /// Largest distance of a sampled fingertip centre from the first joint's origin (m).
+    pub reach: Real,
+    /// Volume of the voxels holding a sampled fingertip centre (m^3).
+    pub volume: Real,
+    /// Joint samples drawn.
+    pub samples: usize,
+    /// Voxel edge (m).
+    pub voxel: Real,
+}
+
+impl Finger {
+    /// Estimates the reach and the fingertip workspace volume: `samples` joint vectors drawn
+    /// uniformly within the limits (fixed seed), the fingertip centre of each binned in cubic
+    /// voxels of edge `voxel`, the volume being the occupied voxels' total. The reach is the
+    /// largest sampled distance from the first joint, at most [`Finger::reach_sphere`]'s
+    /// bound; the volume converges from below as samples grow (a sparse corner of the
+    /// workspace may miss voxels) and exceeds the true volume by the boundary voxels.
+    #[must_use]
+    pub fn workspace(&self, samples: usize, voxel: Real) -> Workspace {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+        let base = self.base * self.joints[0].origin * Point3::origin();
+        let mut q = vec![0.0; self.dof()];
+        let mut cells = std::collections::HashSet::new();
+        let mut reach: Real = 0.0;
+        for _ in 0..samples {
+            self.sample_joints(&mut rng, &mut q);
+            let tip = self.tip_centre(&q);
+            reach = reach.max((tip - base).norm());
+            let cell = tip.coords / voxel;
+            if cell.iter().all(|c| c.is_finite() && c.abs() < 1e9) {
+                cells.insert([cell.x.floor() as i64, cell.y.floor() as i64, cell.z.floor() as i64]);
+            }
+        }
+        Workspace { reach, volume: cells.len() as Real * voxel.powi(3), samples, voxel }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -173,6 +214,15 @@ mod tests {
             tip_radius: 0.005,
             ik: IkSolver::Numerical,
         }
+    }
+
+    #[test]
+    fn a_one_joint_finger_sweeps_an_arc_of_its_length() {
+        // 0.05 m about z over 2 rad: reach 0.05 m, an arc of 0.1 m through 1 mm voxels.
+        let w = one_joint([-1.0, 1.0]).workspace(20_000, 0.001);
+        assert!((w.reach - 0.05).abs() < 1e-12, "{w:?}");
+        let voxels = w.volume / 1e-9;
+        assert!((100.0..200.0).contains(&voxels), "{voxels} voxels");
     }
 
     #[test]

@@ -15,6 +15,6 @@ mod ik;
 /// the IK and of path interpolation, far below any resolution of the planner or the verifier.
 pub const LIMIT_TOLERANCE: crate::math::Real = 1e-9;
 
-pub use finger::{Finger, Joint, LinkGeometry, MAX_DOF, MAX_FINGERS};
+pub use finger::{Finger, Joint, LinkGeometry, Workspace, MAX_DOF, MAX_FINGERS};
 pub use hand::{Hand, HandBody, Palm, MAX_LINKS};
 pub use ik::IkSolver;

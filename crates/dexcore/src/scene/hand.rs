@@ -5,9 +5,9 @@ use std::path::Path;
 use std::collections::HashMap;
 
 use super::build::{pose_from_spec, shape_from_spec};
-use super::robot::{self, RobotSource};
 use super::checks::Checks;
 use super::limits::MAX_LENGTH;
+use super::robot::{self, RobotSource};
 use super::spec::{FingerKindSpec, FingerSpec, HandSpec, PoseSpec, RingSpec};
 use super::toml_error::parse_toml;
 use crate::error::{Num, Result};
@@ -39,12 +39,14 @@ const HAND_MESH_TOLERANCE: Real = 2e-5;
 /// # Errors
 /// As `load_hand_text` (a built-in hand is valid, so only on a broken build).
 pub fn builtin_hand(name: &str) -> Option<Result<Hand>> {
-    BUILTIN_HANDS
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map(|(n, text)| {
-            load_hand_from(text, Path::new(&format!("<built-in hand {n}>")), Path::new("."), RobotSource::Embedded(BUILTIN_ROBOT_FILES))
-        })
+    BUILTIN_HANDS.iter().find(|(n, _)| *n == name).map(|(n, text)| {
+        load_hand_from(
+            text,
+            Path::new(&format!("<built-in hand {n}>")),
+            Path::new("."),
+            RobotSource::Embedded(BUILTIN_ROBOT_FILES),
+        )
+    })
 }
 
 /// Loads a hand file.
@@ -112,7 +114,9 @@ fn load_hand_from(text: &str, file: &Path, dir: &Path, source: RobotSource<'_>) 
 /// The numbers of fingers and links of the built hand (a robot file's are known only now).
 fn check_built_counts(fingers: &[Finger], checks: &Checks) -> Result<()> {
     if !(2..=MAX_FINGERS).contains(&fingers.len()) {
-        return Err(checks.invalid("finger", format!("a hand needs 2 to {MAX_FINGERS} fingers, found {}", fingers.len())));
+        return Err(
+            checks.invalid("finger", format!("a hand needs 2 to {MAX_FINGERS} fingers, found {}", fingers.len()))
+        );
     }
     let links: usize = fingers.iter().map(|f| f.links.len()).sum();
     if links > MAX_LINKS {

@@ -14,8 +14,17 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, Result};
 
 /// The bundled scenes (`scenes/*.toml`, a test checks the list), for help texts.
-pub const BUNDLED_SCENES: &[&str] =
-    &["box", "box_rolling", "bulb", "pencil", "sphere", "sphere_obstacle", "sphere_rolling"];
+pub const BUNDLED_SCENES: &[&str] = &[
+    "allegro_box",
+    "allegro_sphere",
+    "box",
+    "box_rolling",
+    "bulb",
+    "pencil",
+    "sphere",
+    "sphere_obstacle",
+    "sphere_rolling",
+];
 
 /// The environment variable naming an extra scenes directory.
 pub const SCENES_ENV: &str = "DEXCORE_SCENES";

@@ -175,8 +175,23 @@ pub fn export(
         obstacles: scene.obstacles.iter().map(|(b, p)| placed(b, p)).collect::<crate::Result<_>>()?,
         palm: placed(&scene.hand.palm.shape, &scene.hand.palm.pose)?,
         fingers,
+        collision_exclusions: scene.hand.exclusions.iter().filter_map(exclusion_json).collect(),
         waypoints,
         segments,
         stats: serde_json::to_value(&stats).unwrap_or(serde_json::Value::Null),
     })
+}
+
+/// A collision exclusion of the hand in the file's form (the palm last).
+fn exclusion_json(pair: &[crate::kinematics::HandBody; 2]) -> Option<super::format::ExclusionJson> {
+    use crate::kinematics::HandBody;
+    let link = |b: &HandBody| match *b {
+        HandBody::Link { finger, link } => Some([finger, link]),
+        HandBody::Palm => None,
+    };
+    match (link(&pair[0]), link(&pair[1])) {
+        (Some(a), b) => Some(super::format::ExclusionJson { a, b }),
+        (None, Some(a)) => Some(super::format::ExclusionJson { a, b: None }),
+        (None, None) => None,
+    }
 }

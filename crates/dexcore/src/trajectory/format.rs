@@ -106,6 +106,16 @@ pub struct FingerJson {
     pub velocity_limits: Option<Vec<Real>>,
 }
 
+/// A pair of bodies the hand excludes from collision tests: link `a` (`[finger, link]`)
+/// against link `b`, or against the palm when `b` is `None` (extension: collision exclusions).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ExclusionJson {
+    /// `[finger, link]`.
+    pub a: [usize; 2],
+    /// `[finger, link]`, or `None` for the palm.
+    pub b: Option<[usize; 2]>,
+}
+
 /// A contact at a waypoint.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ContactJson {
@@ -173,6 +183,10 @@ pub struct TrajectoryFile {
     pub palm: PlacedMeshJson,
     /// Fingers.
     pub fingers: Vec<FingerJson>,
+    /// Pairs of bodies not tested against each other (extension: collision exclusions;
+    /// written only when the hand has some).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub collision_exclusions: Vec<ExclusionJson>,
     /// Waypoints.
     pub waypoints: Vec<WaypointJson>,
     /// Segments.

@@ -28,7 +28,11 @@ impl Fitted {
     /// Whether the ball lies inside the capsule (within `tol`).
     pub fn contains(&self, ball: &Ball, tol: Real) -> bool {
         let ab = self.b - self.a;
-        let t = if ab.norm_squared() > 0.0 { ((ball.0 - self.a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0) } else { 0.0 };
+        let t = if ab.norm_squared() > 0.0 {
+            ((ball.0 - self.a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         (ball.0 - (self.a + ab * t)).norm() + ball.1 <= self.radius + tol
     }
 
@@ -242,7 +246,11 @@ mod tests {
             let rot = UnitQuaternion::from_scaled_axis(Vector3::new(rng.random(), rng.random(), rng.random()));
             let balls: Vec<Ball> = (0..rng.random_range(1..40))
                 .map(|_| {
-                    let p = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+                    let p = Vector3::new(
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                    );
                     (Point3::from(rot * p.component_mul(&stretch)), rng.random_range(0.0..0.004))
                 })
                 .collect();
@@ -256,7 +264,11 @@ mod tests {
         let tip = Point3::new(0.04, 0.0, 0.0);
         // A phalanx of the fingertip's radius, ending in the fingertip.
         let mut balls = Vec::new();
-        add_piece(&Piece::Round(0.01, 0.02), &Isometry3::new(Vector3::new(0.02, 0.0, 0.0), Vector3::y() * 1.5707963267948966), &mut balls);
+        add_piece(
+            &Piece::Round(0.01, 0.02),
+            &Isometry3::new(Vector3::new(0.02, 0.0, 0.0), Vector3::y() * 1.5707963267948966),
+            &mut balls,
+        );
         balls.push((tip, 0.01));
         let c = tip_capsule(&balls, &tip, 0.01).unwrap();
         assert_eq!(c.b, tip);

@@ -61,7 +61,8 @@ impl<'a, 'input> Reader<'a, 'input> {
 
     fn fixed<const N: usize>(&self, node: Node<'_, '_>, attr: &str, value: &str) -> Result<[Real; N]> {
         let v = self.numbers(node, attr, value)?;
-        v.try_into().map_err(|v: Vec<Real>| self.err(node, format!("attribute `{attr}` needs {N} numbers, has {}", v.len())))
+        v.try_into()
+            .map_err(|v: Vec<Real>| self.err(node, format!("attribute `{attr}` needs {N} numbers, has {}", v.len())))
     }
 
     fn angle(&self, x: Real) -> Real {
@@ -81,7 +82,10 @@ impl<'a, 'input> Reader<'a, 'input> {
         }
         let kind = node.tag_name().name();
         let mut class = node.attribute("class").map(str::to_string).or_else(|| {
-            node.ancestors().filter(|a| a.has_tag_name("body")).find_map(|b| b.attribute("childclass")).map(str::to_string)
+            node.ancestors()
+                .filter(|a| a.has_tag_name("body"))
+                .find_map(|b| b.attribute("childclass"))
+                .map(str::to_string)
         });
         if class.is_none() {
             class = Some("main".into());
@@ -120,8 +124,10 @@ impl<'a, 'input> Reader<'a, 'input> {
     /// The orientation of an element from `quat`, `axisangle`, `euler`, `xyaxes` or `zaxis`
     /// (at most one), read through `get` (own attributes, or class defaults for geoms).
     fn orientation(&self, node: Node<'_, '_>, get: &dyn Fn(&str) -> Option<&'a str>) -> Result<UnitQuaternion> {
-        let given: Vec<&str> =
-            ["quat", "axisangle", "euler", "xyaxes", "zaxis"].into_iter().filter(|a| node.attribute(*a).is_some()).collect();
+        let given: Vec<&str> = ["quat", "axisangle", "euler", "xyaxes", "zaxis"]
+            .into_iter()
+            .filter(|a| node.attribute(*a).is_some())
+            .collect();
         if given.len() > 1 {
             return Err(self.err(node, format!("give one orientation, not {}", given.join(" and "))));
         }
@@ -192,7 +198,9 @@ impl<'a, 'input> Reader<'a, 'input> {
         let kind = get("type").unwrap_or("sphere");
         let size = get("size").map(|v| self.numbers(node, "size", v)).transpose()?.unwrap_or_default();
         let size_at = |i: usize| {
-            size.get(i).copied().ok_or_else(|| self.err(node, format!("a {kind} needs at least {} size numbers", i + 1)))
+            size.get(i)
+                .copied()
+                .ok_or_else(|| self.err(node, format!("a {kind} needs at least {} size numbers", i + 1)))
         };
         let len = |what: &str, x: Real| check_length(self.file, &owner, what, x);
         let (pose, geom) = if let Some(ft) = node.attribute("fromto") {
@@ -206,7 +214,9 @@ impl<'a, 'input> Reader<'a, 'input> {
             let geom = match kind {
                 "capsule" => Geom::Capsule(r, half),
                 "cylinder" => Geom::Cylinder(r, len("geom length", half)?),
-                other => return Err(self.err(node, format!("fromto is supported for capsules and cylinders, not `{other}`"))),
+                other => {
+                    return Err(self.err(node, format!("fromto is supported for capsules and cylinders, not `{other}`")))
+                }
             };
             (pose, geom)
         } else {
@@ -250,9 +260,11 @@ impl<'a, 'input> Reader<'a, 'input> {
             return Err(self.err(node, format!("body `{name}` is defined twice")));
         }
         let own = |a: &str| node.attribute(a);
-        let pose = Isometry3::from_parts(self.position(node, node.attribute("pos"))?.into(), self.orientation(node, &own)?);
+        let pose =
+            Isometry3::from_parts(self.position(node, node.attribute("pos"))?.into(), self.orientation(node, &own)?);
         let pose = super::check_pose(self.file, &format!("body `{name}`"), &pose)?;
-        let joint_nodes: Vec<_> = node.children().filter(|c| c.has_tag_name("joint") || c.has_tag_name("freejoint")).collect();
+        let joint_nodes: Vec<_> =
+            node.children().filter(|c| c.has_tag_name("joint") || c.has_tag_name("freejoint")).collect();
         let mut link = parent;
         // The transform from the current link frame to the body frame's parent side.
         let mut pending = parent_frame * pose;
@@ -279,14 +291,20 @@ impl<'a, 'input> Reader<'a, 'input> {
             let pos = self.position(*j, self.attr(*j, "pos"))?;
             let kind = match jtype {
                 "hinge" => {
-                    let axis = self.attr(*j, "axis").map(|v| self.fixed::<3>(*j, "axis", v)).transpose()?.unwrap_or([0.0, 0.0, 1.0]);
+                    let axis = self
+                        .attr(*j, "axis")
+                        .map(|v| self.fixed::<3>(*j, "axis", v))
+                        .transpose()?
+                        .unwrap_or([0.0, 0.0, 1.0]);
                     let range = self.attr(*j, "range").map(|v| self.fixed::<2>(*j, "range", v)).transpose()?;
                     // autolimits (MuJoCo's default): a range means limited unless `limited="false"`.
                     let limited = match self.attr(*j, "limited").unwrap_or("auto") {
                         "true" => true,
                         "false" => false,
                         "auto" => range.is_some(),
-                        other => return Err(self.err(*j, format!("limited = \"{other}\": expected true, false or auto"))),
+                        other => {
+                            return Err(self.err(*j, format!("limited = \"{other}\": expected true, false or auto")))
+                        }
                     };
                     let limits = match (limited, range) {
                         (true, Some(r)) => Some([self.angle(r[0]), self.angle(r[1])]),
@@ -296,7 +314,11 @@ impl<'a, 'input> Reader<'a, 'input> {
                     JointKind::Revolute { axis: check_axis(self.file, &owner, axis)?, limits }
                 }
                 "slide" => {
-                    let axis = self.attr(*j, "axis").map(|v| self.fixed::<3>(*j, "axis", v)).transpose()?.unwrap_or([0.0, 0.0, 1.0]);
+                    let axis = self
+                        .attr(*j, "axis")
+                        .map(|v| self.fixed::<3>(*j, "axis", v))
+                        .transpose()?
+                        .unwrap_or([0.0, 0.0, 1.0]);
                     JointKind::Prismatic { axis: check_axis(self.file, &owner, axis)? }
                 }
                 "ball" => JointKind::Other("ball"),
@@ -324,7 +346,8 @@ impl<'a, 'input> Reader<'a, 'input> {
                     }
                 }
                 "body" => self.body(child, link, file_frame)?,
-                "joint" | "freejoint" | "inertial" | "site" | "camera" | "light" | "plugin" | "composite" | "flexcomp" => {}
+                "joint" | "freejoint" | "inertial" | "site" | "camera" | "light" | "plugin" | "composite"
+                | "flexcomp" => {}
                 other => return Err(self.err(child, format!("element `<{other}>` inside a body is not supported"))),
             }
         }

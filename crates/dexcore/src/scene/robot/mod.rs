@@ -71,9 +71,14 @@ pub(crate) struct Link {
 pub(crate) enum JointKind {
     Fixed,
     /// About a unit axis of the joint frame, limits if the file gives them.
-    Revolute { axis: Vector3, limits: Option<[Real; 2]> },
+    Revolute {
+        axis: Vector3,
+        limits: Option<[Real; 2]>,
+    },
     /// Along a unit axis; only usable frozen.
-    Prismatic { axis: Vector3 },
+    Prismatic {
+        axis: Vector3,
+    },
     /// Floating, planar, ball: never usable.
     Other(&'static str),
 }
@@ -208,11 +213,8 @@ impl MeshFinder<'_> {
         if mesh.vertices.is_empty() {
             return Err(err("has no vertices".into()));
         }
-        let points: Vec<Point3> = mesh
-            .vertices
-            .iter()
-            .map(|v| Point3::new(v.x * scale[0], v.y * scale[1], v.z * scale[2]))
-            .collect();
+        let points: Vec<Point3> =
+            mesh.vertices.iter().map(|v| Point3::new(v.x * scale[0], v.y * scale[1], v.z * scale[2])).collect();
         if !points.iter().all(|p| p.coords.amax() <= MAX_LENGTH) {
             return Err(err(format!("a vertex lies farther than {MAX_LENGTH} m from the link frame (wrong scale?)")));
         }
@@ -225,7 +227,10 @@ pub(crate) fn check_length(file: &Path, owner: &str, what: &str, x: Real) -> Res
     if x.is_finite() && (MIN_LENGTH..=MAX_LENGTH).contains(&x) {
         Ok(x)
     } else {
-        Err(robot_error(file, format!("{owner}: {what} must be a length in [{}, {MAX_LENGTH}] m, got {}", Num(MIN_LENGTH), Num(x))))
+        Err(robot_error(
+            file,
+            format!("{owner}: {what} must be a length in [{}, {MAX_LENGTH}] m, got {}", Num(MIN_LENGTH), Num(x)),
+        ))
     }
 }
 
@@ -260,14 +265,21 @@ struct Placed {
 enum Effective {
     /// Fixed, with this transform after the origin.
     Fixed(Isometry3),
-    Moving { axis: Vector3, limits: [Real; 2] },
+    Moving {
+        axis: Vector3,
+        limits: [Real; 2],
+    },
 }
 
 fn effective(joint: &ModelJoint, spec: &RobotSpec, file: &Path, hand_file: &Path) -> Result<Effective> {
     let owner = format!("joint `{}`", joint.name);
     if let Some(&value) = spec.freeze.get(&joint.name) {
         if !value.is_finite() || value.abs() > MAX_ANGLE.max(MAX_LENGTH) {
-            return Err(Error::invalid(hand_file, format!("robot.freeze.{}", joint.name), format!("is {}, not a usable joint value", Num(value))));
+            return Err(Error::invalid(
+                hand_file,
+                format!("robot.freeze.{}", joint.name),
+                format!("is {}, not a usable joint value", Num(value)),
+            ));
         }
         return match &joint.kind {
             JointKind::Fixed => Ok(Effective::Fixed(Isometry3::identity())),
@@ -275,11 +287,9 @@ fn effective(joint: &ModelJoint, spec: &RobotSpec, file: &Path, hand_file: &Path
                 Translation3::identity(),
                 UnitQuaternion::from_axis_angle(&UnitVector3::new_normalize(*axis), value),
             ))),
-            JointKind::Prismatic { axis } => Ok(Effective::Fixed(Isometry3::translation(
-                axis.x * value,
-                axis.y * value,
-                axis.z * value,
-            ))),
+            JointKind::Prismatic { axis } => {
+                Ok(Effective::Fixed(Isometry3::translation(axis.x * value, axis.y * value, axis.z * value)))
+            }
             JointKind::Other(kind) => {
                 Err(robot_error(file, format!("{owner}: a {kind} joint cannot be frozen at one value")))
             }
@@ -305,10 +315,10 @@ fn effective(joint: &ModelJoint, spec: &RobotSpec, file: &Path, hand_file: &Path
                     return Err(robot_error(
                         file,
                         format!(
-                            "{owner}: a continuous (unlimited) joint needs limits: give robot.limits.{} = [lo, hi] in {}",
-                            joint.name,
-                            hand_file.display()
-                        ),
+                        "{owner}: a continuous (unlimited) joint needs limits: give robot.limits.{} = [lo, hi] in {}",
+                        joint.name,
+                        hand_file.display()
+                    ),
                     ))
                 }
             };
@@ -316,7 +326,9 @@ fn effective(joint: &ModelJoint, spec: &RobotSpec, file: &Path, hand_file: &Path
         }
         JointKind::Prismatic { .. } => Err(robot_error(
             file,
-            format!("{owner}: prismatic joints are not supported (fingers are revolute chains); freeze it in robot.freeze"),
+            format!(
+                "{owner}: prismatic joints are not supported (fingers are revolute chains); freeze it in robot.freeze"
+            ),
         )),
         JointKind::Other(kind) => Err(robot_error(file, format!("{owner}: {kind} joints are not supported"))),
     }
@@ -395,7 +407,11 @@ fn build(model: &Model, spec: &RobotSpec, file: &Path, hand_file: &Path) -> Resu
     for (f, fs) in spec.fingers.iter().enumerate() {
         let field = format!("robot.finger[{f}]");
         let tip = model.link(&fs.tip_link).ok_or_else(|| {
-            Error::invalid(hand_file, format!("{field}.tip_link"), format!("no link `{}` in {}", fs.tip_link, file.display()))
+            Error::invalid(
+                hand_file,
+                format!("{field}.tip_link"),
+                format!("no link `{}` in {}", fs.tip_link, file.display()),
+            )
         })?;
         let path = chain(model, &parent_of, palm, tip).ok_or_else(|| {
             Error::invalid(
@@ -450,12 +466,19 @@ fn build(model: &Model, spec: &RobotSpec, file: &Path, hand_file: &Path) -> Resu
             return Err(Error::invalid(
                 hand_file,
                 format!("{field}.tip_link"),
-                format!("no moving joint between the palm `{}` and `{}`: the finger cannot move", spec.palm, fs.tip_link),
+                format!(
+                    "no moving joint between the palm `{}` and `{}`: the finger cannot move",
+                    spec.palm, fs.tip_link
+                ),
             ));
         }
         let tip_centre = Vector3::from(fs.tip_centre);
         if !tip_centre.iter().all(|x| x.is_finite() && x.abs() <= MAX_LENGTH) {
-            return Err(Error::invalid(hand_file, format!("{field}.tip_centre"), "must be finite coordinates within 10 m"));
+            return Err(Error::invalid(
+                hand_file,
+                format!("{field}.tip_centre"),
+                "must be finite coordinates within 10 m",
+            ));
         }
         let tip_radius = fs.tip_radius;
         if !(tip_radius.is_finite() && (MIN_LENGTH..=MAX_LENGTH).contains(&tip_radius)) {
@@ -538,9 +561,15 @@ fn build(model: &Model, spec: &RobotSpec, file: &Path, hand_file: &Path) -> Resu
             } else {
                 capsule::enclosing(ball_list, axes)
             };
-            let fits = fitted.radius.is_finite() && fitted.radius <= MAX_LENGTH && fitted.a.coords.amax() <= MAX_LENGTH && fitted.b.coords.amax() <= MAX_LENGTH;
+            let fits = fitted.radius.is_finite()
+                && fitted.radius <= MAX_LENGTH
+                && fitted.a.coords.amax() <= MAX_LENGTH
+                && fitted.b.coords.amax() <= MAX_LENGTH;
             if !fits {
-                return Err(robot_error(file, format!("{}: collision geometry is larger than {MAX_LENGTH} m", link_name())));
+                return Err(robot_error(
+                    file,
+                    format!("{}: collision geometry is larger than {MAX_LENGTH} m", link_name()),
+                ));
             }
             links.push(LinkGeometry { a: fitted.a, b: fitted.b, radius: fitted.radius.max(MIN_LENGTH) });
         }
@@ -568,9 +597,15 @@ fn palm_from_shapes(shapes: &[(Isometry3, &Geom)], file: &Path, palm: &str) -> R
         [(pose, geom)] if !matches!(geom, Geom::Points(_)) => {
             let kind = match geom {
                 Geom::Sphere(r) => ShapeKind::Sphere { radius: len("radius", *r)? },
-                Geom::Box(h) => ShapeKind::Box { half_extents: [len("box size", h[0])?, len("box size", h[1])?, len("box size", h[2])?] },
-                Geom::Cylinder(r, h) => ShapeKind::Cylinder { radius: len("radius", *r)?, half_height: len("length", *h)? },
-                Geom::Capsule(r, h) => ShapeKind::Capsule { radius: len("radius", *r)?, half_height: len("length", *h)? },
+                Geom::Box(h) => ShapeKind::Box {
+                    half_extents: [len("box size", h[0])?, len("box size", h[1])?, len("box size", h[2])?],
+                },
+                Geom::Cylinder(r, h) => {
+                    ShapeKind::Cylinder { radius: len("radius", *r)?, half_height: len("length", *h)? }
+                }
+                Geom::Capsule(r, h) => {
+                    ShapeKind::Capsule { radius: len("radius", *r)?, half_height: len("length", *h)? }
+                }
                 Geom::Points(_) => unreachable!("excluded by the pattern"),
             };
             Ok(Some((kind, *pose)))

@@ -35,7 +35,11 @@ pub(crate) fn read(text: &str, doc: &roxmltree::Document<'_>, file: &Path, meshe
                 urdf_rs::Geometry::Sphere { radius } => Geom::Sphere(len("sphere radius", *radius)?),
                 urdf_rs::Geometry::Box { size } => {
                     let s = size.0;
-                    Geom::Box([len("box size", s[0])? / 2.0, len("box size", s[1])? / 2.0, len("box size", s[2])? / 2.0])
+                    Geom::Box([
+                        len("box size", s[0])? / 2.0,
+                        len("box size", s[1])? / 2.0,
+                        len("box size", s[2])? / 2.0,
+                    ])
                 }
                 urdf_rs::Geometry::Cylinder { radius, length } => {
                     Geom::Cylinder(len("cylinder radius", *radius)?, len("cylinder length", *length)? / 2.0)
@@ -53,9 +57,10 @@ pub(crate) fn read(text: &str, doc: &roxmltree::Document<'_>, file: &Path, meshe
         links.push(Link { name: link.name.clone(), shapes, file_frame: Isometry3::identity() });
     }
     let index = |name: &str, joint: &str, role: &str| {
-        links.iter().position(|l| l.name == name).ok_or_else(|| {
-            robot_error(file, format!("joint `{joint}`: its {role} link `{name}` is not defined"))
-        })
+        links
+            .iter()
+            .position(|l| l.name == name)
+            .ok_or_else(|| robot_error(file, format!("joint `{joint}`: its {role} link `{name}` is not defined")))
     };
     let mut joints = Vec::with_capacity(robot.joints.len());
     for j in &robot.joints {
@@ -74,7 +79,9 @@ pub(crate) fn read(text: &str, doc: &roxmltree::Document<'_>, file: &Path, meshe
                 axis: check_axis(file, &owner, j.axis.xyz.0)?,
                 limits: Some([j.limit.lower, j.limit.upper]),
             },
-            urdf_rs::JointType::Continuous => JointKind::Revolute { axis: check_axis(file, &owner, j.axis.xyz.0)?, limits: None },
+            urdf_rs::JointType::Continuous => {
+                JointKind::Revolute { axis: check_axis(file, &owner, j.axis.xyz.0)?, limits: None }
+            }
             urdf_rs::JointType::Prismatic => JointKind::Prismatic { axis: check_axis(file, &owner, j.axis.xyz.0)? },
             urdf_rs::JointType::Floating => JointKind::Other("floating"),
             urdf_rs::JointType::Planar => JointKind::Other("planar"),

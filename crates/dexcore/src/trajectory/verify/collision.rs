@@ -157,14 +157,14 @@ fn pairs(file: &Checked<'_>) -> Vec<Pair> {
             let link = Body::Link(f, k);
             let tip_of = (k == file.file.fingers[f].tip_link).then_some(f);
             out.push(Pair { a: link, b: Body::Object, tip_of });
-            if k > 0 {
+            if k > 0 && !excluded(file, [f, k], None) {
                 out.push(Pair { a: link, b: Body::Palm, tip_of: None });
             }
             out.extend((0..bodies.obstacles.len()).map(|o| Pair { a: link, b: Body::Obstacle(o), tip_of: None }));
             for (g, others) in bodies.links.iter().enumerate().skip(f) {
                 for m in 0..others.len() {
                     let joined_or_seen = g == f && (m <= k || m - k < 2);
-                    if !joined_or_seen {
+                    if !joined_or_seen && !excluded(file, [f, k], Some([g, m])) {
                         out.push(Pair { a: link, b: Body::Link(g, m), tip_of: None });
                     }
                 }
@@ -172,6 +172,11 @@ fn pairs(file: &Checked<'_>) -> Vec<Pair> {
         }
     }
     out
+}
+
+/// Whether the file's `collision_exclusions` list link `a` against `b` (the palm if `None`).
+fn excluded(file: &Checked<'_>, a: [usize; 2], b: Option<[usize; 2]>) -> bool {
+    file.file.collision_exclusions.iter().any(|e| (e.a == a && e.b == b) || (b == Some(e.a) && e.b == Some(a)))
 }
 
 fn name(b: Body) -> String {

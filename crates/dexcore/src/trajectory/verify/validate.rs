@@ -292,6 +292,16 @@ fn bodies_and_fingers(file: &TrajectoryFile, pass: &mut Pass<'_>) -> (Option<Iso
     for (f, finger) in file.fingers.iter().enumerate() {
         finger_fields(f, finger, pass);
     }
+    for (i, e) in file.collision_exclusions.iter().enumerate() {
+        for [f, k] in std::iter::once(e.a).chain(e.b) {
+            if file.fingers.get(f).is_none_or(|finger| k >= finger.links.len()) {
+                pass.fail(&format!("collision_exclusions[{i}]"), format!("finger {f} has no link {k}"));
+            }
+        }
+        if e.b == Some(e.a) {
+            pass.fail(&format!("collision_exclusions[{i}]"), "a link cannot be excluded from itself");
+        }
+    }
     (palm, obstacles)
 }
 
