@@ -266,7 +266,7 @@ mod tests {
         let mut balls = Vec::new();
         add_piece(
             &Piece::Round(0.01, 0.02),
-            &Isometry3::new(Vector3::new(0.02, 0.0, 0.0), Vector3::y() * 1.5707963267948966),
+            &Isometry3::new(Vector3::new(0.02, 0.0, 0.0), Vector3::y() * std::f64::consts::FRAC_PI_2),
             &mut balls,
         );
         balls.push((tip, 0.01));

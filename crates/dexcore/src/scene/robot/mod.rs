@@ -540,10 +540,10 @@ fn build(model: &Model, spec: &RobotSpec, file: &Path, hand_file: &Path) -> Resu
     for (f, (name, names, joints, tip, tip_radius)) in fingers.into_iter().enumerate() {
         let dof = joints.len();
         let mut links = Vec::with_capacity(dof);
-        for k in 0..dof {
+        for (k, link_file_name) in names.iter().enumerate() {
             let body = HandBody::Link { finger: f, link: k };
             let (ball_list, axes) = balls.get(&body).map_or((&[][..], &[][..]), |(b, a)| (&b[..], &a[..]));
-            let link_name = || format!("link `{}`", names[k]);
+            let link_name = || format!("link `{link_file_name}`");
             let fitted = if k + 1 == dof {
                 capsule::tip_capsule(ball_list, &tip, tip_radius).map_err(|excess| {
                     robot_error(
