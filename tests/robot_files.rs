@@ -315,3 +315,27 @@ fn the_verifier_skips_the_files_collision_exclusions_and_checks_their_indices() 
     let v = dexcore::trajectory::verify(&file);
     assert!(v.iter().any(|v| v.message == "collision_exclusions[0]: finger 0 has no link 9"), "{:?}", &v[..1]);
 }
+
+#[test]
+fn link_meshes_load_through_package_paths_and_are_enclosed() {
+    let dir = temp_dir("robot_mesh");
+    let d = dir.path();
+    std::fs::create_dir_all(d.join("t/meshes")).unwrap();
+    // A tetrahedron 1 cm out along z, in millimetres (scale 0.001).
+    let obj = "v 0 0 0\nv 8 0 10\nv 0 8 10\nv -8 -8 40\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+    write(d.join("t/meshes"), "a1.obj", obj);
+    let robot = urdf_hand(B2_REVOLUTE).replace(
+        r#"<geometry><cylinder radius="0.005" length="0.04"/></geometry>"#,
+        r#"<geometry><mesh filename="package://t/meshes/a1.obj" scale="0.001 0.001 0.001"/></geometry>"#,
+    );
+    let hand = try_load(d, &robot, ADAPTER).unwrap();
+    let l = &hand.fingers[0].links[0];
+    let (a, b) = (l.a.coords, l.b.coords);
+    for v in [[0.0, 0.0, 0.0], [8.0, 0.0, 10.0], [0.0, 8.0, 10.0], [-8.0, -8.0, 40.0]] {
+        // The vertex, placed by the collision origin (z + 0.02), lies inside the capsule.
+        let p = dexcore::math::Vector3::new(v[0] * 1e-3, v[1] * 1e-3, v[2] * 1e-3 + 0.02);
+        let t = ((p - a).dot(&(b - a)) / (b - a).norm_squared()).clamp(0.0, 1.0);
+        assert!((p - (a + (b - a) * t)).norm() <= l.radius + 1e-12, "{v:?} outside {l:?}");
+    }
+    assert!(l.radius < 0.012, "{l:?}");
+}

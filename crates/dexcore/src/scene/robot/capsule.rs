@@ -190,8 +190,11 @@ pub(crate) fn tip_capsule(balls: &[Ball], tip: &Point3, radius: Real) -> Result<
                 excess = excess.max(radial - room);
                 continue;
             }
-            let w = (room * room - radial * radial).max(0.0).sqrt();
-            if t + w < 0.0 {
+            // The segment reaches as far as the exact radius needs (the slack only lets
+            // shapes flush with the fingertip's surface count as fitting).
+            let exact = (radius - r).max(0.0);
+            let w = (exact * exact - radial * radial).max(0.0).sqrt();
+            if t + w < -SLACK {
                 // Beyond the fingertip's far cap.
                 excess = excess.max(-(t + w));
             }
