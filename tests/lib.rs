@@ -10,6 +10,7 @@ mod motion;
 mod output;
 mod quality;
 mod redundant_fingers;
+mod robot_files;
 mod rolling;
 mod rolling_model;
 mod solve_verify;

@@ -18,6 +18,6 @@ mod ik;
 pub const LIMIT_TOLERANCE: crate::math::Real = 1e-9;
 
 pub use dynamics::{JointDynamics, DEFAULT_ACCELERATION_LIMIT, DEFAULT_VELOCITY_LIMIT};
-pub use finger::{Finger, Joint, LinkGeometry, MAX_DOF, MAX_FINGERS};
-pub use hand::{Hand, Palm, MAX_LINKS};
+pub use finger::{Finger, Joint, LinkGeometry, Workspace, MAX_DOF, MAX_FINGERS};
+pub use hand::{Hand, HandBody, Palm, MAX_LINKS};
 pub use ik::IkSolver;

@@ -14,6 +14,7 @@ mod dynamics;
 mod hand;
 pub mod limits;
 mod resolve;
+mod robot;
 pub mod spec;
 mod toml_error;
 
