@@ -36,9 +36,9 @@ use crate::math::{Isometry3, Point3, Real};
 use crate::path::World;
 
 /// Object translation (m) beyond which a pose of the path is a pose of the bound.
-const BOUND_POSE_TRANSLATION: Real = 2e-3;
+pub const BOUND_POSE_TRANSLATION: Real = 2e-3;
 /// Object rotation (rad) beyond which a pose of the path is a pose of the bound.
-const BOUND_POSE_ROTATION: Real = 0.02;
+pub const BOUND_POSE_ROTATION: Real = 0.02;
 
 /// The measures of one solution.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
