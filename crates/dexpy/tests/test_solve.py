@@ -174,16 +174,18 @@ def test_a_run_out_of_time_is_not_an_error(pencil_scene: dexcore.Scene) -> None:
     assert s.object_poses.shape == (0, 7) and s.joints.shape == (0, 4, 3)
 
 
-def test_an_unreachable_goal_raises_scene_error(tmp_path: Path) -> None:
+def test_an_unreachable_auto_goal_is_a_planning_failure(tmp_path: Path) -> None:
+    # No finger reaches the object at the goal: an `auto` grasp that cannot be found is a
+    # failure of the search (as `dex solve`'s exit 3), found at once, not bad input.
     text = (SCENES / "sphere.toml").read_text().replace(
         'object_pose = { position = [0.0, 0.0, 0.09], rpy', 'object_pose = { position = [0.0, 0.0, 0.5], rpy')
     path = tmp_path / "far.toml"
     path.write_text(text)
     scene = dexcore.Scene.load(path)
-    with pytest.raises(dexcore.SceneError) as info:
-        dexcore.Planner(scene, seed=0).solve(time_limit=10)
-    e = info.value
-    assert e.field == "goal" and str(e).startswith(f"{path}: goal: ")
+    started = time.monotonic()
+    solution = dexcore.Planner(scene, seed=0).solve(time_limit=10)
+    assert not solution.solved
+    assert time.monotonic() - started < 5
 
 
 def test_solve_releases_the_gil(sphere_scene: dexcore.Scene) -> None:
