@@ -1,6 +1,7 @@
 //! One finger: a serial chain of revolute joints (thesis 2.1.2) and its forward kinematics.
 
 use super::ik::IkSolver;
+use super::reach_table::ReachTable;
 use crate::math::{Isometry3, Point3, Real, UnitQuaternion, UnitVector3, Vector3};
 
 /// The largest number of joints a finger may have (fixed-size joint vectors on the hot path).
@@ -202,6 +203,13 @@ impl Finger {
     /// Returns `false` when out of reach or outside the joint limits.
     pub fn inverse(&self, target: &Point3, q: &mut [Real]) -> bool {
         IkSolver::solve(self, target, q)
+    }
+
+    /// [`Finger::inverse`] for a finger whose [`ReachTable`] is at hand (closed-form fingers
+    /// ignore it): a target outside the table's workspace has no solution without a
+    /// descent, and a reachable one is also descended to from a table sample next to it.
+    pub fn inverse_with_table(&self, table: Option<&ReachTable>, target: &Point3, q: &mut [Real]) -> bool {
+        IkSolver::solve_with_table(self, table, target, q)
     }
 
     /// Solves for joint values putting `tool`, a point of the last link (its frame), at

@@ -13,6 +13,7 @@
 //! asks and re-solving a holding finger at its own contact never moves it.
 
 use super::finger::{Finger, MAX_DOF};
+use super::reach_table::ReachTable;
 use crate::math::{Matrix3, Point3, Real, Vector3};
 
 /// Reach tolerance of the numerical solver (metres): a descent stops below it.
@@ -27,6 +28,25 @@ const NULL_SPACE_GAIN: Real = 0.5;
 const NULL_SPACE_STEP: Real = 0.02;
 /// Damping of the least-squares step (metres).
 const DLS_DAMPING: Real = 1e-3;
+/// A descent whose error is above this (metres) and shrinks by less than [`STALL_RATIO`]
+/// for [`STALL_ITERATIONS`] iterations in a row has stalled against its joint limits (the
+/// target is out of reach from there) and stops: a reachable target's error shrinks by
+/// far more per step, and without the stop an unreachable one cost every iteration of
+/// every start, 95% of the fingertip IK's time in a five-finger grasp search.
+const STALL_FLOOR: Real = 1e-4;
+/// See [`STALL_FLOOR`].
+const STALL_RATIO: Real = 0.95;
+/// See [`STALL_FLOOR`].
+const STALL_ITERATIONS: usize = 3;
+/// The null-space term is applied while the tip is farther than this from the target
+/// (metres): close to it, the plain step converges quadratically, while the null-space
+/// step's second-order effect on the tip kept a descent from reaching [`DLS_TOLERANCE`]
+/// for tens of iterations. The solution stays on the warm start's branch, within about
+/// the null-space step's square of the nearest one.
+const NULL_SPACE_UNTIL: Real = 1e-5;
+/// A warm start whose tip is this close to the target (metres) is descended from before a
+/// reach table's seed: it is a motion's previous step, and its branch is the one to keep.
+const WARM_START_NEAR: Real = 0.01;
 /// Iterations per start of the numerical solver.
 const DLS_ITERATIONS: usize = 60;
 /// Starting postures tried by the numerical solver, as fractions of each joint's range,
@@ -63,6 +83,12 @@ impl IkSolver {
 
     /// Solves `finger`'s IK for tip centre `target`; see [`Finger::inverse`].
     pub fn solve(finger: &Finger, target: &Point3, q: &mut [Real]) -> bool {
+        Self::solve_with_table(finger, None, target, q)
+    }
+
+    /// [`IkSolver::solve`], a numerical finger consulting `table` (built for this finger)
+    /// for which targets to refuse and where to start; see [`Finger::inverse_with_table`].
+    pub fn solve_with_table(finger: &Finger, table: Option<&ReachTable>, target: &Point3, q: &mut [Real]) -> bool {
         if !target.coords.iter().all(|v| v.is_finite()) {
             return false;
         }
@@ -84,7 +110,7 @@ impl IkSolver {
             IkSolver::Numerical => {
                 // Limits or poses that are not finite (only in a hand built in code: files
                 // bound them) make every step NaN: no solution, never a NaN posture.
-                damped_least_squares(finger, target, q) && q[..finger.dof()].iter().all(|v| v.is_finite())
+                damped_least_squares(finger, target, q, table) && q[..finger.dof()].iter().all(|v| v.is_finite())
             }
         }
     }
@@ -131,33 +157,87 @@ fn wrap_angle(a: Real) -> Real {
 /// descent from the warm start is drawn toward it in the chain's null space, so the solution
 /// found is the one of the warm start's branch nearest to it; a warm start within
 /// [`DLS_ACCEPT`] of the target is the solution.
-fn damped_least_squares(finger: &Finger, target: &Point3, q: &mut [Real]) -> bool {
+///
+/// A warm start whose tip is within [`WARM_START_NEAR`] of the target (a motion followed
+/// step by step, whose branch the warm start names) is descended from a second time with
+/// adaptive damping before any other start. With a [`ReachTable`], a target no sample came
+/// near has no solution, and the descent also starts from the joints of the sample next to
+/// the target: first, unless the warm start is that near.
+fn damped_least_squares(finger: &Finger, target: &Point3, q: &mut [Real], table: Option<&ReachTable>) -> bool {
     let dof = finger.dof();
-    let mut trial = [0.0; MAX_DOF];
-    let mut rest = [0.0; MAX_DOF];
     let warm_ok = finger.within_limits(&q[..dof], 0.0) && q[..dof].iter().all(|v| v.is_finite());
-    if warm_ok && (finger.tip_centre(&q[..dof]) - target).norm() < DLS_ACCEPT {
+    let warm_distance = if warm_ok { (finger.tip_centre(&q[..dof]) - target).norm() } else { Real::INFINITY };
+    if warm_distance < DLS_ACCEPT {
         return true;
     }
+    let seed = match table.map(|t| t.seed(target)) {
+        Some(None) => return false,
+        Some(Some(seed)) => Some(seed),
+        None => None,
+    };
+    let mut rest = [0.0; MAX_DOF];
     rest[..dof].copy_from_slice(&q[..dof]);
-    let starts = usize::from(warm_ok) + DLS_RESTARTS.len();
-    for s in 0..starts {
-        let toward = (warm_ok && s == 0).then_some(&rest[..dof]);
-        if warm_ok && s == 0 {
-            trial[..dof].copy_from_slice(&q[..dof]);
-        } else {
-            let f = DLS_RESTARTS[s - usize::from(warm_ok)];
-            for (t, j) in trial.iter_mut().zip(&finger.joints) {
-                *t = j.limits[0] + f * (j.limits[1] - j.limits[0]);
-            }
-            finger.couple(&mut trial[..dof]);
+    let mut starts = [Start::Warm; 3 + DLS_RESTARTS.len()];
+    let mut count = 0;
+    let mut push = |s: Start| {
+        starts[count] = s;
+        count += 1;
+    };
+    let seed_first = seed.is_some() && warm_distance > WARM_START_NEAR;
+    if seed_first {
+        push(Start::Seed);
+    }
+    if warm_ok {
+        push(Start::Warm);
+        if warm_distance <= WARM_START_NEAR {
+            push(Start::WarmAdaptive);
         }
-        if dls_descend_tool(finger, &finger.tip, target, &mut trial[..dof], DampingRule::Fixed, toward) {
+    }
+    if seed.is_some() && !seed_first {
+        push(Start::Seed);
+    }
+    DLS_RESTARTS.iter().for_each(|&f| push(Start::Fraction(f)));
+    let mut trial = [0.0; MAX_DOF];
+    for start in &starts[..count] {
+        let toward = match start {
+            Start::Warm | Start::WarmAdaptive => {
+                trial[..dof].copy_from_slice(&rest[..dof]);
+                Some(&rest[..dof])
+            }
+            Start::Seed => {
+                trial[..dof].copy_from_slice(seed.unwrap_or(&rest[..dof]));
+                None
+            }
+            Start::Fraction(f) => {
+                for (t, j) in trial.iter_mut().zip(&finger.joints) {
+                    *t = j.limits[0] + f * (j.limits[1] - j.limits[0]);
+                }
+                finger.couple(&mut trial[..dof]);
+                None
+            }
+        };
+        let damping = if matches!(start, Start::WarmAdaptive) { DampingRule::Adaptive } else { DampingRule::Fixed };
+        if dls_descend_tool(finger, &finger.tip, target, &mut trial[..dof], damping, toward) {
             q[..dof].copy_from_slice(&trial[..dof]);
             return true;
         }
     }
     false
+}
+
+/// Where a numerical descent starts.
+#[derive(Clone, Copy)]
+enum Start {
+    /// The caller's joints (drawn toward them in the null space).
+    Warm,
+    /// The caller's joints again, near the target, with adaptive damping: it converges next
+    /// to a singularity (the finger almost straight), where the fixed damping stalls and a
+    /// restart would take another posture.
+    WarmAdaptive,
+    /// A reach table's sample next to the target.
+    Seed,
+    /// Every joint at this fraction of its range.
+    Fraction(Real),
 }
 
 /// Damped least squares putting `tool`, a point fixed in the last link's frame, at `target`
@@ -221,13 +301,25 @@ fn dls_descend_tool(
     }
     let coupled = finger.has_couplings();
     let mut frames = [crate::math::Isometry3::identity(); MAX_DOF];
+    let mut previous = Real::INFINITY;
+    let mut stalled = 0;
     for _ in 0..DLS_ITERATIONS {
         finger.forward(q, &mut frames[..dof]);
         let tip = frames[dof - 1] * tool;
         let error = target - tip;
-        if error.norm() < DLS_TOLERANCE {
+        let e = error.norm();
+        if e < DLS_TOLERANCE {
             return true;
         }
+        if damping == DampingRule::Fixed && e > STALL_FLOOR && e > STALL_RATIO * previous {
+            stalled += 1;
+            if stalled >= STALL_ITERATIONS {
+                return false;
+            }
+        } else {
+            stalled = 0;
+        }
+        previous = e;
         // Jacobian columns: axis_i x (tip - joint_i), all in the world frame; a coupled
         // joint's column joins its master's, times the multiplier.
         let mut joint_columns = [Vector3::zeros(); MAX_DOF];
@@ -261,7 +353,7 @@ fn dls_descend_tool(
         // (I - J+ J) (rest - q), with J+ = J^T (J J^T + lambda^2)^-1: zero for a chain whose
         // tip position takes all its independent joints.
         let mut toward = [0.0; MAX_DOF];
-        if let Some(rest) = rest.filter(|_| n > 3) {
+        if let Some(rest) = rest.filter(|_| n > 3 && e > NULL_SPACE_UNTIL) {
             let mut jz = Vector3::zeros();
             for k in 0..n {
                 toward[k] = rest[unknowns[k]] - q[unknowns[k]];

@@ -6,6 +6,8 @@
 //!   ([`Coupling`]).
 //! - [`IkSolver`]: the closed-form solver of abduction-flexion-flexion fingers (the thesis's
 //!   hand, one consistent solution as 2.1.3 asks) and damped least squares for any other chain.
+//! - [`ReachTable`]: a numerical finger's fingertip workspace in voxels, which targets its
+//!   IK may refuse at once and where its descent starts.
 //! - [`Hand`]: the palm and its fingers.
 //! - [`JointDynamics`]: the joints' speed and acceleration limits.
 
@@ -13,6 +15,7 @@ mod dynamics;
 mod finger;
 mod hand;
 mod ik;
+mod reach_table;
 
 /// How far past a joint limit a checked configuration may lie (rad): above the rounding of
 /// the IK and of path interpolation, far below any resolution of the planner or the verifier.
@@ -22,3 +25,4 @@ pub use dynamics::{JointDynamics, DEFAULT_ACCELERATION_LIMIT, DEFAULT_VELOCITY_L
 pub use finger::{Coupling, Finger, Joint, LinkGeometry, Workspace, COUPLING_TOLERANCE, MAX_DOF, MAX_FINGERS};
 pub use hand::{Hand, HandBody, Palm, MAX_LINKS};
 pub use ik::IkSolver;
+pub use reach_table::{ReachTable, REACH_TABLE_SAMPLES, REACH_TABLE_VOXEL};

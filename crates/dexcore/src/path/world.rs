@@ -5,7 +5,11 @@ use crate::config::{Configuration, PoseMetric};
 use crate::contact::rolling::{self, RollFailure, RollingSurface};
 use crate::geometry::{Surface, SurfacePoint};
 use crate::grasp::{Contact, ContactModel, GraspAnalyzer};
-use crate::kinematics::{Hand, LIMIT_TOLERANCE, MAX_DOF, MAX_FINGERS};
+use std::sync::{Arc, OnceLock};
+
+use crate::kinematics::{
+    Hand, ReachTable, LIMIT_TOLERANCE, MAX_DOF, MAX_FINGERS, REACH_TABLE_SAMPLES, REACH_TABLE_VOXEL,
+};
 use crate::math::{Isometry3, Point3, Real};
 use crate::scene::{LiftRule, Scene};
 
@@ -113,6 +117,9 @@ pub struct World {
     pub exact_ball: Option<Real>,
     /// Which fingers of a node (every finger holding) may lift ([`World::is_stable`]).
     pub lift_rule: LiftRule,
+    /// Per finger, the reach table of a numerically solved finger, built on first use
+    /// ([`World::reach_table`]).
+    reach_tables: Vec<OnceLock<Option<Arc<ReachTable>>>>,
 }
 
 impl World {
@@ -151,7 +158,33 @@ impl World {
             rolling: scene.rolling,
             exact_ball: scene.object.exact_ball,
             lift_rule: scene.planner.lift_rule,
+            reach_tables: scene.hand.fingers.iter().map(|_| OnceLock::new()).collect(),
         }
+    }
+
+    /// Finger `f`'s reach table, which its IK consults for every contact the planner
+    /// places; `None` for a closed-form finger, whose IK is cheaper than a look-up. Built
+    /// on first use from fixed samples (a few milliseconds a finger), so the same in every
+    /// solve and thread.
+    pub fn reach_table(&self, f: usize) -> Option<&ReachTable> {
+        self.shared_reach_table(f).map(|t| &**t)
+    }
+
+    fn shared_reach_table(&self, f: usize) -> Option<&Arc<ReachTable>> {
+        let finger = &self.hand.fingers[f];
+        if finger.ik.is_closed_form() {
+            return None;
+        }
+        self.reach_tables[f]
+            .get_or_init(|| ReachTable::sample(finger, REACH_TABLE_SAMPLES, REACH_TABLE_VOXEL).map(Arc::new))
+            .as_ref()
+    }
+
+    /// Gives finger `f` the reach table of finger `g` of `other`, the same finger in
+    /// another world (a finger set's world and the whole hand's), so that it is sampled once.
+    pub fn share_reach_table(&self, f: usize, other: &World, g: usize) {
+        let table = other.shared_reach_table(g).cloned();
+        let _ = self.reach_tables[f].set(table);
     }
 
     /// Number of fingers.
@@ -188,7 +221,8 @@ impl World {
         let o = self.joint_offsets[f];
         let mut q = [0.0; MAX_DOF];
         q[..finger.dof()].copy_from_slice(&joints[o..o + finger.dof()]);
-        if finger.inverse_contact(&p, &n, &mut q[..finger.dof()]) {
+        let target = p + n * finger.tip_radius;
+        if finger.inverse_with_table(self.reach_table(f), &target, &mut q[..finger.dof()]) {
             joints[o..o + finger.dof()].copy_from_slice(&q[..finger.dof()]);
             true
         } else {

@@ -193,6 +193,9 @@ impl FingerSet {
         sub.planner.method = Some(Method::Gsn);
         sub.planner.grasp_fingers = None;
         let world = PlanningWorld::new(&sub);
+        for (i, &f) in fingers.iter().enumerate() {
+            world.share_reach_table(i, full, f);
+        }
         FingerSet {
             fingers,
             scene: sub,

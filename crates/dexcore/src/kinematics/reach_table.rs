@@ -1,0 +1,275 @@
+//! A numerical finger's fingertip workspace as a voxel table (thesis 2.1.3, 3.2.2): which
+//! tip-centre targets the finger may reach, and a joint vector that reaches near each.
+//!
+//! The reachability sphere of 3.2.2 bounds the workspace loosely: on the Allegro-like and
+//! human-like hands only about 5% of its volume is reachable, and a damped-least-squares
+//! IK that fails costs every restart's descent. A grasp search draws contacts that are mostly
+//! out of reach, so it consults this table first: a target whose voxel and neighbours
+//! no joint sample reached is refused at the price of one lookup, and a reachable one is
+//! solved from the joints of a sample that landed next to it, which converges in a few
+//! iterations where a start from the middle of the range took tens.
+//!
+//! The table is approximate in one direction only through its sampling: a reachable target
+//! in a corner of the workspace that no sample's voxel neighbourhood covers is refused (the
+//! unit test bounds how often, far below a grasp search's other losses). The planner's
+//! checks never use it: it only chooses which IK calls to make and where they start.
+
+use super::finger::Finger;
+use crate::math::{Point3, Real, Vector3};
+
+/// Joint samples drawn per finger (fixed seed).
+pub const REACH_TABLE_SAMPLES: usize = 20_000;
+/// Voxel edge (m): a fingertip's size, so that a voxel's neighbourhood is about a contact's
+/// uncertainty.
+pub const REACH_TABLE_VOXEL: Real = 0.004;
+
+/// No sample in the voxel or its neighbourhood.
+const EMPTY: u32 = u32::MAX;
+
+/// The voxels a finger's tip centre reaches, each with a joint vector reaching into it or
+/// next to it.
+#[derive(Clone, Debug)]
+pub struct ReachTable {
+    /// Corner of voxel (0, 0, 0), world frame.
+    corner: Point3,
+    voxel: Real,
+    dims: [usize; 3],
+    /// Per voxel (x fastest): the index of its seed, or [`EMPTY`].
+    cells: Vec<u32>,
+    /// The seeds' joint vectors, `dof` values each.
+    seeds: Vec<Real>,
+    dof: usize,
+}
+
+impl ReachTable {
+    /// Samples `samples` joint vectors of `finger` uniformly within its limits (fixed seed)
+    /// and bins their tip centres in voxels of edge `voxel`; every voxel next to a reached
+    /// one (26-neighbourhood) is reached too, with a neighbour's seed. `None` when the
+    /// finger's reach is not a finite, positive size (a hand built in code).
+    #[must_use]
+    pub fn sample(finger: &Finger, samples: usize, voxel: Real) -> Option<ReachTable> {
+        use rand::SeedableRng;
+        let (centre, radius) = finger.reach_sphere();
+        let half = radius + 2.0 * voxel;
+        if !(half.is_finite() && centre.coords.iter().all(|c| c.is_finite()) && voxel > 0.0) {
+            return None;
+        }
+        let side = (2.0 * half / voxel).ceil() as usize + 1;
+        if side > 1024 {
+            return None;
+        }
+        let dof = finger.dof();
+        let mut table = ReachTable {
+            corner: centre - Vector3::repeat(half),
+            voxel,
+            dims: [side; 3],
+            cells: vec![EMPTY; side * side * side],
+            seeds: Vec::new(),
+            dof,
+        };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+        let mut q = vec![0.0; dof];
+        let mut sampled = Vec::new();
+        for _ in 0..samples {
+            finger.sample_joints(&mut rng, &mut q);
+            if let Some(cell) = table.cell_of(&finger.tip_centre(&q)) {
+                if table.cells[cell] == EMPTY {
+                    table.cells[cell] = sampled.len() as u32;
+                    table.seeds.extend_from_slice(&q);
+                    sampled.push(cell);
+                }
+            }
+        }
+        table.dilate(&sampled);
+        Some(table)
+    }
+
+    /// Gives every empty voxel next to a sampled one the seed of the first sampled
+    /// neighbour (in the samples' order), from the sampled voxels only.
+    fn dilate(&mut self, sampled: &[usize]) {
+        let [nx, ny, _] = self.dims;
+        for &cell in sampled {
+            let (x, y, z) = (cell % nx, (cell / nx) % ny, cell / (nx * ny));
+            for j in neighbours(x, y, z, self.dims) {
+                if self.cells[j] == EMPTY {
+                    self.cells[j] = self.cells[cell];
+                }
+            }
+        }
+    }
+
+    /// The voxel holding `p`, if inside the table.
+    fn cell_of(&self, p: &Point3) -> Option<usize> {
+        let local = (p - self.corner) / self.voxel;
+        let mut index = [0usize; 3];
+        for k in 0..3 {
+            let v = local[k].floor();
+            if !(v >= 0.0 && v < self.dims[k] as Real) {
+                return None;
+            }
+            index[k] = v as usize;
+        }
+        Some(index[0] + self.dims[0] * (index[1] + self.dims[1] * index[2]))
+    }
+
+    /// Joints of a sample whose tip centre lies in `target`'s voxel or next to it; `None`
+    /// when no sample came near (the target is taken to be out of reach).
+    #[must_use]
+    pub fn seed(&self, target: &Point3) -> Option<&[Real]> {
+        let cell = self.cell_of(target)?;
+        let s = self.cells[cell];
+        (s != EMPTY).then(|| &self.seeds[s as usize * self.dof..(s as usize + 1) * self.dof])
+    }
+
+    /// Number of voxels that samples reached (before the neighbourhood is added).
+    #[must_use]
+    pub fn sampled_voxels(&self) -> usize {
+        self.seeds.len() / self.dof.max(1)
+    }
+}
+
+/// Indices of the voxels around `(x, y, z)` within `dims`, in a fixed order.
+fn neighbours(x: usize, y: usize, z: usize, dims: [usize; 3]) -> impl Iterator<Item = usize> {
+    let [nx, ny, nz] = dims;
+    (-1i64..=1).flat_map(|dz| (-1i64..=1).flat_map(move |dy| (-1i64..=1).map(move |dx| (dx, dy, dz)))).filter_map(
+        move |(dx, dy, dz)| {
+            let (a, b, c) = (x as i64 + dx, y as i64 + dy, z as i64 + dz);
+            let inside = a >= 0 && b >= 0 && c >= 0 && a < nx as i64 && b < ny as i64 && c < nz as i64;
+            inside.then(|| a as usize + nx * (b as usize + ny * c as usize))
+        },
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::{IkSolver, Joint, LinkGeometry};
+    use crate::math::{Isometry3, UnitQuaternion};
+    use rand::{Rng, SeedableRng};
+
+    /// An Allegro-like finger: abduction, three flexions (one joint more than the tip
+    /// position needs), on a tilted base.
+    fn four_joint_finger() -> Finger {
+        let lengths = [0.0164, 0.054, 0.0384, 0.0267];
+        let limits = [[-0.47, 0.47], [-0.196, 1.61], [-0.174, 1.709], [-0.227, 1.618]];
+        Finger {
+            name: "f".into(),
+            base: Isometry3::from_parts(
+                Vector3::new(0.02, -0.01, 0.03).into(),
+                UnitQuaternion::from_euler_angles(0.2, -0.9, 0.3),
+            ),
+            joints: (0..4)
+                .map(|j| Joint {
+                    origin: Isometry3::translation(if j == 0 { 0.0 } else { lengths[j - 1] }, 0.0, 0.0),
+                    axis: if j == 0 { Vector3::z_axis() } else { Vector3::y_axis() },
+                    limits: limits[j],
+                    coupling: None,
+                })
+                .collect(),
+            links: (0..4)
+                .map(|j| LinkGeometry { a: Point3::origin(), b: Point3::new(lengths[j], 0.0, 0.0), radius: 0.009 })
+                .collect(),
+            tip: Point3::new(lengths[3], 0.0, 0.0),
+            tip_radius: 0.012,
+            ik: IkSolver::Numerical,
+        }
+    }
+
+    fn table(f: &Finger) -> ReachTable {
+        ReachTable::sample(f, REACH_TABLE_SAMPLES, REACH_TABLE_VOXEL).expect("finite finger")
+    }
+
+    #[test]
+    fn reachable_targets_are_kept_and_far_ones_refused() {
+        let f = four_joint_finger();
+        let t = table(&f);
+        // Reachable targets from another stream than the table's.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(77);
+        let mut q = vec![0.0; 4];
+        let mut refused = 0;
+        for _ in 0..5000 {
+            f.sample_joints(&mut rng, &mut q);
+            let tip = f.tip_centre(&q);
+            match t.seed(&tip) {
+                // A seed reaches into the target's voxel or a neighbour: within 2 voxel diagonals.
+                Some(seed) => assert!((f.tip_centre(seed) - tip).norm() < 2.0 * 3f64.sqrt() * REACH_TABLE_VOXEL),
+                None => refused += 1,
+            }
+        }
+        assert!(refused <= 5, "{refused} of 5000 reachable targets refused");
+        let (centre, reach) = f.reach_sphere();
+        assert!(t.seed(&(centre + Vector3::new(reach + 0.02, 0.0, 0.0))).is_none());
+        assert!(t.seed(&Point3::new(Real::NAN, 0.0, 0.0)).is_none());
+        // Behind the base, where no joint vector within the limits puts the tip.
+        let behind = f.base * Point3::new(-0.05, 0.0, 0.0);
+        assert!(t.seed(&behind).is_none());
+    }
+
+    #[test]
+    fn the_ik_with_a_table_solves_at_least_what_it_solves_without() {
+        let f = four_joint_finger();
+        let t = table(&f);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(78);
+        let (centre, reach) = f.reach_sphere();
+        let (mut with, mut without) = (0, 0);
+        for _ in 0..2000 {
+            // Half reachable targets, half anywhere in the reach sphere.
+            let target = if rng.random::<bool>() {
+                let mut q = vec![0.0; 4];
+                f.sample_joints(&mut rng, &mut q);
+                f.tip_centre(&q)
+            } else {
+                centre
+                    + Vector3::new(
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                    ) * reach
+            };
+            let mut a = f.mid_range();
+            if f.inverse_with_table(Some(&t), &target, &mut a) {
+                with += 1;
+                assert!((f.tip_centre(&a) - target).norm() < 1e-8);
+                assert!(f.within_limits(&a, 1e-12));
+            }
+            let mut b = f.mid_range();
+            without += usize::from(f.inverse(&target, &mut b));
+        }
+        assert!(with >= without, "with the table {with}, without {without}");
+    }
+
+    #[test]
+    fn a_target_moved_step_by_step_keeps_the_warm_start_branch() {
+        // Each 0.5 mm step is solved with the table, and by the continuation solver from the
+        // previous posture alone (no table, no restart): wherever the continuation reaches,
+        // the two agree, so a seed never takes a followed finger to another posture of its
+        // family of solutions.
+        let f = four_joint_finger();
+        let t = table(&f);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(79);
+        let mut q = vec![0.0; 4];
+        let mut compared = 0;
+        for _ in 0..100 {
+            f.sample_joints(&mut rng, &mut q);
+            let direction =
+                Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))
+                    .normalize();
+            let start = f.tip_centre(&q);
+            let mut current = q.clone();
+            for step in 1..=20 {
+                let target = start + direction * (0.0005 * Real::from(step));
+                let mut continued = current.clone();
+                let reached = f.inverse_tool_point(&f.tip, &target, &mut continued);
+                if !f.inverse_with_table(Some(&t), &target, &mut current) {
+                    break;
+                }
+                if reached {
+                    let apart = continued.iter().zip(&current).map(|(a, b)| (a - b).abs()).fold(0.0, Real::max);
+                    assert!(apart < 0.02, "step {step}: {current:?} off the continuation {continued:?}");
+                    compared += 1;
+                }
+            }
+        }
+        assert!(compared > 1500, "{compared} steps compared");
+    }
+}
