@@ -1,6 +1,7 @@
 //! `dex bench`: planner statistics over seeds, shaped like thesis tables 4.1-4.5, the
-//! classical baseline side by side (4.2.1), alpha sweeps (figures 4.14-4.16) and the cost
-//! of one random GS_n configuration (table 4.6). The figures come from [`dexcore::bench`].
+//! classical baseline side by side (4.2.1), alpha sweeps (figures 4.14-4.16), beta sweeps of
+//! the general method (Algorithm 6) and the cost of one random GS_n configuration (table
+//! 4.6). The figures come from [`dexcore::bench`].
 
 use std::fmt::Write as _;
 use std::io::IsTerminal;
@@ -10,9 +11,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use dexcore::bench::{grasp_generation, run_scene, seed_range, BenchSettings, RunRecord, Summary};
+use dexcore::manipulation::general::check_beta_applies;
 use dexcore::manipulation::Method;
 use dexcore::manipulation::PlanningWorld;
-use dexcore::scene::limits::{check_alpha, check_time_limit};
+use dexcore::scene::limits::{check_alpha, check_beta, check_time_limit};
 use dexcore::scene::{Guide, Sampler};
 use dexcore::Scene;
 
@@ -24,7 +26,7 @@ pub struct BenchArgs {
     /// Scene files or bundled scene names.
     #[arg(required = true)]
     pub scenes: Vec<String>,
-    /// Runs (seeds) per scene, method and alpha; with `--grasp-gen`, valid configurations.
+    /// Runs (seeds) per scene, method, alpha and beta; with `--grasp-gen`, valid configurations.
     #[arg(long, default_value_t = 200)]
     pub runs: u64,
     /// First seed.
@@ -40,6 +42,11 @@ pub struct BenchArgs {
     /// Constant alphas, comma-separated (an alpha sweep); default: each scene's schedule.
     #[arg(long, value_delimiter = ',')]
     pub alpha: Vec<f64>,
+    /// Betas of the general method, comma-separated (a beta sweep); default: each scene's
+    /// `[planner] beta`. With `--alpha`, every alpha is run with every beta. A scene planned
+    /// by another method is an error.
+    #[arg(long, value_delimiter = ',')]
+    pub beta: Vec<f64>,
     /// What guides GS_n sampling, overriding the scene's `[planner] guide`: `object_path`
     /// or `none` (the thesis's sampling).
     #[arg(long)]
@@ -76,6 +83,9 @@ impl BenchArgs {
         for &a in &self.alpha {
             check_alpha(a).map_err(|reason| Failure::input(format!("--alpha values {reason}")))?;
         }
+        for &b in &self.beta {
+            check_beta(b).map_err(|reason| Failure::input(format!("--beta values {reason}")))?;
+        }
         check_threads("--threads", self.threads)?;
         check_threads("--solve-threads", self.solve_threads)?;
         if let Some(p) = &self.csv {
@@ -106,28 +116,32 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     let interrupt = Arc::new(AtomicBool::new(false));
     let flag = interrupt.clone();
     let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
-    let alphas: Vec<Option<f64>> =
-        if args.alpha.is_empty() { vec![None] } else { args.alpha.iter().copied().map(Some).collect() };
+    let alphas = constants_or_scenes(&args.alpha);
+    let betas = constants_or_scenes(&args.beta);
+    // Refused before any run, not after the scenes before it ran.
+    if !args.beta.is_empty() {
+        for scene in &scenes {
+            for method in methods_of(scene, args) {
+                check_beta_applies(scene, method).map_err(|reason| Failure::input(format!("--beta {reason}")))?;
+            }
+        }
+    }
     let per_scene = usize::try_from(args.runs).unwrap_or(usize::MAX);
-    let total = (scenes.len() * args.method.len().max(1) * alphas.len()).saturating_mul(per_scene);
+    let total = (scenes.len() * args.method.len().max(1) * alphas.len() * betas.len()).saturating_mul(per_scene);
     let progress = Progress::new(total);
     let mut records: Vec<RunRecord> = Vec::new();
     let mut summaries: Vec<Summary> = Vec::new();
     'scenes: for scene in &scenes {
         let world = PlanningWorld::new(scene);
         let mut means: Vec<(Method, Summary)> = Vec::new();
-        let methods = if args.method.is_empty() {
-            vec![scene.planner.method(scene.hand.finger_count())]
-        } else {
-            args.method.clone()
-        };
-        for &method in &methods {
-            for &alpha in &alphas {
+        for method in methods_of(scene, args) {
+            for (alpha, beta) in alphas.iter().flat_map(|&a| betas.iter().map(move |&b| (a, b))) {
                 let settings = BenchSettings {
                     runs: args.runs,
                     seed_base: args.seed_base,
                     time_limit: args.time_limit,
                     alpha,
+                    beta,
                     method,
                     threads: args.threads,
                     solve_threads: args.solve_threads,
@@ -164,9 +178,30 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+/// Each constant as `Some`, or the scene's value alone (`None`) when none is given.
+fn constants_or_scenes(values: &[f64]) -> Vec<Option<f64>> {
+    if values.is_empty() {
+        vec![None]
+    } else {
+        values.iter().copied().map(Some).collect()
+    }
+}
+
+/// The methods `scene` is benched with: `--method`'s, or the scene's own.
+fn methods_of(scene: &Scene, args: &BenchArgs) -> Vec<Method> {
+    if args.method.is_empty() {
+        vec![scene.planner.method(scene.hand.finger_count())]
+    } else {
+        args.method.clone()
+    }
+}
+
 /// One summary; `runs` are its records, in seed order.
 fn print_summary(s: &Summary, runs: &[RunRecord], args: &BenchArgs) {
     let mut alpha = s.alpha.map_or_else(|| "scene's alpha".to_string(), |a| format!("alpha {a}"));
+    if let Some(b) = s.beta {
+        alpha += &format!(", beta {b}");
+    }
     if let Some(g) = args.guide {
         alpha += if g == Guide::None { ", guide none" } else { ", guide object_path" };
     }
@@ -285,16 +320,17 @@ fn run_grasp_gen(args: &BenchArgs, scenes: &[Scene]) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Every run as CSV: scene, method, alpha (empty: the scene's), seed, outcome, times, counts,
-/// quality (the regrasp ratio empty when the bound is 0 or the run unsolved).
+/// Every run as CSV: scene, method, alpha and beta (empty: the scene's), seed, outcome,
+/// times, counts, quality (the regrasp ratio empty when the bound is 0 or the run unsolved).
 fn csv(records: &[RunRecord]) -> String {
-    let mut text = String::from("scene,method,alpha,seed,solved,censored,time_s,explore_s,merge_s,decompose_s,smooth_s,nodes,components,transfers,regrasps,regrasp_bound,regrasp_ratio,waypoints,object_path_length,object_translation_m,object_rotation_rad,fingertip_travel_m,execution_time_s\n");
+    let mut text = String::from("scene,method,alpha,beta,seed,solved,censored,time_s,explore_s,merge_s,decompose_s,smooth_s,nodes,components,transfers,regrasps,regrasp_bound,regrasp_ratio,waypoints,object_path_length,object_translation_m,object_rotation_rad,fingertip_travel_m,execution_time_s\n");
     for r in records {
         let alpha = r.alpha.map(|a| a.to_string()).unwrap_or_default();
+        let beta = r.beta.map(|b| b.to_string()).unwrap_or_default();
         let ratio = r.regrasp_ratio.map(|q| format!("{q:.4}")).unwrap_or_default();
         let _ = writeln!(
             text,
-            "{},{},{alpha},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{},{},{ratio},{},{:.4},{:.4},{:.4},{:.4},{:.3}",
+            "{},{},{alpha},{beta},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{},{},{ratio},{},{:.4},{:.4},{:.4},{:.4},{:.3}",
             r.scene,
             r.method.name(),
             r.seed,

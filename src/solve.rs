@@ -5,10 +5,11 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Instant;
 
+use dexcore::manipulation::general::check_beta_applies;
 use dexcore::manipulation::solve::solve_in;
 use dexcore::manipulation::PlanningWorld;
 use dexcore::manipulation::{Method, SolveOptions, SolveStatus};
-use dexcore::scene::limits::{check_alpha, check_time_limit};
+use dexcore::scene::limits::{check_alpha, check_beta, check_time_limit};
 use dexcore::scene::{Guide, Sampler};
 use dexcore::trajectory::{export, io, Encoding, ExportOptions, TrajectoryFile};
 use dexcore::Scene;
@@ -29,6 +30,10 @@ pub struct SolveArgs {
     /// Constant alpha, overriding the scene's schedule.
     #[arg(long)]
     pub alpha: Option<f64>,
+    /// Beta of the general method, overriding the scene's `[planner] beta` (an error for a
+    /// scene planned by another method).
+    #[arg(long)]
+    pub beta: Option<f64>,
     /// The planner: `gsn` (the thesis's method), `classical` (the baseline of 4.2.1) or
     /// `general` (3.4, Algorithm 6); by default the scene's (`general` when its
     /// `[planner] grasp_fingers` is below the hand's finger count).
@@ -74,6 +79,11 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
     if let Some(a) = args.alpha {
         check_alpha(a).map_err(|reason| Failure::input(format!("--alpha {reason}")))?;
     }
+    if let Some(b) = args.beta {
+        check_beta(b).map_err(|reason| Failure::input(format!("--beta {reason}")))?;
+        let method = args.method.unwrap_or_else(|| scene.planner.method(scene.hand.finger_count()));
+        check_beta_applies(&scene, method).map_err(|reason| Failure::input(format!("--beta {reason}")))?;
+    }
     check_threads("--threads", args.threads)?;
     let out = Output::choose(args.out.as_deref(), args.no_out, &scene.name)?;
     let world = PlanningWorld::new(&scene);
@@ -83,6 +93,7 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
         seed: Some(seed),
         time_limit: args.time_limit,
         alpha: args.alpha,
+        beta: args.beta,
         node_limit: None,
         interrupt: Some(interrupt.clone()),
         method: args.method,

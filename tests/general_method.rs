@@ -1,12 +1,17 @@
 //! The general method of thesis 3.4 (Algorithm 6) on a hand of five fingers whose grasps
 //! take four: solutions over seeds, each checked by the verifier; solutions whose finger set
 //! changes along the path; the choice of a connection through one finger more for a grasp
-//! near instability; the selection of the method from the scene.
+//! near instability; the selection of the method from the scene; beta, overridden per solve
+//! and per bench, and refused for a scene planned by another method.
+
+use std::sync::atomic::Ordering;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+use dexcore::bench::{run_scene, BenchError, BenchSettings, Summary};
 use dexcore::config::Configuration;
+use dexcore::manipulation::general::check_beta_applies;
 use dexcore::manipulation::general::connect::{connect, grasp_epsilon, route_for, NEAR_INSTABILITY_EPSILON};
 use dexcore::manipulation::general::sets::{finger_sets, resting_postures, FingerSet};
 use dexcore::manipulation::local::local_planner::{LocalPlanner, Route};
@@ -16,7 +21,7 @@ use dexcore::scene::LiftRule;
 use dexcore::trajectory::{export, verify, ExportOptions};
 use dexcore::Scene;
 
-use crate::common::root;
+use crate::common::{dex, root, stderr, stdout};
 
 /// Seeds solved (about a second each in release).
 const SEEDS: u64 = 8;
@@ -141,4 +146,80 @@ fn the_method_follows_the_grasp_size_unless_the_scene_names_it_and_bad_sizes_are
         .expect_err("rule")
         .to_string();
     assert!(e.contains("planner.lift_rule") && e.contains("unknown lift rule `any`"), "{e}");
+}
+
+#[test]
+fn a_beta_override_is_the_solves_beta_changes_its_run_and_is_recorded_by_the_bench() {
+    let scene = ring5();
+    assert_eq!(scene.planner.beta, 0.8, "the fixture keeps the default beta");
+    let world = PlanningWorld::new(&scene);
+    let run = |beta: Option<f64>| {
+        let options = SolveOptions { seed: Some(0), time_limit: Some(30.0), beta, ..SolveOptions::default() };
+        let s = solve_in(&world, &scene, &options);
+        assert!(s.solved(), "beta {beta:?}: {:?}", s.status);
+        let g = s.stats.general.clone().expect("general statistics");
+        (g.beta, s.stats.nodes_generated, g.connections, g.attempts_more_fingers + g.attempts_fewer_fingers)
+    };
+    let (own, low) = (run(None), run(Some(0.2)));
+    assert_eq!((own.0, low.0), (0.8, 0.2));
+    // Fewer growth moves, more joining moves: another run from the same seed.
+    assert_ne!((own.1, own.2, own.3), (low.1, low.2, low.3), "beta 0.2 ran as beta 0.8");
+
+    let settings = BenchSettings {
+        runs: 1,
+        seed_base: 0,
+        time_limit: 30.0,
+        alpha: None,
+        beta: Some(0.2),
+        method: Method::General,
+        threads: 1,
+        solve_threads: 1,
+    };
+    let records = run_scene(&scene, &world, &settings, &|| {}, None).expect("bench");
+    assert_eq!((records[0].beta, records[0].alpha, records[0].nodes), (Some(0.2), None, low.1));
+    assert_eq!(Summary::of(&records).beta, Some(0.2));
+}
+
+#[test]
+fn a_beta_for_a_scene_planned_by_another_method_is_refused_naming_the_scene_and_method() {
+    let sphere = Scene::load(&root().join("scenes/sphere.toml")).expect("sphere");
+    let reason =
+        "applies only to the general method (thesis 3.4, Algorithm 6); scene sphere is planned by the gsn method";
+    assert_eq!(check_beta_applies(&sphere, Method::Gsn), Err(reason.to_string()));
+    assert_eq!(check_beta_applies(&ring5(), Method::General), Ok(()));
+
+    // The bench refuses before any run.
+    let world = PlanningWorld::new(&sphere);
+    let settings = BenchSettings {
+        runs: 1,
+        seed_base: 0,
+        time_limit: 1.0,
+        alpha: None,
+        beta: Some(0.5),
+        method: Method::Gsn,
+        threads: 1,
+        solve_threads: 1,
+    };
+    let ran = std::sync::atomic::AtomicUsize::new(0);
+    let e = run_scene(&sphere, &world, &settings, &|| _ = ran.fetch_add(1, Ordering::Relaxed), None).unwrap_err();
+    assert_eq!(e, BenchError::BetaNotApplicable { reason: reason.to_string() });
+    assert_eq!(e.to_string(), format!("beta {reason}"));
+    assert_eq!(ran.load(Ordering::Relaxed), 0);
+
+    // `dex bench` and `dex solve`, with the scene's method or the one asked for; nothing runs.
+    let fixture = root().join("tests/fixtures/ring5_sphere.toml");
+    let ring5 = fixture.to_str().expect("path");
+    for (args, message) in [
+        (vec!["bench", "sphere", "--beta", "0.2,0.5", "--runs", "1"], format!("--beta {reason}")),
+        (
+            vec!["bench", ring5, "--method", "general,classical", "--beta", "0.5", "--runs", "1"],
+            "--beta applies only to the general method (thesis 3.4, Algorithm 6); scene ring5_sphere is planned by the classical method".to_string(),
+        ),
+        (vec!["solve", "sphere", "--beta", "0.5", "--no-out"], format!("--beta {reason}")),
+    ] {
+        let out = dex(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
+        assert_eq!(stderr(&out), format!("error: {message}\n"), "{args:?}");
+        assert!(stdout(&out).is_empty(), "{args:?} ran: {}", stdout(&out));
+    }
 }

@@ -162,7 +162,7 @@ fn bench_on_two_threads_gives_the_serial_results() {
             .lines()
             .map(|l| {
                 let f: Vec<&str> = l.split(',').collect();
-                [&f[..6], &f[11..]].concat().join(",")
+                [&f[..7], &f[12..]].concat().join(",")
             })
             .collect::<Vec<_>>()
     };

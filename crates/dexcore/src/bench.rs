@@ -1,6 +1,7 @@
 //! Planner statistics over seeds, the figures of thesis chapter 4: solve time and nodes
 //! generated per task and method (tables 4.1-4.5), solve time against alpha (figures
-//! 4.14-4.16) and the cost of one random GS_n configuration (table 4.6).
+//! 4.14-4.16) and the cost of one random GS_n configuration (table 4.6); and, for the general
+//! method, solve time against beta (Algorithm 6, which the thesis does not measure).
 //!
 //! Both the `dex bench` command and the Python `dexcore.bench` call these functions, so the
 //! two report the same figures. Runs are independent solves, one thread each; running them
@@ -13,6 +14,7 @@ use std::time::Instant;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+use crate::manipulation::general::check_beta_applies;
 use crate::manipulation::sampling::grasp_generation::GraspGenerator;
 use crate::manipulation::solve::solve_in;
 use crate::manipulation::PlanningWorld;
@@ -32,6 +34,9 @@ pub struct BenchSettings {
     pub time_limit: Real,
     /// A constant alpha overriding the scene's schedule (`None`: the scene's).
     pub alpha: Option<Real>,
+    /// A beta overriding the scene's `[planner] beta` (`None`: the scene's); general method
+    /// only ([`check_beta_applies`]).
+    pub beta: Option<Real>,
     /// The planner.
     pub method: Method,
     /// Runs in parallel.
@@ -49,6 +54,8 @@ pub struct RunRecord {
     pub method: Method,
     /// The constant alpha of the run, `None` for the scene's schedule.
     pub alpha: Option<Real>,
+    /// The beta of the run, `None` for the scene's (and for methods without one).
+    pub beta: Option<Real>,
     /// Seed.
     pub seed: u64,
     /// Whether it solved.
@@ -103,6 +110,13 @@ pub enum BenchError {
         /// Runs asked for.
         runs: u64,
     },
+    /// A beta was given for a method other than the general one
+    /// ([`check_beta_applies`]'s reason).
+    #[error("beta {reason}")]
+    BetaNotApplicable {
+        /// Why, naming the scene and its method.
+        reason: String,
+    },
     /// A run panicked (a bug in dexcore): the scene and seed to reproduce it.
     #[error("scene {scene}, seed {seed}: the solve panicked (a bug in dexcore; please report it): {message}")]
     RunPanicked {
@@ -131,8 +145,9 @@ pub fn seed_range(seed_base: u64, runs: u64) -> Result<std::ops::Range<u64>, Ben
 /// are not run; only the runs that finished (solved or stopped by their limits) are kept.
 ///
 /// # Errors
-/// [`BenchError::SeedOverflow`] before any run; [`BenchError::RunPanicked`] for the first
-/// seed (in seed order) whose run panicked, after the other runs finished.
+/// [`BenchError::SeedOverflow`] and [`BenchError::BetaNotApplicable`] before any run;
+/// [`BenchError::RunPanicked`] for the first seed (in seed order) whose run panicked, after
+/// the other runs finished.
 pub fn run_scene(
     scene: &Scene,
     world: &PlanningWorld,
@@ -140,6 +155,9 @@ pub fn run_scene(
     on_done: &(dyn Fn() + Sync),
     interrupt: Option<&Arc<AtomicBool>>,
 ) -> Result<Vec<RunRecord>, BenchError> {
+    if settings.beta.is_some() {
+        check_beta_applies(scene, settings.method).map_err(|reason| BenchError::BetaNotApplicable { reason })?;
+    }
     let runs = run_all(scene, world, settings, on_done, interrupt)?;
     Ok(runs.into_iter().filter(|(_, interrupted)| !interrupted).map(|(r, _)| r).collect())
 }
@@ -158,6 +176,7 @@ fn run_all(
             seed: Some(seed),
             time_limit: Some(settings.time_limit),
             alpha: settings.alpha,
+            beta: settings.beta,
             method: Some(settings.method),
             threads: settings.solve_threads,
             interrupt: interrupt.cloned(),
@@ -173,6 +192,7 @@ fn run_all(
             scene: scene.name.clone(),
             method: settings.method,
             alpha: settings.alpha,
+            beta: settings.beta,
             seed,
             solved: s.status == SolveStatus::Solved,
             censored: s.status == SolveStatus::NoSolutionWithinLimits,
@@ -290,6 +310,8 @@ pub struct Summary {
     pub method: Method,
     /// The constant alpha, `None` for the scene's schedule.
     pub alpha: Option<Real>,
+    /// The beta, `None` for the scene's.
+    pub beta: Option<Real>,
     /// Runs.
     pub runs: usize,
     /// Runs solved.
@@ -322,7 +344,7 @@ pub struct Summary {
 }
 
 impl Summary {
-    /// The summary of the records of one scene, method and alpha.
+    /// The summary of the records of one scene, method, alpha and beta.
     #[must_use]
     pub fn of(records: &[RunRecord]) -> Summary {
         let solved: Vec<&RunRecord> = records.iter().filter(|r| r.solved).collect();
@@ -338,6 +360,7 @@ impl Summary {
             scene: first.map(|r| r.scene.clone()).unwrap_or_default(),
             method: first.map_or(Method::Gsn, |r| r.method),
             alpha: first.and_then(|r| r.alpha),
+            beta: first.and_then(|r| r.beta),
             runs: records.len(),
             solved: solved.len(),
             censored: records.iter().filter(|r| r.censored).count(),
@@ -453,6 +476,7 @@ mod tests {
             scene: "s".into(),
             method: Method::Gsn,
             alpha: None,
+            beta: None,
             seed,
             solved,
             censored: !solved,

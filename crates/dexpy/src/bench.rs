@@ -20,7 +20,7 @@ use pyo3::types::PyDict;
 use crate::convert::json_to_py;
 use crate::errors::py_err;
 use crate::scene::PyScene;
-use crate::solve::{check_alpha, check_time_limit, parse_method, run_interruptible};
+use crate::solve::{check_alpha, check_beta, check_beta_method, check_time_limit, parse_method, run_interruptible};
 
 /// One value or a list of them.
 #[derive(FromPyObject)]
@@ -37,6 +37,14 @@ impl<T> OneOrMany<T> {
             OneOrMany::One(v) => vec![v],
             OneOrMany::Many(v) => v,
         }
+    }
+}
+
+/// Each constant given as `Some`, or the scene's value alone (`None`) when none is.
+fn constants_or_scenes(values: Option<OneOrMany<Real>>) -> Vec<Option<Real>> {
+    match values {
+        None => vec![None],
+        Some(v) => v.into_vec().into_iter().map(Some).collect(),
     }
 }
 
@@ -64,7 +72,7 @@ fn load_scenes(py: Python<'_>, scenes: &[Bound<'_, PyAny>]) -> PyResult<Vec<(Arc
         .collect()
 }
 
-/// Planner statistics over seeds, as `dex bench`: for each scene, method and alpha, `runs`
+/// Planner statistics over seeds, as `dex bench`: for each scene, method, alpha and beta, `runs`
 /// solves with seeds `seed_base ..`, each limited to `time_limit` seconds (a run that
 /// reaches it is a failure, "censored"), `threads` runs at a time (the records are a serial
 /// run's, apart from wall-clock times), each run on `solve_threads` threads (the parallel
@@ -72,10 +80,13 @@ fn load_scenes(py: Python<'_>, scenes: &[Bound<'_, PyAny>]) -> PyResult<Vec<(Arc
 ///
 /// `scenes`: `Scene` objects or scene file paths. `method`: `None` (each scene's), `"gsn"`
 /// (the thesis's method), `"classical"` (its baseline, 4.2.1), `"general"` (3.4) or a list. `alpha`: `None` (each scene's
-/// schedule), a constant, or a list of constants (an alpha sweep, figures 4.14-4.16).
+/// schedule), a constant, or a list of constants (an alpha sweep, figures 4.14-4.16). `beta`:
+/// `None` (each scene's `[planner] beta`), a constant, or a list of them (a beta sweep of the
+/// general method, Algorithm 6; every alpha is run with every beta); a `ValueError`, before
+/// any run, when a scene is planned by another method.
 ///
 /// Returns one dict per run with the columns of `dex bench --csv`: `scene`, `method`,
-/// `alpha`, `seed`, `solved`, `censored`, `time_s`, `explore_s`, `merge_s`, `decompose_s`,
+/// `alpha`, `beta`, `seed`, `solved`, `censored`, `time_s`, `explore_s`, `merge_s`, `decompose_s`,
 /// `smooth_s`, `nodes`, `components`, `transfers`, `regrasps`, and the solution's quality:
 /// `regrasp_bound` (the fewest regrasps along its object path), `regrasp_ratio` (`None`
 /// when the bound is 0), `waypoints`, `object_path_length`, `object_translation_m`,
@@ -84,8 +95,8 @@ fn load_scenes(py: Python<'_>, scenes: &[Bound<'_, PyAny>]) -> PyResult<Vec<(Arc
 /// (`KeyboardInterrupt`).
 #[pyfunction]
 #[pyo3(
-    signature = (scenes, runs = 20, seed_base = 0, time_limit = 60.0, alpha = None, method = None, threads = 1, solve_threads = 1),
-    text_signature = "(scenes, runs=20, seed_base=0, time_limit=60.0, alpha=None, method=None, threads=1, solve_threads=1)"
+    signature = (scenes, runs = 20, seed_base = 0, time_limit = 60.0, alpha = None, beta = None, method = None, threads = 1, solve_threads = 1),
+    text_signature = "(scenes, runs=20, seed_base=0, time_limit=60.0, alpha=None, beta=None, method=None, threads=1, solve_threads=1)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub fn bench<'py>(
@@ -95,6 +106,7 @@ pub fn bench<'py>(
     seed_base: u64,
     time_limit: Real,
     alpha: Option<OneOrMany<Real>>,
+    beta: Option<OneOrMany<Real>>,
     method: Option<OneOrMany<String>>,
     threads: usize,
     solve_threads: usize,
@@ -107,31 +119,46 @@ pub fn bench<'py>(
     for (name, n) in [("threads", threads), ("solve_threads", solve_threads)] {
         dexcore::scene::limits::check_threads(n).map_err(|reason| PyValueError::new_err(format!("{name} {reason}")))?;
     }
-    let alphas: Vec<Option<Real>> = match alpha {
-        None => vec![None],
-        Some(a) => a.into_vec().into_iter().map(Some).collect(),
-    };
+    let (alphas, betas) = (constants_or_scenes(alpha), constants_or_scenes(beta));
     for a in &alphas {
         check_alpha(*a)?;
+    }
+    for b in &betas {
+        check_beta(*b)?;
     }
     let methods = match method {
         Some(m) => m.into_vec().iter().map(|m| parse_method(m)).collect::<PyResult<Vec<Method>>>()?,
         None => Vec::new(),
     };
     let loaded = load_scenes(py, &scenes)?;
+    let methods_of = |scene: &Scene| {
+        if methods.is_empty() {
+            vec![scene.planner.method(scene.hand.finger_count())]
+        } else {
+            methods.clone()
+        }
+    };
+    // Every scene and method checked before any run (the betas are all given, or none is).
+    for (scene, _) in &loaded {
+        for method in methods_of(scene) {
+            check_beta_method(betas[0], scene, method)?;
+        }
+    }
     let interrupt = Arc::new(AtomicBool::new(false));
     let mut records: Vec<RunRecord> = Vec::new();
     for (scene, world) in &loaded {
-        let own = [scene.planner.method(scene.hand.finger_count())];
-        for &method in if methods.is_empty() { &own[..] } else { &methods[..] } {
-            for &alpha in &alphas {
-                let settings = BenchSettings { runs, seed_base, time_limit, alpha, method, threads, solve_threads };
+        for method in methods_of(scene) {
+            for (alpha, beta) in alphas.iter().flat_map(|&a| betas.iter().map(move |&b| (a, b))) {
+                let settings =
+                    BenchSettings { runs, seed_base, time_limit, alpha, beta, method, threads, solve_threads };
                 let (scene, world, interrupt_ref) = (&**scene, &**world, &interrupt);
                 let runs = run_interruptible(py, &interrupt, move || {
                     run_scene(scene, world, &settings, &|| {}, Some(interrupt_ref))
                 })?;
                 records.extend(runs.map_err(|e| match e {
-                    BenchError::SeedOverflow { .. } => PyValueError::new_err(e.to_string()),
+                    BenchError::SeedOverflow { .. } | BenchError::BetaNotApplicable { .. } => {
+                        PyValueError::new_err(e.to_string())
+                    }
                     BenchError::RunPanicked { .. } => PyRuntimeError::new_err(e.to_string()),
                 })?);
             }
@@ -150,6 +177,7 @@ fn record_from(row: &Bound<'_, PyAny>) -> PyResult<RunRecord> {
         scene: get("scene")?.extract()?,
         method: parse_method(&method)?,
         alpha: get("alpha")?.extract()?,
+        beta: get("beta")?.extract()?,
         seed: get("seed")?.extract()?,
         solved: get("solved")?.extract()?,
         censored: get("censored")?.extract()?,
@@ -173,7 +201,7 @@ fn record_from(row: &Bound<'_, PyAny>) -> PyResult<RunRecord> {
     })
 }
 
-/// The tables of `dex bench` from :func:`bench` rows: one dict per scene, method and alpha
+/// The tables of `dex bench` from :func:`bench` rows: one dict per scene, method, alpha and beta
 /// (in the order first met), with `runs`, `solved`, `censored`, `time_solved` and `time_all`
 /// (`{"min", "mean", "median", "max"}`, s; censored runs counted at the time they stopped in
 /// `time_all`), `nodes` (over solved runs), `split` (mean explore, merge, decompose and
@@ -185,7 +213,9 @@ pub fn summarize<'py>(py: Python<'py>, rows: Vec<Bound<'py, PyAny>>) -> PyResult
     let records = rows.iter().map(record_from).collect::<PyResult<Vec<RunRecord>>>()?;
     let mut groups: Vec<Vec<RunRecord>> = Vec::new();
     for r in records {
-        let same = |g: &&mut Vec<RunRecord>| g[0].scene == r.scene && g[0].method == r.method && g[0].alpha == r.alpha;
+        let same = |g: &&mut Vec<RunRecord>| {
+            g[0].scene == r.scene && g[0].method == r.method && g[0].alpha == r.alpha && g[0].beta == r.beta
+        };
         match groups.iter_mut().find(|g| same(g)) {
             Some(g) => g.push(r),
             None => groups.push(vec![r]),

@@ -6,6 +6,7 @@ use std::sync::mpsc::{self, RecvTimeoutError};
 use std::sync::{Arc, OnceLock};
 use std::time::Duration;
 
+use dexcore::manipulation::general::check_beta_applies;
 use dexcore::manipulation::solve::solve_in;
 use dexcore::manipulation::PlanningWorld;
 use dexcore::manipulation::{Method, Solution, SolveOptions, SolveStatus};
@@ -97,6 +98,23 @@ pub(crate) fn check_alpha(a: Option<Real>) -> PyResult<()> {
     }
 }
 
+/// Checks a beta with the core's check, the one `dex solve` uses.
+pub(crate) fn check_beta(b: Option<Real>) -> PyResult<()> {
+    match b.map(limits::check_beta) {
+        Some(Err(reason)) => Err(PyValueError::new_err(format!("beta {reason}"))),
+        _ => Ok(()),
+    }
+}
+
+/// Checks, when a beta is given, that `scene` is planned by the general method (the only one
+/// with a beta), with the core's reason naming the scene and its method.
+pub(crate) fn check_beta_method(beta: Option<Real>, scene: &Scene, method: Method) -> PyResult<()> {
+    match beta.map(|_| check_beta_applies(scene, method)) {
+        Some(Err(reason)) => Err(PyValueError::new_err(format!("beta {reason}"))),
+        _ => Ok(()),
+    }
+}
+
 /// Parses a planning method name (`gsn`, `classical` or `general`), with the CLI's message.
 pub(crate) fn parse_method(method: &str) -> PyResult<Method> {
     method.parse::<Method>().map_err(PyValueError::new_err)
@@ -105,7 +123,9 @@ pub(crate) fn parse_method(method: &str) -> PyResult<Method> {
 /// Plans a scene with the GS_n manipulation graph (thesis chapter 3).
 ///
 /// `seed` (default the scene's), `alpha` (a constant overriding the scene's schedule),
-/// `time_limit` and `node_limit` (default the scene's) are the options of `dex solve`;
+/// `beta` (the general method's, overriding the scene's `[planner] beta`; a `ValueError`
+/// for a scene planned by another method), `time_limit` and `node_limit` (default the
+/// scene's) are the options of `dex solve`;
 /// `method` is `"gsn"` (the thesis's method), `"classical"` (the baseline of 4.2.1:
 /// visibility-PRM with transfer-regrasp local paths only) or `"general"` (3.4, Algorithm 6:
 /// one graph per set of `grasp_fingers` fingers); by default the scene's. Deterministic: the same seed
@@ -117,6 +137,7 @@ pub struct PyPlanner {
     world: Arc<PlanningWorld>,
     seed: u64,
     alpha: Option<Real>,
+    beta: Option<Real>,
     time_limit: Option<Real>,
     node_limit: Option<usize>,
     method: Method,
@@ -126,29 +147,33 @@ pub struct PyPlanner {
 #[pymethods]
 impl PyPlanner {
     #[new]
-    #[pyo3(signature = (scene, seed = None, alpha = None, method = None, time_limit = None, node_limit = None, threads = 1))]
+    #[pyo3(signature = (scene, seed = None, alpha = None, beta = None, method = None, time_limit = None, node_limit = None, threads = 1))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         scene: &PyScene,
         seed: Option<u64>,
         alpha: Option<Real>,
+        beta: Option<Real>,
         method: Option<&str>,
         time_limit: Option<Real>,
         node_limit: Option<usize>,
         threads: usize,
     ) -> PyResult<Self> {
         check_alpha(alpha)?;
+        check_beta(beta)?;
         check_time_limit(time_limit)?;
         let method = match method {
             Some(m) => parse_method(m)?,
             None => scene.scene.planner.method(scene.scene.hand.finger_count()),
         };
+        check_beta_method(beta, &scene.scene, method)?;
         Ok(PyPlanner {
             scene: scene.scene.clone(),
             world: scene.world(py),
             seed: seed.unwrap_or(scene.scene.planner.seed),
             alpha,
+            beta,
             time_limit,
             node_limit,
             method,
@@ -187,6 +212,7 @@ impl PyPlanner {
             seed: Some(self.seed),
             time_limit: time_limit.or(self.time_limit),
             alpha: self.alpha,
+            beta: self.beta,
             node_limit: node_limit.or(self.node_limit),
             interrupt: Some(interrupt.clone()),
             method: Some(self.method),

@@ -31,6 +31,12 @@ def sphere_scene() -> dexcore.Scene:
 
 
 @pytest.fixture(scope="session")
+def ring5_scene() -> dexcore.Scene:
+    """Five fingers, grasps by four: the general method (thesis 3.4), about a second a solve."""
+    return dexcore.Scene.load(REPO / "tests" / "fixtures" / "ring5_sphere.toml")
+
+
+@pytest.fixture(scope="session")
 def pencil_scene() -> dexcore.Scene:
     return dexcore.Scene.load(SCENES / "pencil.toml")
 

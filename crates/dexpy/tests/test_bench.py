@@ -10,7 +10,7 @@ import pytest
 import dexcore
 from conftest import SCENES, dex_binary
 
-COLUMNS = ["scene", "method", "alpha", "seed", "solved", "censored", "time_s", "explore_s", "merge_s",
+COLUMNS = ["scene", "method", "alpha", "beta", "seed", "solved", "censored", "time_s", "explore_s", "merge_s",
            "decompose_s", "smooth_s", "nodes", "components", "transfers", "regrasps", "regrasp_bound",
            "regrasp_ratio", "waypoints", "object_path_length", "object_translation_m", "object_rotation_rad",
            "fingertip_travel_m", "execution_time_s"]
@@ -69,6 +69,35 @@ def test_alpha_lists_methods_and_summaries(sphere_scene: dexcore.Scene) -> None:
     assert summaries[2]["time_all"]["max"] == pytest.approx(rows[2]["time_s"])
 
 
+def test_beta_sweep_of_the_general_method(ring5_scene: dexcore.Scene) -> None:
+    rows = dexcore.bench([ring5_scene], runs=1, beta=[0.2, 0.8], time_limit=30.0)
+    assert [(r["method"], r["alpha"], r["beta"], r["solved"]) for r in rows] == [("general", None, 0.2, True),
+                                                                                ("general", None, 0.8, True)]
+    # The override is the solve's own beta: the same seed gives another run.
+    assert (rows[0]["nodes"], rows[0]["components"]) != (rows[1]["nodes"], rows[1]["components"])
+    assert [s["beta"] for s in dexcore.summarize(rows)] == [0.2, 0.8]
+    planned = dexcore.Planner(ring5_scene, seed=0, beta=0.2).solve(time_limit=30.0)
+    assert planned.stats["general"]["beta"] == 0.2 and planned.stats["nodes_generated"] == rows[0]["nodes"]
+    assert dexcore.Planner(ring5_scene, seed=0).solve(time_limit=30.0).stats["general"]["beta"] == 0.8
+
+
+def test_beta_is_refused_for_a_scene_planned_by_another_method(sphere_scene: dexcore.Scene,
+                                                               ring5_scene: dexcore.Scene) -> None:
+    reason = "applies only to the general method (thesis 3.4, Algorithm 6); scene sphere is planned by the gsn method"
+    with pytest.raises(ValueError) as e:
+        dexcore.bench([ring5_scene, sphere_scene], runs=1, beta=0.5)
+    assert str(e.value) == f"beta {reason}"
+    with pytest.raises(ValueError) as e:
+        dexcore.Planner(sphere_scene, beta=0.5)
+    assert str(e.value) == f"beta {reason}"
+    with pytest.raises(ValueError) as e:
+        dexcore.bench([ring5_scene], runs=1, beta=0.5, method="classical")
+    assert str(e.value) == ("beta applies only to the general method (thesis 3.4, Algorithm 6); "
+                            "scene ring5_sphere is planned by the classical method")
+    with pytest.raises(ValueError, match="beta must lie strictly between 0 and 1, got 1"):
+        dexcore.bench([ring5_scene], runs=1, beta=[0.5, 1.0])
+
+
 def test_summary_and_dataframe(sphere_scene: dexcore.Scene) -> None:
     rows = dexcore.bench([sphere_scene], runs=1, alpha=0.5)
     assert rows[0]["alpha"] == 0.5 and rows[0]["solved"]
@@ -109,4 +138,4 @@ def test_bench_arguments() -> None:
     with pytest.raises(FileNotFoundError):
         dexcore.bench([SCENES / "nosuch.toml"], runs=1)
     with pytest.raises(ValueError, match="a run lacks `censored`"):
-        dexcore.summarize([{"scene": "x", "method": "gsn", "alpha": None, "seed": 0, "solved": True}])
+        dexcore.summarize([{"scene": "x", "method": "gsn", "alpha": None, "beta": None, "seed": 0, "solved": True}])

@@ -44,6 +44,10 @@ pub struct SolveOptions {
     pub time_limit: Option<Real>,
     /// Alpha (a constant overrides the scene's schedule).
     pub alpha: Option<Real>,
+    /// Beta of the general method (Algorithm 6), overriding the scene's `[planner] beta`.
+    /// The other methods have no beta and do not read it; the front ends refuse one for them
+    /// ([`crate::manipulation::general::check_beta_applies`]).
+    pub beta: Option<Real>,
     /// Node limit.
     pub node_limit: Option<usize>,
     /// Set to true from elsewhere to stop the solve.

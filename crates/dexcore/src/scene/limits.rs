@@ -1,5 +1,5 @@
 //! The bounds every number of a scene, a hand file or a command line is held to, and the
-//! checks of the planner's time limit and alpha shared by every front end (the scene file,
+//! checks of the planner's time limit, alpha and beta shared by every front end (the scene file,
 //! `dex solve`, `dex bench` and the Python bindings), so that all say the same thing.
 //!
 //! The bounds are physical: this library plans for hands and objects that fit on a bench.
@@ -63,10 +63,25 @@ pub fn check_time_limit(seconds: Real) -> Result<Real, String> {
 /// # Errors
 /// The reason, e.g. `must lie strictly between 0 and 1, got 1.5`.
 pub fn check_alpha(alpha: Real) -> Result<Real, String> {
-    if alpha.is_finite() && alpha > 0.0 && alpha < 1.0 {
-        Ok(alpha)
+    open_probability(alpha)
+}
+
+/// Checks a probability of growing one finger set's graph rather than joining two sets'
+/// graphs (beta, Algorithm 6): strictly between 0 and 1, as alpha.
+///
+/// # Errors
+/// The reason, e.g. `must lie strictly between 0 and 1, got 0`.
+pub fn check_beta(beta: Real) -> Result<Real, String> {
+    open_probability(beta)
+}
+
+/// A probability in ]0; 1[, the range the thesis gives alpha and beta (Algorithms 3 and 6):
+/// at either end one of the two moves would never be made.
+fn open_probability(p: Real) -> Result<Real, String> {
+    if p.is_finite() && p > 0.0 && p < 1.0 {
+        Ok(p)
     } else {
-        Err(format!("must lie strictly between 0 and 1, got {}", Num(alpha)))
+        Err(format!("must lie strictly between 0 and 1, got {}", Num(p)))
     }
 }
 
@@ -99,5 +114,12 @@ mod tests {
         assert_eq!(check_alpha(0.5), Ok(0.5));
         assert_eq!(check_alpha(1.5).unwrap_err(), "must lie strictly between 0 and 1, got 1.5");
         assert!(check_alpha(Real::NAN).is_err() && check_alpha(0.0).is_err());
+    }
+
+    #[test]
+    fn beta_lies_strictly_between_0_and_1() {
+        assert_eq!(check_beta(0.2), Ok(0.2));
+        assert_eq!(check_beta(1.0).unwrap_err(), "must lie strictly between 0 and 1, got 1");
+        assert!(check_beta(Real::INFINITY).is_err() && check_beta(-0.5).is_err());
     }
 }

@@ -387,13 +387,15 @@ class Planner:
         scene: Scene,
         seed: Optional[int] = None,
         alpha: Optional[float] = None,
+        beta: Optional[float] = None,
         method: Optional[str] = None,
         time_limit: Optional[float] = None,
         node_limit: Optional[int] = None,
         threads: int = 1,
     ) -> Planner:
         """``method``: ``"gsn"`` (the thesis's), ``"classical"`` (the baseline of 4.2.1) or
-        ``"general"`` (3.4, Algorithm 6); by default the scene's."""
+        ``"general"`` (3.4, Algorithm 6); by default the scene's. ``beta``: the general
+        method's, overriding the scene's (``ValueError`` for a scene planned by another method)."""
     @property
     def seed(self) -> int: ...
     @property
@@ -410,17 +412,18 @@ def bench(
     seed_base: int = 0,
     time_limit: float = 60.0,
     alpha: Union[None, float, Sequence[float]] = None,
+    beta: Union[None, float, Sequence[float]] = None,
     method: Union[None, str, Sequence[str]] = None,
     threads: int = 1,
     solve_threads: int = 1,
 ) -> List[Dict[str, Any]]:
-    """One dict per run, the columns of ``dex bench --csv``: scene, method, alpha, seed,
+    """One dict per run, the columns of ``dex bench --csv``: scene, method, alpha, beta, seed,
     solved, censored, time_s, explore_s, merge_s, decompose_s, smooth_s, nodes, components,
     transfers, regrasps, regrasp_bound, regrasp_ratio, waypoints, object_path_length,
     object_translation_m, object_rotation_rad, fingertip_travel_m, execution_time_s."""
 
 def summarize(rows: Sequence[Dict[str, Any]]) -> List[Dict[str, Any]]:
-    """The tables of ``dex bench`` per scene, method and alpha: runs, solved, censored,
+    """The tables of ``dex bench`` per scene, method, alpha and beta: runs, solved, censored,
     time_solved, time_all, nodes, regrasps, regrasp_bound, regrasp_ratio, execution_time,
     fingertip_travel, waypoints (each ``{"min", "mean", "median", "max"}``), zero_bounds, split."""
 

@@ -1,7 +1,7 @@
 """Batches of solves over many seeds, on this machine or on a Ray cluster.
 
 :func:`run` solves every (scene, seed) pair and returns the records of
-:func:`dexcore.bench` (one dict per run: scene, method, alpha, seed, solved, censored,
+:func:`dexcore.bench` (one dict per run: scene, method, alpha, beta, seed, solved, censored,
 time_s, explore_s, merge_s, decompose_s, smooth_s, nodes, components, transfers, regrasps),
 ordered by scene then seed whichever way the runs were spread:
 
@@ -43,7 +43,7 @@ PathLike = Union[str, "os.PathLike[str]"]
 Record = Dict[str, Any]
 
 # The columns of a record, in the order of `dex bench --csv`.
-COLUMNS = ["scene", "method", "alpha", "seed", "solved", "censored", "time_s", "explore_s", "merge_s",
+COLUMNS = ["scene", "method", "alpha", "beta", "seed", "solved", "censored", "time_s", "explore_s", "merge_s",
            "decompose_s", "smooth_s", "nodes", "components", "transfers", "regrasps", "regrasp_bound",
            "regrasp_ratio", "waypoints", "object_path_length", "object_translation_m", "object_rotation_rad",
            "fingertip_travel_m", "execution_time_s"]
@@ -71,7 +71,7 @@ def _record_of(scene: Scene, seed: int, method: str, alpha: Optional[float], sol
     """The record `bench` writes for a run, from a Planner's solution."""
     stats, times, quality = solution.stats, solution.stats["time_s"], solution.quality
     return {
-        "scene": scene.name, "method": method, "alpha": alpha, "seed": seed,
+        "scene": scene.name, "method": method, "alpha": alpha, "beta": None, "seed": seed,
         "solved": solution.status == "solved", "censored": solution.status == "no_solution_within_limits",
         "time_s": times["total"], "explore_s": times["explore"], "merge_s": times["merge"],
         "decompose_s": times["decompose"], "smooth_s": times["smooth"],
@@ -203,10 +203,10 @@ def write_records(records: Sequence[Record], out: PathLike) -> Path:
 
 
 def _arrow_schema(pa: Any, columns: Sequence[str]) -> Any:
-    """Column types fixed up front, so that an all-None alpha column is still float64."""
-    types = {"scene": pa.string(), "method": pa.string(), "alpha": pa.float64(), "seed": pa.int64(),
-             "solved": pa.bool_(), "censored": pa.bool_(), "nodes": pa.int64(), "components": pa.int64(),
-             "transfers": pa.int64(), "regrasps": pa.int64()}
+    """Column types fixed up front, so that an all-None alpha or beta column is still float64."""
+    types = {"scene": pa.string(), "method": pa.string(), "alpha": pa.float64(), "beta": pa.float64(),
+             "seed": pa.int64(), "solved": pa.bool_(), "censored": pa.bool_(), "nodes": pa.int64(),
+             "components": pa.int64(), "transfers": pa.int64(), "regrasps": pa.int64()}
     return pa.schema([(c, types.get(c, pa.float64())) for c in columns])
 
 

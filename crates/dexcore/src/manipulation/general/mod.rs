@@ -51,6 +51,8 @@ const SET_ENDPOINT_STREAM: u64 = 16;
 pub struct GeneralStats {
     /// Fingers per grasp (k).
     pub grasp_fingers: usize,
+    /// The beta of the solve: the scene's, or the solve's override.
+    pub beta: Real,
     /// Finger sets with a graph (of the C(n, k)).
     pub sets: usize,
     /// Connections planned between graphs, or between components of one graph through one
@@ -89,6 +91,7 @@ pub fn solve_general(world: &PlanningWorld, scene: &Scene, options: &SolveOption
     let seed = options.seed.unwrap_or(scene.planner.seed);
     let deadline = deadline_after(started, options.time_limit.unwrap_or(scene.planner.time_limit));
     let alpha = options.alpha.map_or(scene.planner.alpha, AlphaSchedule::Fixed);
+    let beta = options.beta.unwrap_or(scene.planner.beta);
     let node_limit = options.node_limit.unwrap_or(scene.planner.node_limit);
     let limits = GrowLimits { node_limit, deadline, interrupt: options.interrupt.as_deref() };
     let mut stats = SolveStats::default();
@@ -172,7 +175,7 @@ pub fn solve_general(world: &PlanningWorld, scene: &Scene, options: &SolveOption
         return finish(SolveStatus::NoSolutionWithinLimits, Vec::new(), stats);
     };
     let local = LocalPlanner::new(&hand, Resolution::default(), Some(deadline));
-    let mut general = GeneralStats { grasp_fingers: k, sets: graphs.len(), ..GeneralStats::default() };
+    let mut general = GeneralStats { grasp_fingers: k, beta, sets: graphs.len(), ..GeneralStats::default() };
     let mut connections: Vec<Connection> = Vec::new();
 
     // The other sets' own endpoint grasps joined to the solve's, at the endpoint pose.
@@ -219,7 +222,7 @@ pub fn solve_general(world: &PlanningWorld, scene: &Scene, options: &SolveOption
             return finish(status, Vec::new(), stats);
         }
         let t = Instant::now();
-        if rng.random::<Real>() < scene.planner.beta {
+        if rng.random::<Real>() < beta {
             // Grow one set's graph (Algorithm 6, lines 11-17).
             let g = rng.random_range(0..graphs.len());
             let merges = graphs[g].roadmap.merge_attempts;
@@ -260,6 +263,26 @@ pub fn solve_general(world: &PlanningWorld, scene: &Scene, options: &SolveOption
     }
     count_segments(&mut stats, world, &segments);
     finish(SolveStatus::Solved, segments, stats)
+}
+
+/// Checks that a beta may be given for `scene` planned by `method`: beta weighs Algorithm
+/// 6's two moves (grow one set's graph, join two sets' graphs), which only the general method
+/// makes, so a beta for another method would change nothing and is refused rather than
+/// ignored. The reason is the one every front end prints after the option's name (`--beta`,
+/// `beta`).
+///
+/// # Errors
+/// The reason, naming the scene and its method, e.g. `applies only to the general method
+/// (thesis 3.4, Algorithm 6); scene sphere is planned by the gsn method`.
+pub fn check_beta_applies(scene: &Scene, method: Method) -> Result<(), String> {
+    if method == Method::General {
+        return Ok(());
+    }
+    Err(format!(
+        "applies only to the general method (thesis 3.4, Algorithm 6); scene {} is planned by the {} method",
+        scene.name,
+        method.name()
+    ))
 }
 
 /// Each set's `auto` grasp at `pose` (end 0: start, 1: goal), each from its own stream, in
