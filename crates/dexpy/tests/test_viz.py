@@ -127,6 +127,33 @@ def test_alpha_sweep_plot_from_rows_and_csv(tmp_path: Path) -> None:
         viz.plot_alpha_sweep([{"scene": "x", "seed": 0}], tmp_path / "bad.png")
 
 
+def test_beta_sweep_plot_from_rows_and_csv(tmp_path: Path) -> None:
+    rows = [dict(r, beta=r.pop("alpha")) for r in sweep_rows()]
+    img = assert_picture(viz.plot_beta_sweep(rows, tmp_path / "beta.png"), min_ink=0.02)
+    path = tmp_path / "beta.csv"
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    assert np.array_equal(pixels(viz.plot_beta_sweep(path, tmp_path / "beta_csv.png")), img)
+    # Not the alpha sweep's picture: the axes are labelled beta.
+    alpha = pixels(viz.plot_alpha_sweep(sweep_rows(), tmp_path / "alpha.png"))
+    assert alpha.shape == img.shape and not np.array_equal(alpha, img)
+    with pytest.raises(ValueError, match=r"beta-sweep rows need the columns scene, beta, solved, time_s, nodes; missing \['beta'\]"):
+        viz.plot_beta_sweep(sweep_rows(), tmp_path / "bad.png")
+    with pytest.raises(ValueError, match="a row of scene 'sphere' has no beta: run the sweep with constant betas"):
+        viz.plot_beta_sweep([dict(rows[0], beta=None)], tmp_path / "bad.png")
+
+
+def test_sweep_lines_keep_apart_runs_of_different_other_parameters() -> None:
+    rows = [dict(r, beta=0.2 if r["seed"] == 0 else 0.8) for r in sweep_rows() if r["scene"] == "sphere"]
+    lines = viz._sweep_lines(rows, "alpha", "beta")
+    assert sorted(lines) == ["sphere, beta 0.2", "sphere, beta 0.8"]
+    assert [len(lines["sphere, beta 0.8"][a]) for a in (0.3, 0.6, 0.9)] == [2, 2, 2]
+    # One value of the other parameter (or none recorded): one line per scene.
+    assert sorted(viz._sweep_lines(sweep_rows(), "alpha", "beta")) == ["box", "sphere"]
+
+
 def test_bench_plot(tmp_path: Path) -> None:
     rows = [dict(r, method=m, time_s=r["time_s"] * (1 if m == "gsn" else 3)) for r in sweep_rows() for m in ("gsn", "classical")]
     img = assert_picture(viz.plot_bench(rows, tmp_path / "bench.png"), min_ink=0.02)

@@ -8,6 +8,7 @@
 - :func:`plot_timeline`: per finger, its holds and regrasps against time (from
   :func:`timeline_bars`).
 - :func:`plot_alpha_sweep`: solve time, nodes and success against alpha (figures 4.14-4.16).
+- :func:`plot_beta_sweep`: the same against beta, the general method's (Algorithm 6).
 - :func:`plot_bench`: time distributions per scene and method from :func:`dexcore.bench`.
 - :func:`show`: the motion in a live meshcat viewer, when meshcat is installed.
 
@@ -23,7 +24,7 @@ import csv
 import math
 import os
 from pathlib import Path
-from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Set, Tuple, Union
 
 import numpy as np
 
@@ -44,6 +45,7 @@ __all__ = [
     "frame_indices_in_time",
     "plot_timeline",
     "plot_alpha_sweep",
+    "plot_beta_sweep",
     "plot_bench",
     "render_grasps",
     "render_keyframes",
@@ -549,34 +551,76 @@ def _truth(v: Any) -> bool:
     return bool(v)
 
 
+# What each swept parameter is, for the plot's default title.
+SWEEP_MEANINGS = {
+    "alpha": "probability of exploring GS_n",
+    "beta": "probability of growing one finger set's graph, Algorithm 6",
+}
+
+
 def plot_alpha_sweep(data: Any, path: PathLike, title: Optional[str] = None, dpi: int = 100) -> Path:
     """Plots an alpha sweep like thesis figures 4.14-4.16: against alpha (the probability of
     exploring GS_n rather than merging components), the solve time (mean, with the median
     and the min-max range of solved runs), the nodes generated, and the share of runs solved;
-    one line per scene.
+    one line per scene (per scene and beta when a scene was run with several betas).
 
     ``data``: the rows of :func:`dexcore.bench` runs made with constant alphas (each row has
     ``scene``, ``alpha``, ``solved``, ``time_s``, ``nodes``), a pandas DataFrame of them, or
     the path of a CSV file with these columns. Returns the path written.
     """
+    return _plot_sweep(data, "alpha", "beta", path, title, dpi)
+
+
+def plot_beta_sweep(data: Any, path: PathLike, title: Optional[str] = None, dpi: int = 100) -> Path:
+    """Plots a beta sweep of the general method (thesis 3.4, Algorithm 6), as
+    :func:`plot_alpha_sweep` plots alpha: against beta (the probability of growing one finger
+    set's graph rather than joining two sets' graphs), the solve time, the nodes generated and
+    the share of runs solved; one line per scene (per scene and alpha when a scene was run
+    with several alphas).
+
+    ``data``: the rows of :func:`dexcore.bench` runs made with ``beta`` given (each row has
+    ``scene``, ``beta``, ``solved``, ``time_s``, ``nodes``), a pandas DataFrame of them, or
+    the path of a CSV file of ``dex bench --beta``. Returns the path written.
+    """
+    return _plot_sweep(data, "beta", "alpha", path, title, dpi)
+
+
+def _sweep_lines(rows: List[Dict[str, Any]], swept: str, other: str) -> Dict[str, Dict[float, List[Dict[str, Any]]]]:
+    """The runs of each line of a sweep plot, by value of ``swept``: a line per scene, or per
+    scene and value of ``other`` (the other sweepable parameter) when a scene's rows hold
+    several of them, so that runs of different settings are never averaged together."""
+    needed = ["scene", swept, "solved", "time_s", "nodes"]
+    missing = set(needed) - set(rows[0])
+    if missing:
+        raise ValueError(f"{swept}-sweep rows need the columns {', '.join(needed)}; missing {sorted(missing)}")
+    others: Dict[str, Set[Any]] = {}
+    for r in rows:
+        if r[swept] in (None, ""):
+            raise ValueError(f"a row of scene {r['scene']!r} has no {swept}: run the sweep with constant {swept}s")
+        others.setdefault(str(r["scene"]), set()).add(r.get(other))
+    lines: Dict[str, Dict[float, List[Dict[str, Any]]]] = {}
+    for r in rows:
+        scene = str(r["scene"])
+        value = r.get(other)
+        name = scene if len(others[scene]) == 1 else f"{scene}, {other} {value if value not in (None, '') else 'scene'}"
+        lines.setdefault(name, {}).setdefault(float(r[swept]), []).append(r)
+    return lines
+
+
+def _plot_sweep(data: Any, swept: str, other: str, path: PathLike, title: Optional[str], dpi: int) -> Path:
+    """Solve time (mean, median, min-max range of solved runs), nodes (mean) and runs solved
+    against ``swept``, one line per :func:`_sweep_lines` line."""
     rows = _rows(data)
     if not rows:
         raise ValueError("no runs to plot")
-    missing = {"scene", "alpha", "solved", "time_s", "nodes"} - set(rows[0])
-    if missing:
-        raise ValueError(f"alpha-sweep rows need the columns scene, alpha, solved, time_s, nodes; missing {sorted(missing)}")
-    by_scene: Dict[str, Dict[float, List[Dict[str, Any]]]] = {}
-    for r in rows:
-        if r["alpha"] in (None, ""):
-            raise ValueError(f"a row of scene {r['scene']!r} has no alpha: run the sweep with constant alphas")
-        by_scene.setdefault(str(r["scene"]), {}).setdefault(float(r["alpha"]), []).append(r)
+    lines = _sweep_lines(rows, swept, other)
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
     try:
-        for scene, groups in sorted(by_scene.items()):
-            alphas = sorted(groups)
+        for name, groups in sorted(lines.items()):
+            values = sorted(groups)
             mean_t, med_t, lo_t, hi_t, mean_n, rate = [], [], [], [], [], []
-            for a in alphas:
-                runs = groups[a]
+            for v in values:
+                runs = groups[v]
                 ok = [r for r in runs if _truth(r["solved"])]
                 t = np.array([float(r["time_s"]) for r in ok]) if ok else np.array([np.nan])
                 nodes = np.array([float(r["nodes"]) for r in ok]) if ok else np.array([np.nan])
@@ -586,20 +630,20 @@ def plot_alpha_sweep(data: Any, path: PathLike, title: Optional[str] = None, dpi
                 hi_t.append(np.nanmax(t))
                 mean_n.append(np.nanmean(nodes))
                 rate.append(len(ok) / len(runs))
-            line = axes[0].plot(alphas, mean_t, "o-", label=f"{scene} (mean)")[0]
-            axes[0].plot(alphas, med_t, "s--", color=line.get_color(), alpha=0.7, label=f"{scene} (median)")
-            axes[0].fill_between(alphas, lo_t, hi_t, color=line.get_color(), alpha=0.15)
-            axes[1].plot(alphas, mean_n, "o-", color=line.get_color(), label=scene)
-            axes[2].plot(alphas, 100.0 * np.array(rate), "o-", color=line.get_color(), label=scene)
+            line = axes[0].plot(values, mean_t, "o-", label=f"{name} (mean)")[0]
+            axes[0].plot(values, med_t, "s--", color=line.get_color(), alpha=0.7, label=f"{name} (median)")
+            axes[0].fill_between(values, lo_t, hi_t, color=line.get_color(), alpha=0.15)
+            axes[1].plot(values, mean_n, "o-", color=line.get_color(), label=name)
+            axes[2].plot(values, 100.0 * np.array(rate), "o-", color=line.get_color(), label=name)
         axes[0].set_ylabel("solve time (s), solved runs")
         axes[1].set_ylabel("nodes generated (mean)")
         axes[2].set_ylabel("runs solved (%)")
         axes[2].set_ylim(-5, 105)
         for ax in axes:
-            ax.set_xlabel("alpha")
+            ax.set_xlabel(swept)
             ax.grid(True, alpha=0.3)
             ax.legend(fontsize=7)
-        fig.suptitle(title or "Influence of alpha (probability of exploring GS_n)", fontsize=11)
+        fig.suptitle(title or f"Influence of {swept} ({SWEEP_MEANINGS[swept]})", fontsize=11)
         fig.tight_layout()
         out = Path(path)
         fig.savefig(out, dpi=dpi)
