@@ -190,8 +190,10 @@ pub fn solve_general(world: &PlanningWorld, scene: &Scene, options: &SolveOption
     }
 
     let mut smoothing = true;
+    // The joins the last search found no chain for; the search runs again only once they change.
+    let mut searched: Option<Joins> = None;
     let segments = loop {
-        if let Some(chain) = meta_path(&graphs, &connections, (start_graph, 0), (goal_graph, 1)) {
+        if let Some(chain) = new_chain(&graphs, &connections, (start_graph, 0), (goal_graph, 1), &mut searched) {
             let t = Instant::now();
             let outcome = decompose_chain(
                 &sets,
@@ -212,6 +214,9 @@ pub fn solve_general(world: &PlanningWorld, scene: &Scene, options: &SolveOption
                 Err(None) => smoothing = false,
             }
             stats.decomposition_failures += 1;
+            // A dropped edge can split a component, and a search without smoothing takes the
+            // same chain again: either way the chain is searched anew.
+            searched = None;
             continue;
         }
         let generated: usize = graphs.iter().map(|g| g.roadmap.nodes_generated).sum();
@@ -377,6 +382,39 @@ type Key = (usize, usize);
 /// The component key of node `node` of graph `g`.
 fn key(graphs: &[SetGraph], (g, node): (usize, usize)) -> Key {
     (g, graphs[g].roadmap.graph.component(node))
+}
+
+/// What [`meta_path`]'s answer depends on: the connections planned, and for each set's
+/// graph how many joins its components took (nodes less components). A node added on its
+/// own leaves the count alone; one added into a component, or an edge that merges two,
+/// raises it. Only a dropped edge lowers it, so the loop searches anew after one.
+#[derive(PartialEq)]
+struct Joins {
+    connections: usize,
+    per_graph: Vec<usize>,
+}
+
+/// The [`Joins`] of the graphs and connections as they stand.
+fn joins(graphs: &[SetGraph], connections: &[Connection]) -> Joins {
+    let per_graph = graphs.iter().map(|g| g.roadmap.graph.node_count() - g.roadmap.graph.component_count()).collect();
+    Joins { connections: connections.len(), per_graph }
+}
+
+/// [`meta_path`]'s chain, searched only when the joins differ from `searched`, those the
+/// last search found no chain for: unchanged joins give the same answer, none.
+fn new_chain(
+    graphs: &[SetGraph],
+    connections: &[Connection],
+    start: (usize, usize),
+    goal: (usize, usize),
+    searched: &mut Option<Joins>,
+) -> Option<Vec<(usize, bool)>> {
+    let now = joins(graphs, connections);
+    if searched.as_ref() == Some(&now) {
+        return None;
+    }
+    *searched = Some(now);
+    meta_path(graphs, connections, start, goal)
 }
 
 /// The connections that join the start's component to the goal's, in order, each with
@@ -564,7 +602,10 @@ fn component_keys(graphs: &[SetGraph], connections: &[Connection], node: (usize,
     seen
 }
 
-fn sum_generation(generators: &[GraspGenerator]) -> crate::manipulation::GenerationStats {
+/// The grasp-generation statistics of several generators, added up.
+fn sum_generation<'a, 'w: 'a>(
+    generators: impl IntoIterator<Item = &'a GraspGenerator<'w>>,
+) -> crate::manipulation::GenerationStats {
     let mut total = crate::manipulation::GenerationStats::default();
     for g in generators {
         total.add(&g.stats);
@@ -579,12 +620,7 @@ fn record_stats(stats: &mut SolveStats, graphs: &[SetGraph], general: GeneralSta
     stats.merge_attempts = graphs.iter().map(|g| g.roadmap.merge_attempts).sum();
     stats.time_s.explore += graphs.iter().map(|g| g.roadmap.explore_time).sum::<Real>();
     stats.time_s.merge += graphs.iter().map(|g| g.roadmap.merge_time).sum::<Real>();
-    let generators: Vec<&GraspGenerator> = graphs.iter().map(|g| &g.generator).collect();
-    let mut total = crate::manipulation::GenerationStats::default();
-    for g in generators {
-        total.add(&g.stats);
-    }
-    stats.generation = total;
+    stats.generation = sum_generation(graphs.iter().map(|g| &g.generator));
     stats.object_path.transfers = graphs.iter().map(|g| g.roadmap.guidance.transfers).sum();
     stats.object_path.replans = graphs.iter().map(|g| g.roadmap.guidance.replans).sum();
     stats.general = Some(general);
