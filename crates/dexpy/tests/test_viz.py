@@ -114,14 +114,19 @@ def sweep_rows() -> list[dict]:
     return rows
 
 
-def test_alpha_sweep_plot_from_rows_and_csv(tmp_path: Path) -> None:
-    rows = sweep_rows()
-    img = assert_picture(viz.plot_alpha_sweep(rows, tmp_path / "sweep.png"), min_ink=0.02)
-    path = tmp_path / "sweep.csv"
+def write_csv(rows: list[dict], path: Path) -> Path:
+    """Writes bench-like rows as a CSV file with a header, as `dex bench --csv` does."""
     with open(path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
+    return path
+
+
+def test_alpha_sweep_plot_from_rows_and_csv(tmp_path: Path) -> None:
+    rows = sweep_rows()
+    img = assert_picture(viz.plot_alpha_sweep(rows, tmp_path / "sweep.png"), min_ink=0.02)
+    path = write_csv(rows, tmp_path / "sweep.csv")
     assert np.array_equal(pixels(viz.plot_alpha_sweep(path, tmp_path / "sweep_csv.png")), img)
     with pytest.raises(ValueError, match="missing"):
         viz.plot_alpha_sweep([{"scene": "x", "seed": 0}], tmp_path / "bad.png")
@@ -130,11 +135,7 @@ def test_alpha_sweep_plot_from_rows_and_csv(tmp_path: Path) -> None:
 def test_beta_sweep_plot_from_rows_and_csv(tmp_path: Path) -> None:
     rows = [dict(r, beta=r.pop("alpha")) for r in sweep_rows()]
     img = assert_picture(viz.plot_beta_sweep(rows, tmp_path / "beta.png"), min_ink=0.02)
-    path = tmp_path / "beta.csv"
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    path = write_csv(rows, tmp_path / "beta.csv")
     assert np.array_equal(pixels(viz.plot_beta_sweep(path, tmp_path / "beta_csv.png")), img)
     # Not the alpha sweep's picture: the axes are labelled beta.
     alpha = pixels(viz.plot_alpha_sweep(sweep_rows(), tmp_path / "alpha.png"))

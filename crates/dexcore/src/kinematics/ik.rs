@@ -395,7 +395,7 @@ fn within(x: Real, [lo, hi]: [Real; 2]) -> Real {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::kinematics::{Finger, Joint, LinkGeometry};
     use crate::math::{Isometry3, UnitQuaternion, Vector3};
@@ -485,7 +485,7 @@ mod tests {
     }
 
     /// A four-joint finger (abduction, three flexions): one redundant joint for the tip.
-    fn four_joint_finger() -> Finger {
+    pub(crate) fn four_joint_finger() -> Finger {
         let lengths = [0.0164, 0.054, 0.0384, 0.0267];
         let limits = [[-0.47, 0.47], [-0.196, 1.61], [-0.174, 1.709], [-0.227, 1.618]];
         Finger {

@@ -143,36 +143,18 @@ fn neighbours(x: usize, y: usize, z: usize, dims: [usize; 3]) -> impl Iterator<I
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::kinematics::{IkSolver, Joint, LinkGeometry};
     use crate::math::{Isometry3, UnitQuaternion};
     use rand::{Rng, SeedableRng};
 
-    /// An Allegro-like finger: abduction, three flexions (one joint more than the tip
-    /// position needs), on a tilted base.
+    /// An Allegro-like finger (abduction, three flexions: one joint more than the tip
+    /// position needs) on a tilted base.
     fn four_joint_finger() -> Finger {
-        let lengths = [0.0164, 0.054, 0.0384, 0.0267];
-        let limits = [[-0.47, 0.47], [-0.196, 1.61], [-0.174, 1.709], [-0.227, 1.618]];
-        Finger {
-            name: "f".into(),
-            base: Isometry3::from_parts(
-                Vector3::new(0.02, -0.01, 0.03).into(),
-                UnitQuaternion::from_euler_angles(0.2, -0.9, 0.3),
-            ),
-            joints: (0..4)
-                .map(|j| Joint {
-                    origin: Isometry3::translation(if j == 0 { 0.0 } else { lengths[j - 1] }, 0.0, 0.0),
-                    axis: if j == 0 { Vector3::z_axis() } else { Vector3::y_axis() },
-                    limits: limits[j],
-                    coupling: None,
-                })
-                .collect(),
-            links: (0..4)
-                .map(|j| LinkGeometry { a: Point3::origin(), b: Point3::new(lengths[j], 0.0, 0.0), radius: 0.009 })
-                .collect(),
-            tip: Point3::new(lengths[3], 0.0, 0.0),
-            tip_radius: 0.012,
-            ik: IkSolver::Numerical,
-        }
+        let mut f = crate::kinematics::ik::tests::four_joint_finger();
+        f.base = Isometry3::from_parts(
+            Vector3::new(0.02, -0.01, 0.03).into(),
+            UnitQuaternion::from_euler_angles(0.2, -0.9, 0.3),
+        );
+        f
     }
 
     fn table(f: &Finger) -> ReachTable {
