@@ -25,4 +25,4 @@ pub use dynamics::{JointDynamics, DEFAULT_ACCELERATION_LIMIT, DEFAULT_VELOCITY_L
 pub use finger::{Coupling, Finger, Joint, LinkGeometry, Workspace, COUPLING_TOLERANCE, MAX_DOF, MAX_FINGERS};
 pub use hand::{Hand, HandBody, Palm, MAX_LINKS};
 pub use ik::IkSolver;
-pub use reach_table::{ReachTable, REACH_TABLE_SAMPLES, REACH_TABLE_VOXEL};
+pub use reach_table::{ReachTable, REACH_TABLE_MAX_SIDE, REACH_TABLE_SAMPLES, REACH_TABLE_VOXEL};

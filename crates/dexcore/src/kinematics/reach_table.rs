@@ -23,6 +23,9 @@ pub const REACH_TABLE_SAMPLES: usize = 20_000;
 /// uncertainty.
 pub const REACH_TABLE_VOXEL: Real = 0.004;
 
+/// Most voxels a table takes along each axis: 128^3 cells of 4 bytes, 8 MB a finger.
+pub const REACH_TABLE_MAX_SIDE: usize = 128;
+
 /// No sample in the voxel or its neighbourhood.
 const EMPTY: u32 = u32::MAX;
 
@@ -43,21 +46,22 @@ pub struct ReachTable {
 
 impl ReachTable {
     /// Samples `samples` joint vectors of `finger` uniformly within its limits (fixed seed)
-    /// and bins their tip centres in voxels of edge `voxel`; every voxel next to a reached
-    /// one (26-neighbourhood) is reached too, with a neighbour's seed. `None` when the
-    /// finger's reach is not a finite, positive size (a hand built in code).
+    /// and bins their tip centres in voxels of edge `voxel`, coarser for a finger so long
+    /// that its reach sphere would take more than [`REACH_TABLE_MAX_SIDE`] voxels across (memory stays
+    /// bounded whatever the hand file); every voxel next to a reached one
+    /// (26-neighbourhood) is reached too, with a neighbour's seed. `None` when the finger's
+    /// reach is not a finite size or `voxel` not positive (a hand built in code).
     #[must_use]
     pub fn sample(finger: &Finger, samples: usize, voxel: Real) -> Option<ReachTable> {
         use rand::SeedableRng;
         let (centre, radius) = finger.reach_sphere();
+        if !(radius.is_finite() && centre.coords.iter().all(|c| c.is_finite()) && voxel > 0.0) {
+            return None;
+        }
+        // Two voxels of margin each side, so that the dilation never leaves the table.
+        let voxel = voxel.max(2.0 * radius / (REACH_TABLE_MAX_SIDE - 6) as Real);
         let half = radius + 2.0 * voxel;
-        if !(half.is_finite() && centre.coords.iter().all(|c| c.is_finite()) && voxel > 0.0) {
-            return None;
-        }
-        let side = (2.0 * half / voxel).ceil() as usize + 1;
-        if side > 1024 {
-            return None;
-        }
+        let side = ((2.0 * half / voxel).ceil() as usize + 1).min(REACH_TABLE_MAX_SIDE);
         let dof = finger.dof();
         let mut table = ReachTable {
             corner: centre - Vector3::repeat(half),
@@ -185,6 +189,32 @@ mod tests {
         // Behind the base, where no joint vector within the limits puts the tip.
         let behind = f.base * Point3::new(-0.05, 0.0, 0.0);
         assert!(t.seed(&behind).is_none());
+    }
+
+    #[test]
+    fn a_finger_of_any_length_gets_a_bounded_table_that_keeps_its_reach() {
+        // Scaled by 40: a finger of about 4 m (hand files allow such lengths).
+        let mut f = four_joint_finger();
+        for j in &mut f.joints {
+            j.origin.translation.vector *= 40.0;
+        }
+        f.tip.coords *= 40.0;
+        let t = table(&f);
+        assert!(t.dims.iter().all(|&d| d <= REACH_TABLE_MAX_SIDE), "{:?}", t.dims);
+        assert!(t.voxel > REACH_TABLE_VOXEL);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(80);
+        let mut q = vec![0.0; 4];
+        let refused = (0..2000)
+            .filter(|_| {
+                f.sample_joints(&mut rng, &mut q);
+                t.seed(&f.tip_centre(&q)).is_none()
+            })
+            .count();
+        // Relative to its reach its voxels are finer than the short finger's (122 across its
+        // sphere instead of 70), so the same samples cover them more sparsely.
+        assert!(refused <= 30, "{refused} of 2000 reachable targets refused");
+        let (centre, reach) = f.reach_sphere();
+        assert!(t.seed(&(centre + Vector3::new(1.2 * reach, 0.0, 0.0))).is_none());
     }
 
     #[test]

@@ -1,12 +1,12 @@
 //! The static problem and the validity of one configuration.
 
+use std::sync::{Arc, OnceLock};
+
 use crate::collision::{Body, Collision, CollisionChecker};
 use crate::config::{Configuration, PoseMetric};
 use crate::contact::rolling::{self, RollFailure, RollingSurface};
 use crate::geometry::{Surface, SurfacePoint};
 use crate::grasp::{Contact, ContactModel, GraspAnalyzer};
-use std::sync::{Arc, OnceLock};
-
 use crate::kinematics::{
     Hand, ReachTable, LIMIT_TOLERANCE, MAX_DOF, MAX_FINGERS, REACH_TABLE_SAMPLES, REACH_TABLE_VOXEL,
 };
@@ -164,8 +164,8 @@ impl World {
 
     /// Finger `f`'s reach table, which its IK consults for every contact the planner
     /// places; `None` for a closed-form finger, whose IK is cheaper than a look-up. Built
-    /// on first use from fixed samples (a few milliseconds a finger), so the same in every
-    /// solve and thread.
+    /// on first use from fixed samples (10-20 ms a finger on a loaded 2-core machine), so
+    /// the same in every solve and thread.
     pub fn reach_table(&self, f: usize) -> Option<&ReachTable> {
         self.shared_reach_table(f).map(|t| &**t)
     }
