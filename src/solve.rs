@@ -50,6 +50,10 @@ pub struct SolveArgs {
     /// Threads of this one solve (deterministic for a given seed and thread count).
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
+    /// Keep the regrasps of the decomposition as found: do not plan the fingers again along
+    /// the solution's object path for fewer regrasps.
+    #[arg(long)]
+    pub keep_regrasps: bool,
     /// Where to write the trajectory (default: SCENE-NAME.json in the current directory): a
     /// file name ending in `.gz` is written gzip-compressed, `-` is standard output (the
     /// report then goes to standard error).
@@ -98,6 +102,7 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
         interrupt: Some(interrupt.clone()),
         method: args.method,
         threads: args.threads,
+        keep_regrasps: args.keep_regrasps,
     };
     // Ctrl-C stops the solve cleanly: the statistics so far are printed and the exit is 3.
     let flag = interrupt;

@@ -4,6 +4,7 @@ mod bad_input;
 mod check_scene_agrees;
 mod common;
 mod endpoint_search;
+mod fewer_regrasps;
 mod fuzz_scene;
 mod general_method;
 mod layers;

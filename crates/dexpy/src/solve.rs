@@ -204,8 +204,15 @@ impl PyPlanner {
     ///
     /// Raises `SceneError` when the start or goal is infeasible (the message `dex solve`
     /// gives), `KeyboardInterrupt` on Ctrl-C (the planner stops within a fraction of a second).
-    #[pyo3(signature = (time_limit = None, node_limit = None))]
-    fn solve(&self, py: Python<'_>, time_limit: Option<Real>, node_limit: Option<usize>) -> PyResult<PySolution> {
+    /// `keep_regrasps=True` keeps the decomposition's regrasps as found (no regrasp reduction).
+    #[pyo3(signature = (time_limit = None, node_limit = None, keep_regrasps = false))]
+    fn solve(
+        &self,
+        py: Python<'_>,
+        time_limit: Option<Real>,
+        node_limit: Option<usize>,
+        keep_regrasps: bool,
+    ) -> PyResult<PySolution> {
         check_time_limit(time_limit)?;
         let interrupt = Arc::new(AtomicBool::new(false));
         let options = SolveOptions {
@@ -217,6 +224,7 @@ impl PyPlanner {
             interrupt: Some(interrupt.clone()),
             method: Some(self.method),
             threads: self.threads,
+            keep_regrasps,
         };
         let (world, scene) = (&*self.world, &*self.scene);
         let solution = run_interruptible(py, &interrupt, || {

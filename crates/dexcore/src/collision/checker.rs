@@ -442,6 +442,25 @@ impl CollisionChecker {
         self.check_links(object_pose, link_poses, holding, Some(finger))
     }
 
+    /// First collision of finger `finger`'s links with the object, the palm or an obstacle,
+    /// the other fingers left out (where they will be is not known: a finger's room along a
+    /// coming motion of the object).
+    #[must_use]
+    pub fn check_finger_against_statics(
+        &self,
+        finger: usize,
+        object_pose: &Isometry3,
+        link_poses: &[Isometry3],
+        holding: &[bool],
+    ) -> Option<Collision> {
+        (0..self.links.len()).filter(|&k| self.finger_of[k] == finger).find_map(|k| {
+            let seg = &self.links[k].inflated.segment;
+            let capsule =
+                WorldCapsule::new(link_poses[k] * seg.a, link_poses[k] * seg.b, self.links[k].inflated.radius);
+            self.check_link_against_statics(k, &capsule, link_poses, object_pose, holding)
+        })
+    }
+
     /// First collision of the object with the palm or an obstacle.
     #[must_use]
     pub fn check_object(&self, object_pose: &Isometry3) -> Option<Collision> {

@@ -38,6 +38,8 @@ pub struct PhaseTimes {
     pub smooth: Real,
     /// Planning the object alone (object-path guidance).
     pub object_path: Real,
+    /// Planning the fingers again along the solution's object path, for fewer regrasps.
+    pub reduce: Real,
     /// Everything.
     pub total: Real,
 }
@@ -76,6 +78,9 @@ pub struct SolveStats {
     /// when that ended the solve; absent otherwise.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub endpoint_search: Option<String>,
+    /// What the regrasp reduction did, when it ran.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reduction: Option<crate::manipulation::local::fewer_regrasps::Reduction>,
     /// The general method's statistics (3.4), when it ran.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub general: Option<crate::manipulation::general::GeneralStats>,

@@ -12,6 +12,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::config::Configuration;
 use crate::manipulation::graph::roadmap::{reverse_segments, Edge, GrowLimits, Method, Roadmap};
 use crate::manipulation::local::decompose::decompose;
+use crate::manipulation::local::fewer_regrasps::{fewer_regrasps, regrasp_count, Reduction};
 use crate::manipulation::local::local_planner::LocalPlanner;
 use crate::manipulation::local::regrasp::can_lift;
 use crate::manipulation::sampling::grasp_generation::GraspGenerator;
@@ -57,6 +58,9 @@ pub struct SolveOptions {
     /// Threads of this one solve (0 or 1: serial). The result is deterministic for a given
     /// seed and thread count.
     pub threads: usize,
+    /// Keeps the decomposition's regrasps: the fingers of a found solution are not planned
+    /// again along its object path for fewer regrasps ([`fewer_regrasps`]).
+    pub keep_regrasps: bool,
 }
 
 /// The random streams of a solve, each derived from the seed: what one part draws never
@@ -186,9 +190,30 @@ pub fn solve_in(world: &PlanningWorld, scene: &Scene, options: &SolveOptions) ->
         }
         stats.decomposition_failures += 1;
     };
-    let segments = merge_transfers(segments);
+    let mut segments = merge_transfers(segments);
+    if !options.keep_regrasps {
+        let t = Instant::now();
+        let goal = matches!(scene.goal.contacts, EndpointContacts::Explicit(_)).then_some(&roadmap.nodes[1]);
+        let mut scratch = Scratch::default();
+        let mut reduction = Reduction { regrasps_before: regrasp_count(&segments), ..Reduction::default() };
+        match fewer_regrasps(&roadmap.local, &mut scratch, &segments, goal, reduction_seed(seed)) {
+            Ok(fewer) => {
+                segments = merge_transfers(fewer);
+                reduction.replaced = true;
+            }
+            Err(why) => reduction.kept_because = Some(why),
+        }
+        reduction.regrasps_after = regrasp_count(&segments);
+        stats.time_s.reduce = t.elapsed().as_secs_f64();
+        stats.reduction = Some(reduction);
+    }
     count_segments(&mut stats, world, &segments);
     finish(SolveStatus::Solved, segments, stats)
+}
+
+/// The seed of the regrasp reduction's stream: its own, so that it never shifts the graph's.
+fn reduction_seed(seed: u64) -> u64 {
+    seed ^ 0x5eed_f3e4_3e9a_0001
 }
 
 /// A solution's transfers, regrasps and object path length (eq. 3.11) into `stats`.

@@ -150,7 +150,7 @@ fn gait(
 /// The end of a gait, at `b`'s pose in `current`: regrasps onto `b`'s grasp there, else
 /// (when the last transfer `moved` the object) halfway back along that transfer, cut there,
 /// followed by a transfer with `b`'s grasp, as in the thesis's regrasp-transfer sequence.
-fn arrive(
+pub(crate) fn arrive(
     local: &LocalPlanner,
     scratch: &mut Scratch,
     segments: &mut Vec<Segment>,

@@ -8,7 +8,10 @@
 //!   rolling contacts against the rolling, thesis 5.3).
 //! - [`decompose`]: GS_n paths into transfers and regrasps: a finger gait first, then
 //!   Algorithm 5.
+//! - [`fewer_regrasps`]: a solution's fingers planned again along its own object path, each
+//!   finger holding a point as long as it can (fewer regrasps, beyond the thesis).
 pub mod decompose;
+pub mod fewer_regrasps;
 pub mod landing;
 pub mod local_planner;
 pub mod regrasp;

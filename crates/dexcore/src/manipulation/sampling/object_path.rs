@@ -214,6 +214,19 @@ impl ObjectPath {
         interpolate_pose(&self.poses[i - 1], &self.poses[i], s)
     }
 
+    /// The arc length of waypoint `k`.
+    #[must_use]
+    pub fn arc_of_waypoint(&self, k: usize) -> Real {
+        self.cumulative[k]
+    }
+
+    /// The waypoint at arc length `t` exactly, if one is there.
+    #[must_use]
+    pub fn waypoint_at(&self, t: Real) -> Option<Isometry3> {
+        let k = self.cumulative.partition_point(|&c| c < t);
+        (self.cumulative.get(k) == Some(&t)).then(|| self.poses[k])
+    }
+
     /// A pose drawn uniformly by arc length between `lo` and `hi` (clamped to the path),
     /// and its arc length.
     pub fn sample(&self, rng: &mut impl Rng, lo: Real, hi: Real) -> (Isometry3, Real) {
@@ -243,7 +256,7 @@ impl ObjectPath {
 
     /// Arc lengths where a walk from `from` to `to` along the path changes piece (the
     /// waypoints strictly between them), then `to`.
-    fn breakpoints(&self, from: Real, to: Real) -> Vec<Real> {
+    pub(crate) fn breakpoints(&self, from: Real, to: Real) -> Vec<Real> {
         let mut out: Vec<Real> = if from <= to {
             self.cumulative.iter().copied().filter(|&c| c > from && c < to).collect()
         } else {
