@@ -228,7 +228,8 @@ enum Test {
 /// Whether each finger can hold each candidate point at poses of the path spaced by
 /// [`HOLD_TEST_SPACING`] (its *grid*), each answer computed once: the gait asks again and
 /// again about the same stretches of the path.
-struct Holds {
+struct Holds<'w> {
+    world: &'w crate::path::World,
     grid: Vec<Isometry3>,
     /// Per test, finger, candidate and grid pose: 0 not known yet, 1 holdable, 2 not.
     known: [RefCell<Vec<Vec<Vec<u8>>>>; 2],
@@ -237,8 +238,8 @@ struct Holds {
     stable: RefCell<HashMap<Vec<u64>, bool>>,
 }
 
-impl Holds {
-    fn new(world: &crate::path::World, path: &ObjectPath, candidates: &Candidates) -> Self {
+impl<'w> Holds<'w> {
+    fn new(world: &'w crate::path::World, path: &ObjectPath, candidates: &Candidates) -> Self {
         let n = (path.length() / HOLD_TEST_SPACING).ceil() as usize;
         let grid = (0..=n).map(|g| path.at((g as Real * HOLD_TEST_SPACING).min(path.length()))).collect::<Vec<_>>();
         let table = || {
@@ -246,11 +247,12 @@ impl Holds {
         };
         let mut links = Vec::new();
         world.link_poses(&vec![0.0; world.dof()], &mut links);
-        Holds { grid, known: [table(), table()], links: RefCell::new(links), stable: RefCell::new(HashMap::new()) }
+        Holds { world, grid, known: [table(), table()], links: RefCell::new(links), stable: RefCell::new(HashMap::new()) }
     }
 
     /// [`crate::path::World::is_stable`] of `config`'s grasp, tested once per grasp.
-    fn stable(&self, world: &crate::path::World, config: &Configuration, scratch: &mut Scratch) -> bool {
+    fn stable(&self, config: &Configuration, scratch: &mut Scratch) -> bool {
+        let world = self.world;
         let key: Vec<u64> = config
             .contacts
             .iter()
@@ -268,7 +270,6 @@ impl Holds {
     /// in a row under `test`; `joints` is the warm start.
     fn run(
         &self,
-        world: &crate::path::World,
         f: usize,
         i: usize,
         c: &SurfacePoint,
@@ -276,6 +277,7 @@ impl Holds {
         test: Test,
         joints: &mut [Real],
     ) -> usize {
+        let world = self.world;
         let mut known = self.known[test as usize].borrow_mut();
         let answers = &mut known[f][i];
         if answers.is_empty() {
@@ -285,9 +287,8 @@ impl Holds {
         let mut holding = [false; crate::kinematics::MAX_FINGERS];
         holding[f] = true;
         let mut count = 0;
-        for g in first..self.grid.len() {
-            if answers[g] == 0 {
-                let pose = &self.grid[g];
+        for (answer, pose) in answers[first..].iter_mut().zip(&self.grid[first..]) {
+            if *answer == 0 {
                 let ok = world.place_finger(pose, f, c, joints)
                     && match test {
                         Test::Reach => true,
@@ -296,9 +297,9 @@ impl Holds {
                             world.checker.check_finger_against_statics(f, pose, &links, &holding).is_none()
                         }
                     };
-                answers[g] = if ok { 1 } else { 2 };
+                *answer = if ok { 1 } else { 2 };
             }
-            if answers[g] != 1 {
+            if *answer != 1 {
                 break;
             }
             count += 1;
@@ -312,7 +313,7 @@ struct Gait<'a, 'w> {
     local: &'a LocalPlanner<'w>,
     path: &'a ObjectPath,
     candidates: &'a Candidates,
-    holds: Holds,
+    holds: Holds<'w>,
 }
 
 impl Gait<'_, '_> {
@@ -434,7 +435,7 @@ impl Gait<'_, '_> {
                 break;
             }
         }
-        let segment = (out.len() > 1).then(|| Segment { kind: SegmentKind::Transfer, configurations: out });
+        let segment = (out.len() > 1).then_some(Segment { kind: SegmentKind::Transfer, configurations: out });
         (segment, reached, blocked)
     }
 
@@ -460,7 +461,7 @@ impl Gait<'_, '_> {
                 continue;
             }
             if world.place_finger(&station.object_pose, finger, c, &mut joints) {
-                reach.push((self.holds.run(world, finger, i, c, first, Test::Reach, &mut joints), i));
+                reach.push((self.holds.run(finger, i, c, first, Test::Reach, &mut joints), i));
             }
         }
         reach.sort_by(|x, y| y.0.cmp(&x.0).then(x.1.cmp(&y.1)));
@@ -474,11 +475,11 @@ impl Gait<'_, '_> {
             // and once per grasp: the gait asks about the same grasps again.
             if world.place_holding_fingers(&mut landed).is_err()
                 || world.check_as(&landed, &mut scratch, Check::at_free_pose(Stability::Known(true))).is_err()
-                || !self.holds.stable(world, &landed, &mut scratch)
+                || !self.holds.stable(&landed, &mut scratch)
             {
                 continue;
             }
-            let held = self.holds.run(world, finger, i, c, first, Test::Clear, &mut landed.joints);
+            let held = self.holds.run(finger, i, c, first, Test::Clear, &mut landed.joints);
             scored.push((held, near(c), i));
             if scored.len() == LANDINGS_MEASURED {
                 break;
