@@ -61,6 +61,9 @@ pub struct BenchArgs {
     /// Threads of each solve (the parallel single-query mode); combine with `--threads 1`.
     #[arg(long, default_value_t = 1)]
     pub solve_threads: usize,
+    /// Keep the decomposition's regrasps (no regrasp reduction), as `dex solve --keep-regrasps`.
+    #[arg(long)]
+    pub keep_regrasps: bool,
     /// Write every run as CSV.
     #[arg(long)]
     pub csv: Option<PathBuf>,
@@ -145,6 +148,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
                     method,
                     threads: args.threads,
                     solve_threads: args.solve_threads,
+                    keep_regrasps: args.keep_regrasps,
                 };
                 let runs = run_scene(scene, &world, &settings, &|| progress.tick(), Some(&interrupt))
                     .map_err(|e| Failure { message: e.to_string(), code: 1 })?;
@@ -250,6 +254,10 @@ fn print_summary(s: &Summary, runs: &[RunRecord], args: &BenchArgs) {
         b.median,
         b.mean
     );
+    if s.regrasps_decomposed.max > 0.0 {
+        let d = &s.regrasps_decomposed;
+        out!("  regrasps before the reduction  median {:.1}  mean {:.1}  max {:.0}", d.median, d.mean, d.max);
+    }
     let (e, f, w) = (&s.execution_time, &s.fingertip_travel, &s.waypoints);
     out!(
         "  execution time (s)  median {:.2}  mean {:.2}  max {:.2};  fingertip travel median {:.3} m;  waypoints median {:.0}",
@@ -323,14 +331,15 @@ fn run_grasp_gen(args: &BenchArgs, scenes: &[Scene]) -> Result<(), Failure> {
 /// Every run as CSV: scene, method, alpha and beta (empty: the scene's), seed, outcome,
 /// times, counts, quality (the regrasp ratio empty when the bound is 0 or the run unsolved).
 fn csv(records: &[RunRecord]) -> String {
-    let mut text = String::from("scene,method,alpha,beta,seed,solved,censored,time_s,explore_s,merge_s,decompose_s,smooth_s,nodes,components,transfers,regrasps,regrasp_bound,regrasp_ratio,waypoints,object_path_length,object_translation_m,object_rotation_rad,fingertip_travel_m,execution_time_s\n");
+    let mut text = String::from("scene,method,alpha,beta,seed,solved,censored,time_s,explore_s,merge_s,decompose_s,smooth_s,nodes,components,transfers,regrasps,regrasp_bound,regrasp_ratio,waypoints,object_path_length,object_translation_m,object_rotation_rad,fingertip_travel_m,execution_time_s,regrasps_decomposed,reduce_s\n");
     for r in records {
         let alpha = r.alpha.map(|a| a.to_string()).unwrap_or_default();
         let beta = r.beta.map(|b| b.to_string()).unwrap_or_default();
         let ratio = r.regrasp_ratio.map(|q| format!("{q:.4}")).unwrap_or_default();
+        let decomposed = r.regrasps_decomposed.map(|n| n.to_string()).unwrap_or_default();
         let _ = writeln!(
             text,
-            "{},{},{alpha},{beta},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{},{},{ratio},{},{:.4},{:.4},{:.4},{:.4},{:.3}",
+            "{},{},{alpha},{beta},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{},{},{ratio},{},{:.4},{:.4},{:.4},{:.4},{:.3},{decomposed},{:.4}",
             r.scene,
             r.method.name(),
             r.seed,
@@ -351,7 +360,8 @@ fn csv(records: &[RunRecord]) -> String {
             r.object_translation_m,
             r.object_rotation_rad,
             r.fingertip_travel_m,
-            r.execution_time_s
+            r.execution_time_s,
+            r.reduce_s
         );
     }
     text

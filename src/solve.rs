@@ -149,6 +149,13 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
         return Err(Failure { message: format!("{}: {verdict}", scene.name), code: 3 });
     }
     out!("  transfers {}, regrasps {}, object path length {:.4}", s.transfers, s.regrasps, s.object_path_length);
+    if let Some(r) = &s.reduction {
+        let how = match &r.kept_because {
+            Some(why) if !r.replaced => format!("kept the decomposition's ({why})"),
+            _ => format!("{} -> {}", r.regrasps_before, r.regrasps_after),
+        };
+        out!("  regrasp reduction: {how}, {:.3} s (--keep-regrasps to skip)", s.time_s.reduce);
+    }
     let mut solution = solution;
     solution.measure_quality(&world);
     if let Some(q) = &solution.stats.quality {

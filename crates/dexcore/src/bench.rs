@@ -43,6 +43,8 @@ pub struct BenchSettings {
     pub threads: usize,
     /// Threads of each run (the parallel single-query mode; 1: serial runs).
     pub solve_threads: usize,
+    /// Keep the decomposition's regrasps (no regrasp reduction, [`SolveOptions::keep_regrasps`]).
+    pub keep_regrasps: bool,
 }
 
 /// One run's outcome: a row of the CSV and of the Python results.
@@ -80,6 +82,11 @@ pub struct RunRecord {
     pub transfers: usize,
     /// Regrasps in the solution.
     pub regrasps: usize,
+    /// Regrasps of the decomposition, before the regrasp reduction; `None` when it did not
+    /// run (unsolved, `keep_regrasps`, rolling contacts, or the general method).
+    pub regrasps_decomposed: Option<usize>,
+    /// Time of the regrasp reduction (s).
+    pub reduce_s: Real,
     /// The fewest regrasps along the solution's object path
     /// ([`crate::manipulation::quality`]); 0 when unsolved.
     pub regrasp_bound: usize,
@@ -180,6 +187,7 @@ fn run_all(
             method: Some(settings.method),
             threads: settings.solve_threads,
             interrupt: interrupt.cloned(),
+            keep_regrasps: settings.keep_regrasps,
             ..SolveOptions::default()
         };
         let mut s = solve_in(world, scene, &options);
@@ -205,6 +213,8 @@ fn run_all(
             components: s.stats.components,
             transfers: s.stats.transfers,
             regrasps: s.stats.regrasps,
+            regrasps_decomposed: s.stats.reduction.as_ref().map(|r| r.regrasps_before),
+            reduce_s: t.reduce,
             regrasp_bound: q.regrasp_bound,
             regrasp_ratio: q.regrasp_ratio,
             waypoints: q.waypoints,
@@ -329,6 +339,9 @@ pub struct Summary {
     pub split: [Real; 4],
     /// Regrasps per solution over solved runs.
     pub regrasps: Spread,
+    /// Regrasps of the decomposition before the regrasp reduction, over solved runs where it
+    /// ran.
+    pub regrasps_decomposed: Spread,
     /// The regrasp bound over solved runs.
     pub regrasp_bound: Spread,
     /// `regrasps / regrasp_bound` over solved runs with a bound above 0.
@@ -369,6 +382,9 @@ impl Summary {
             nodes: Spread::of(solved.iter().map(|r| r.nodes as Real).collect()),
             split: [mean(|r| r.explore_s), mean(|r| r.merge_s), mean(|r| r.decompose_s), mean(|r| r.smooth_s)],
             regrasps: Spread::of(solved.iter().map(|r| r.regrasps as Real).collect()),
+            regrasps_decomposed: Spread::of(
+                solved.iter().filter_map(|r| r.regrasps_decomposed.map(|n| n as Real)).collect(),
+            ),
             regrasp_bound: Spread::of(solved.iter().map(|r| r.regrasp_bound as Real).collect()),
             regrasp_ratio: Spread::of(solved.iter().filter_map(|r| r.regrasp_ratio).collect()),
             zero_bounds: solved.iter().filter(|r| r.regrasp_bound == 0).count(),
@@ -489,6 +505,8 @@ mod tests {
             components: 1,
             transfers: 1,
             regrasps: 4 * nodes,
+            regrasps_decomposed: Some(8 * nodes),
+            reduce_s: 0.0,
             regrasp_bound: if seed == 2 { 0 } else { nodes },
             regrasp_ratio: (seed != 2).then_some(4.0),
             waypoints: 100,

@@ -95,8 +95,8 @@ fn load_scenes(py: Python<'_>, scenes: &[Bound<'_, PyAny>]) -> PyResult<Vec<(Arc
 /// (`KeyboardInterrupt`).
 #[pyfunction]
 #[pyo3(
-    signature = (scenes, runs = 20, seed_base = 0, time_limit = 60.0, alpha = None, beta = None, method = None, threads = 1, solve_threads = 1),
-    text_signature = "(scenes, runs=20, seed_base=0, time_limit=60.0, alpha=None, beta=None, method=None, threads=1, solve_threads=1)"
+    signature = (scenes, runs = 20, seed_base = 0, time_limit = 60.0, alpha = None, beta = None, method = None, threads = 1, solve_threads = 1, keep_regrasps = false),
+    text_signature = "(scenes, runs=20, seed_base=0, time_limit=60.0, alpha=None, beta=None, method=None, threads=1, solve_threads=1, keep_regrasps=False)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub fn bench<'py>(
@@ -110,6 +110,7 @@ pub fn bench<'py>(
     method: Option<OneOrMany<String>>,
     threads: usize,
     solve_threads: usize,
+    keep_regrasps: bool,
 ) -> PyResult<Vec<Bound<'py, PyAny>>> {
     check_time_limit(Some(time_limit))?;
     if runs == 0 {
@@ -150,7 +151,7 @@ pub fn bench<'py>(
         for method in methods_of(scene) {
             for (alpha, beta) in alphas.iter().flat_map(|&a| betas.iter().map(move |&b| (a, b))) {
                 let settings =
-                    BenchSettings { runs, seed_base, time_limit, alpha, beta, method, threads, solve_threads };
+                    BenchSettings { runs, seed_base, time_limit, alpha, beta, method, threads, solve_threads, keep_regrasps };
                 let (scene, world, interrupt_ref) = (&**scene, &**world, &interrupt);
                 let runs = run_interruptible(py, &interrupt, move || {
                     run_scene(scene, world, &settings, &|| {}, Some(interrupt_ref))
@@ -190,6 +191,9 @@ fn record_from(row: &Bound<'_, PyAny>) -> PyResult<RunRecord> {
         components: get("components")?.extract()?,
         transfers: get("transfers")?.extract()?,
         regrasps: get("regrasps")?.extract()?,
+        // Absent from rows written before the regrasp reduction.
+        regrasps_decomposed: row.get_item("regrasps_decomposed").ok().map(|v| v.extract()).transpose()?.flatten(),
+        reduce_s: row.get_item("reduce_s").ok().map(|v| v.extract()).transpose()?.unwrap_or(0.0),
         regrasp_bound: get("regrasp_bound")?.extract()?,
         regrasp_ratio: get("regrasp_ratio")?.extract()?,
         waypoints: get("waypoints")?.extract()?,

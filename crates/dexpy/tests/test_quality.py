@@ -137,3 +137,21 @@ def test_real_time_animation(sphere_solution: dexcore.Solution, tmp_path: Path) 
         del w["t"]
     with pytest.raises(ValueError, match="no time stamps"):
         viz.animate(dexcore.Trajectory.from_json(json.dumps(data)), tmp_path / "x.gif", real_time=True)
+
+
+def test_the_regrasp_reduction_is_reported_and_can_be_skipped(sphere_scene: dexcore.Scene) -> None:
+    planner = dexcore.Planner(sphere_scene, seed=1)
+    reduced = planner.solve()
+    kept = planner.solve(keep_regrasps=True)
+    assert reduced.solved and kept.solved
+    r = reduced.stats["reduction"]
+    assert "reduction" not in kept.stats
+    # The reduction starts from the very plan kept with keep_regrasps.
+    assert r["regrasps_before"] == kept.stats["regrasps"]
+    assert r["regrasps_after"] == reduced.stats["regrasps"] <= kept.stats["regrasps"]
+    assert r["replaced"] == (reduced.stats["regrasps"] < kept.stats["regrasps"])
+    assert reduced.verify() == [] and kept.verify() == []
+    (row,) = dexcore.bench([sphere_scene], runs=1, seed_base=1)
+    assert (row["regrasps"], row["regrasps_decomposed"]) == (r["regrasps_after"], r["regrasps_before"])
+    (row,) = dexcore.bench([sphere_scene], runs=1, seed_base=1, keep_regrasps=True)
+    assert (row["regrasps"], row["regrasps_decomposed"]) == (kept.stats["regrasps"], None)

@@ -191,7 +191,7 @@ pub fn solve_in(world: &PlanningWorld, scene: &Scene, options: &SolveOptions) ->
         stats.decomposition_failures += 1;
     };
     let mut segments = merge_transfers(segments);
-    if !options.keep_regrasps {
+    if !options.keep_regrasps && !world.rolling {
         let t = Instant::now();
         let goal = matches!(scene.goal.contacts, EndpointContacts::Explicit(_)).then_some(&roadmap.nodes[1]);
         let mut scratch = Scratch::default();
