@@ -150,8 +150,17 @@ pub fn bench<'py>(
     for (scene, world) in &loaded {
         for method in methods_of(scene) {
             for (alpha, beta) in alphas.iter().flat_map(|&a| betas.iter().map(move |&b| (a, b))) {
-                let settings =
-                    BenchSettings { runs, seed_base, time_limit, alpha, beta, method, threads, solve_threads, keep_regrasps };
+                let settings = BenchSettings {
+                    runs,
+                    seed_base,
+                    time_limit,
+                    alpha,
+                    beta,
+                    method,
+                    threads,
+                    solve_threads,
+                    keep_regrasps,
+                };
                 let (scene, world, interrupt_ref) = (&**scene, &**world, &interrupt);
                 let runs = run_interruptible(py, &interrupt, move || {
                     run_scene(scene, world, &settings, &|| {}, Some(interrupt_ref))

@@ -41,12 +41,17 @@ use crate::planner::past;
 /// Spacing of the poses (arc length of the eq. 3.11 metric) at which a candidate point is
 /// tested for how far along the path a finger can hold it.
 pub const HOLD_TEST_SPACING: Real = 0.02;
+/// Of the reach map's surface samples (drawn independently), the first this many are
+/// candidate landings.
+pub const SURFACE_CANDIDATES: usize = 384;
 /// Candidate points tested per regrasp for a valid landing, those held farthest first.
-pub const STATIONS_TESTED: usize = 256;
+pub const STATIONS_TESTED: usize = 96;
 /// Valid landings measured with the finger's links clear, at most, per regrasp.
-pub const LANDINGS_MEASURED: usize = 32;
+pub const LANDINGS_MEASURED: usize = 12;
 /// Valid landings onto which a regrasp is planned, at most, per regrasp.
 pub const LANDINGS_TRIED: usize = 8;
+/// Boundaries a stopped gait tries to join the solution at, the latest first.
+const JOINS_TRIED: usize = 2;
 /// Regrasp plannings one reduction may use, per regrasp of the solution it tries to beat.
 const REGRASP_PLANNINGS_PER_REGRASP: usize = 4;
 
@@ -108,12 +113,15 @@ pub fn fewer_regrasps(
     let saved = local.regrasp_budget.replace(before * REGRASP_PLANNINGS_PER_REGRASP);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let holds = Holds::new(world, &path, &candidates);
-    let gait = Gait { local, path: &path, candidates: &candidates, holds };
     // Boundaries: segment indices where a transfer starts, the first segment, and the end.
     let mut boundaries: Vec<usize> =
         (0..segments.len()).filter(|&i| i == 0 || segments[i].kind == SegmentKind::Transfer).collect();
     boundaries.push(segments.len());
     let arc = |b: usize| if b == segments.len() { path.length() } else { path.arc_of_waypoint(first_pose[b]) };
+    let mut stops: Vec<Real> = boundaries.iter().map(|&b| arc(b)).collect();
+    stops.sort_by(Real::total_cmp);
+    stops.dedup();
+    let gait = Gait { local, path: &path, candidates: &candidates, holds, stops };
     let cost = |from: usize, to: usize| regrasp_count(&segments[from..to]);
     let mut out: Vec<Segment> = Vec::new();
     let mut why = String::new();
@@ -121,31 +129,20 @@ pub fn fewer_regrasps(
     while i + 1 < boundaries.len() {
         let from = boundaries[i];
         let start = &segments[from].configurations[0];
-        // To the end first; where blocked, to the last boundary before the block.
-        let mut piece = None;
-        let mut tries = vec![boundaries.len() - 1];
-        let mut k = 0;
-        while k < tries.len() && piece.is_none() {
-            let j = tries[k];
-            k += 1;
-            let to = boundaries[j];
-            let saves_nothing = cost(from, to) == 0;
-            if saves_nothing {
-                continue;
-            }
-            let arrival = if to == segments.len() { goal } else { Some(&segments[to].configurations[0]) };
-            match gait.walk(scratch, start, arc(from), arc(to), arrival, cost(from, to) - 1, &mut rng) {
-                Ok(planned) => piece = Some((j, planned)),
-                Err((reached, reason)) => {
-                    why = reason;
-                    if let Some(last) = (i + 1..j).rev().find(|&m| arc(boundaries[m]) <= reached) {
-                        if k == 1 {
-                            tries.push(last);
-                        }
-                    }
+        let last = boundaries.len() - 1;
+        let arrival = goal;
+        let piece = if cost(from, segments.len()) == 0 {
+            None
+        } else {
+            match gait.walk(scratch, start, arc(from), path.length(), arrival, cost(from, segments.len()) - 1, &mut rng)
+            {
+                Ok(planned) => Some((last, planned)),
+                Err(stopped) => {
+                    why.clone_from(&stopped.why);
+                    join_before(&gait, scratch, &stopped, segments, &boundaries, i, &arc, &mut rng)
                 }
             }
-        }
+        };
         match piece {
             Some((j, planned)) => {
                 out.extend(planned);
@@ -166,6 +163,38 @@ pub fn fewer_regrasps(
     } else {
         Err(why)
     }
+}
+
+/// Where a gait from boundary `i` stopped, the piece that joins the solution at the last
+/// boundary it passed (its walk cut there, then regrasps onto that boundary's grasp), if
+/// that has fewer regrasps than the solution's between the two; the latest two tried.
+#[allow(clippy::too_many_arguments)] // the loop's state, one call site
+fn join_before(
+    gait: &Gait,
+    scratch: &mut Scratch,
+    stopped: &Stopped,
+    segments: &[Segment],
+    boundaries: &[usize],
+    i: usize,
+    arc: &dyn Fn(usize) -> Real,
+    rng: &mut ChaCha8Rng,
+) -> Option<(usize, Vec<Segment>)> {
+    let from = boundaries[i];
+    for c in stopped.checkpoints.iter().rev().take(JOINS_TRIED) {
+        // The latest boundary at that arc length, after `i` and before the end.
+        let Some(m) = (i + 1..boundaries.len() - 1).rev().find(|&m| arc(boundaries[m]) == c.arc) else { continue };
+        let saved = regrasp_count(&segments[from..boundaries[m]]);
+        if saved == 0 {
+            continue;
+        }
+        let mut piece: Vec<Segment> = stopped.segments[..=c.segment].to_vec();
+        piece[c.segment].configurations.truncate(c.sample + 1);
+        let arrival = &segments[boundaries[m]].configurations[0];
+        if gait.arrive_onto(scratch, &mut piece, arrival, saved - 1, rng).is_ok() {
+            return Some((m, piece));
+        }
+    }
+    None
 }
 
 /// The object poses of `segments` in order, each once (a regrasp holds the pose), and the
@@ -208,7 +237,7 @@ impl Candidates {
                         }
                     }
                 }
-                points.extend(samples.iter().copied());
+                points.extend(samples.iter().take(SURFACE_CANDIDATES).copied());
                 points
             })
             .collect();
@@ -247,7 +276,13 @@ impl<'w> Holds<'w> {
         };
         let mut links = Vec::new();
         world.link_poses(&vec![0.0; world.dof()], &mut links);
-        Holds { world, grid, known: [table(), table()], links: RefCell::new(links), stable: RefCell::new(HashMap::new()) }
+        Holds {
+            world,
+            grid,
+            known: [table(), table()],
+            links: RefCell::new(links),
+            stable: RefCell::new(HashMap::new()),
+        }
     }
 
     /// [`crate::path::World::is_stable`] of `config`'s grasp, tested once per grasp.
@@ -268,15 +303,7 @@ impl<'w> Holds<'w> {
 
     /// How many grid poses from `first` on finger `f` can hold candidate `i` (point `c`)
     /// in a row under `test`; `joints` is the warm start.
-    fn run(
-        &self,
-        f: usize,
-        i: usize,
-        c: &SurfacePoint,
-        first: usize,
-        test: Test,
-        joints: &mut [Real],
-    ) -> usize {
+    fn run(&self, f: usize, i: usize, c: &SurfacePoint, first: usize, test: Test, joints: &mut [Real]) -> usize {
         let world = self.world;
         let mut known = self.known[test as usize].borrow_mut();
         let answers = &mut known[f][i];
@@ -314,12 +341,28 @@ struct Gait<'a, 'w> {
     path: &'a ObjectPath,
     candidates: &'a Candidates,
     holds: Holds<'w>,
+    /// Arc lengths of the solution's boundaries, sorted: where a gait may stop and join it.
+    stops: Vec<Real>,
+}
+
+/// A gait's sample at a boundary of the solution (an arc length in [`Gait::stops`]).
+struct Checkpoint {
+    arc: Real,
+    segment: usize,
+    sample: usize,
+}
+
+/// A gait that did not reach its end: what it walked, where it passed the solution's
+/// boundaries, and why it stopped.
+struct Stopped {
+    segments: Vec<Segment>,
+    checkpoints: Vec<Checkpoint>,
+    why: String,
 }
 
 impl Gait<'_, '_> {
     /// The gait from `start`, its object at arc length `from`, to arc length `to`, then onto
-    /// `arrival`'s grasp when given, in at most `most` regrasps; else how far it got and why
-    /// it stopped.
+    /// `arrival`'s grasp when given, in at most `most` regrasps; else where it stopped.
     #[allow(clippy::too_many_arguments)] // one call site, each argument a different thing
     fn walk(
         &self,
@@ -330,36 +373,42 @@ impl Gait<'_, '_> {
         arrival: Option<&Configuration>,
         most: usize,
         rng: &mut ChaCha8Rng,
-    ) -> Result<Vec<Segment>, (Real, String)> {
-        let length = to;
-        let mut segments: Vec<Segment> = Vec::new();
+    ) -> Result<Vec<Segment>, Stopped> {
+        let mut walked = Stopped { segments: Vec::new(), checkpoints: Vec::new(), why: String::new() };
+        let segments = &mut walked.segments;
         let mut current = start.clone();
         let mut at: Real = from;
         let mut regrasps = 0;
         let mut stalled_on = None;
-        loop {
+        let why = loop {
             if past(self.local.deadline) {
-                return Err((at, "out of time".into()));
+                break "out of time".to_string();
             }
-            let (transfer, reached, blocked) = self.transfer_along(scratch, &current, at, to);
+            let (transfer, reached, blocked, passed) = self.transfer_along(scratch, &current, at, to);
             let moved = transfer.is_some();
             let from = at;
             if let Some(t) = transfer {
                 current = t.configurations.last().expect("a transfer has samples").clone();
                 segments.push(t);
                 at = reached;
+                let s = segments.len() - 1;
+                walked.checkpoints.extend(passed.into_iter().map(|(arc, k)| Checkpoint { arc, segment: s, sample: k }));
             }
-            let Some(reason) = blocked else { break };
-            let Some(finger) = reason.finger() else {
-                return Err((at, format!("blocked at {at:.3} of {length:.3}: {reason}")));
+            let Some(reason) = blocked else {
+                let Some(arrival) = arrival else { return Ok(walked.segments) };
+                match self.arrive_onto(scratch, segments, arrival, most, rng) {
+                    Ok(()) => return Ok(walked.segments),
+                    Err(why) => break why,
+                }
             };
+            let Some(finger) = reason.finger() else { break format!("blocked at {at:.3} of {to:.3}: {reason}") };
             if regrasps == most {
-                return Err((at, format!("{} regrasps, not fewer", most + 1)));
+                break format!("{} regrasps, not fewer", most + 1);
             }
             // The finger just regrasped blocks again before the object moved: its new point
             // did not help.
             if !moved && stalled_on == Some(finger) {
-                return Err((at, format!("finger {finger} blocks again at {at:.3} after its regrasp")));
+                break format!("finger {finger} blocks again at {at:.3} after its regrasp");
             }
             stalled_on = Some(finger);
             regrasps += 1;
@@ -372,7 +421,7 @@ impl Gait<'_, '_> {
             // At the block the finger is at the edge of its room, where backing off may be
             // out of reach too: it regrasps halfway back along the transfer instead.
             if !moved {
-                return Err((at, format!("finger {finger} cannot regrasp at {at:.3}")));
+                break format!("finger {finger} cannot regrasp at {at:.3}");
             }
             let transfer = segments.last().expect("moved");
             let half = halfway_back(transfer);
@@ -381,46 +430,67 @@ impl Gait<'_, '_> {
             let halfway_at = from + (at - from) * half as Real / (transfer.configurations.len() - 1) as Real;
             let targets = self.landings(&station, halfway_at, finger);
             let Some(r) = regrasp_onto_targets(self.local, scratch, &station, finger, &targets, None, rng) else {
-                return Err((at, format!("finger {finger} cannot regrasp at {at:.3}")));
+                break format!("finger {finger} cannot regrasp at {at:.3}");
             };
-            cut_last_transfer(&mut segments, half);
+            cut_last_transfer(segments, half);
+            let cut = segments.len();
+            walked.checkpoints.retain(|c| c.segment + 1 < cut || (c.segment + 1 == cut && c.sample <= half));
             at = halfway_at;
             current = r.configurations.last().expect("a regrasp has samples").clone();
             segments.push(r);
-        }
-        if let Some(arrival) = arrival {
-            // Each finger not on the arrival's point regrasps at least once there.
-            let off = (0..current.contacts.len())
-                .filter(|&f| current.contacts[f].map(|c| c.point) != arrival.contacts[f].map(|c| c.point))
-                .count();
-            if regrasps + off > most {
-                return Err((at, format!("{} regrasps with the arrival, not fewer", regrasps + off)));
-            }
-            let moved = segments.last().is_some_and(|s| s.kind == SegmentKind::Transfer);
-            let last = arrive(self.local, scratch, &mut segments, &current, arrival, moved, rng)
-                .ok_or_else(|| (at, "no regrasps onto the grasp to arrive at".to_string()))?;
-            segments.extend(last);
-            if regrasp_count(&segments) > most {
-                return Err((at, format!("{} regrasps with the arrival, not fewer", regrasp_count(&segments))));
-            }
-        }
-        Ok(segments)
+        };
+        walked.why = why;
+        Err(walked)
     }
 
-    /// Carries `q`, whose object is at arc length `at`, along the path to arc length `to` as far as
-    /// its grasp stays valid: the transfer (`None` when it did not move), the arc length
-    /// reached, and what blocked it (`None` at the end).
+    /// Regrasps the hand at the end of `segments` onto `arrival`'s grasp (same pose), the
+    /// whole within `most` regrasps.
+    fn arrive_onto(
+        &self,
+        scratch: &mut Scratch,
+        segments: &mut Vec<Segment>,
+        arrival: &Configuration,
+        most: usize,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<(), String> {
+        let Some(current) = segments.last().and_then(|s| s.configurations.last()).cloned() else {
+            return Err("nothing to arrive from".into());
+        };
+        // Each finger not on the arrival's point regrasps at least once there.
+        let off = (0..current.contacts.len())
+            .filter(|&f| current.contacts[f].map(|c| c.point) != arrival.contacts[f].map(|c| c.point))
+            .count();
+        let so_far = regrasp_count(segments);
+        if so_far + off > most {
+            return Err(format!("{} regrasps with the arrival, not fewer", so_far + off));
+        }
+        let moved = segments.last().is_some_and(|s| s.kind == SegmentKind::Transfer);
+        let last = arrive(self.local, scratch, segments, &current, arrival, moved, rng)
+            .ok_or_else(|| "no regrasps onto the grasp to arrive at".to_string())?;
+        segments.extend(last);
+        let total = regrasp_count(segments);
+        if total > most {
+            return Err(format!("{total} regrasps with the arrival, not fewer"));
+        }
+        Ok(())
+    }
+
+    /// Carries `q`, whose object is at arc length `at`, along the path to arc length `to` as
+    /// far as its grasp stays valid: the transfer (`None` when it did not move), the arc
+    /// length reached, what blocked it (`None` at the end), and the [`Gait::stops`] it passed
+    /// (each arc length with the transfer's sample there).
     fn transfer_along(
         &self,
         scratch: &mut Scratch,
         q: &Configuration,
         at: Real,
         to: Real,
-    ) -> (Option<Segment>, Real, Option<Invalid>) {
+    ) -> (Option<Segment>, Real, Option<Invalid>, Vec<(Real, usize)>) {
         let world = self.local.world;
         let mut out = vec![q.clone()];
         let mut reached = at;
         let mut blocked = None;
+        let mut passed = Vec::new();
         for target_at in self.path.breakpoints(at, to) {
             let last = out.last().expect("out starts with q");
             let mut target = last.clone();
@@ -434,9 +504,12 @@ impl Gait<'_, '_> {
                 blocked = reason.or(Some(Invalid::Discontinuous));
                 break;
             }
+            if self.stops.binary_search_by(|s| s.total_cmp(&target_at)).is_ok() {
+                passed.push((target_at, out.len() - 1));
+            }
         }
         let segment = (out.len() > 1).then_some(Segment { kind: SegmentKind::Transfer, configurations: out });
-        (segment, reached, blocked)
+        (segment, reached, blocked, passed)
     }
 
     /// Where `finger` of `station` (object at arc length `at`) may land, best first: valid
