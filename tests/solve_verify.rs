@@ -156,13 +156,13 @@ fn bench_on_two_threads_gives_the_serial_results() {
         ]);
         assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
         assert!(stdout(&o).contains("sphere [gsn, scene's alpha]: 3 runs"), "{}", stdout(&o));
-        // Everything but the wall-clock columns.
+        // Everything but the wall-clock columns (the phase times, and `reduce_s` last).
         std::fs::read_to_string(csv)
             .unwrap()
             .lines()
             .map(|l| {
                 let f: Vec<&str> = l.split(',').collect();
-                [&f[..7], &f[12..]].concat().join(",")
+                [&f[..7], &f[12..f.len() - 1]].concat().join(",")
             })
             .collect::<Vec<_>>()
     };

@@ -46,12 +46,12 @@ Record = Dict[str, Any]
 COLUMNS = ["scene", "method", "alpha", "beta", "seed", "solved", "censored", "time_s", "explore_s", "merge_s",
            "decompose_s", "smooth_s", "nodes", "components", "transfers", "regrasps", "regrasp_bound",
            "regrasp_ratio", "waypoints", "object_path_length", "object_translation_m", "object_rotation_rad",
-           "fingertip_travel_m", "execution_time_s"]
+           "fingertip_travel_m", "execution_time_s", "regrasps_decomposed", "reduce_s"]
 # The solution's quality columns (`Solution.quality`), as `bench` writes them: zeros and no
 # ratio for a run without a solution.
-QUALITY_COLUMNS = COLUMNS[COLUMNS.index("regrasp_bound"):]
+QUALITY_COLUMNS = COLUMNS[COLUMNS.index("regrasp_bound"):COLUMNS.index("execution_time_s") + 1]
 # The wall-clock fields, which differ between two runs of the same seed.
-TIME_FIELDS = ("time_s", "explore_s", "merge_s", "decompose_s", "smooth_s")
+TIME_FIELDS = ("time_s", "explore_s", "merge_s", "decompose_s", "smooth_s", "reduce_s")
 
 
 def without_times(records: Iterable[Record]) -> List[Record]:
@@ -78,6 +78,8 @@ def _record_of(scene: Scene, seed: int, method: str, alpha: Optional[float], sol
         "nodes": stats["nodes_generated"], "components": stats["components"],
         "transfers": stats["transfers"], "regrasps": stats["regrasps"],
         **{c: (quality or {}).get(c, None if c == "regrasp_ratio" else 0) for c in QUALITY_COLUMNS},
+        "regrasps_decomposed": stats["reduction"]["regrasps_before"] if "reduction" in stats else None,
+        "reduce_s": times.get("reduce", 0.0),
     }
 
 
