@@ -29,8 +29,9 @@ fn exported(scene: &Scene, world: &PlanningWorld, s: &Solution, seed: u64) -> St
 
 #[test]
 fn the_reduction_removes_most_regrasps_never_adds_one_and_its_plans_verify() {
-    // Measured: sphere 153 -> 54, sphere_obstacle 60 -> 22, box 530 -> 69 regrasps (seeds 0-4
-    // and 0-3); the ratio asked is far from either.
+    // Measured: sphere 153 -> 47, sphere_obstacle 55 -> 22, box 530 -> 95 regrasps (seeds 0-4
+    // and 0-3); the ratios asked leave room for changes elsewhere in the planner, not for a
+    // reduction that stopped working (without it the ratio is 1).
     for (name, seeds, most) in [("sphere", 0..5, 0.6), ("sphere_obstacle", 0..4, 0.7), ("box", 0..5, 0.5)] {
         let scene = bundled(name);
         let world = PlanningWorld::new(&scene);

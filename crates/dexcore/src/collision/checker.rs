@@ -454,10 +454,7 @@ impl CollisionChecker {
         holding: &[bool],
     ) -> Option<Collision> {
         (0..self.links.len()).filter(|&k| self.finger_of[k] == finger).find_map(|k| {
-            let seg = &self.links[k].inflated.segment;
-            let capsule =
-                WorldCapsule::new(link_poses[k] * seg.a, link_poses[k] * seg.b, self.links[k].inflated.radius);
-            self.check_link_against_statics(k, &capsule, link_poses, object_pose, holding)
+            self.check_link_against_statics(k, &self.world_capsule(k, link_poses), link_poses, object_pose, holding)
         })
     }
 
@@ -546,10 +543,15 @@ impl CollisionChecker {
     }
 
     fn world_capsules(&self, link_poses: &[Isometry3], out: &mut [WorldCapsule]) {
-        for (k, link) in self.links.iter().enumerate() {
-            let seg = &link.inflated.segment;
-            out[k] = WorldCapsule::new(link_poses[k] * seg.a, link_poses[k] * seg.b, link.inflated.radius);
+        for (k, capsule) in out.iter_mut().enumerate().take(self.links.len()) {
+            *capsule = self.world_capsule(k, link_poses);
         }
+    }
+
+    /// Link `k`'s inflated capsule placed by `link_poses`.
+    fn world_capsule(&self, k: usize, link_poses: &[Isometry3]) -> WorldCapsule {
+        let inflated = &self.links[k].inflated;
+        WorldCapsule::new(link_poses[k] * inflated.segment.a, link_poses[k] * inflated.segment.b, inflated.radius)
     }
 
     fn check_links(

@@ -345,6 +345,16 @@ struct Gait<'a, 'w> {
     stops: Vec<Real>,
 }
 
+/// What [`Gait::transfer_along`] carried: the transfer (`None` when the object did not
+/// move), the arc length reached, what blocked it (`None` at the end), and the
+/// [`Gait::stops`] passed, each with the transfer's sample there.
+struct Carried {
+    transfer: Option<Segment>,
+    reached: Real,
+    blocked: Option<Invalid>,
+    passed: Vec<(Real, usize)>,
+}
+
 /// A gait's sample at a boundary of the solution (an arc length in [`Gait::stops`]).
 struct Checkpoint {
     arc: Real,
@@ -384,7 +394,7 @@ impl Gait<'_, '_> {
             if past(self.local.deadline) {
                 break "out of time".to_string();
             }
-            let (transfer, reached, blocked, passed) = self.transfer_along(scratch, &current, at, to);
+            let Carried { transfer, reached, blocked, passed } = self.transfer_along(scratch, &current, at, to);
             let moved = transfer.is_some();
             let from = at;
             if let Some(t) = transfer {
@@ -476,16 +486,8 @@ impl Gait<'_, '_> {
     }
 
     /// Carries `q`, whose object is at arc length `at`, along the path to arc length `to` as
-    /// far as its grasp stays valid: the transfer (`None` when it did not move), the arc
-    /// length reached, what blocked it (`None` at the end), and the [`Gait::stops`] it passed
-    /// (each arc length with the transfer's sample there).
-    fn transfer_along(
-        &self,
-        scratch: &mut Scratch,
-        q: &Configuration,
-        at: Real,
-        to: Real,
-    ) -> (Option<Segment>, Real, Option<Invalid>, Vec<(Real, usize)>) {
+    /// far as its grasp stays valid.
+    fn transfer_along(&self, scratch: &mut Scratch, q: &Configuration, at: Real, to: Real) -> Carried {
         let world = self.local.world;
         let mut out = vec![q.clone()];
         let mut reached = at;
@@ -508,8 +510,8 @@ impl Gait<'_, '_> {
                 passed.push((target_at, out.len() - 1));
             }
         }
-        let segment = (out.len() > 1).then_some(Segment { kind: SegmentKind::Transfer, configurations: out });
-        (segment, reached, blocked, passed)
+        let transfer = (out.len() > 1).then_some(Segment { kind: SegmentKind::Transfer, configurations: out });
+        Carried { transfer, reached, blocked, passed }
     }
 
     /// Where `finger` of `station` (object at arc length `at`) may land, best first: valid
