@@ -81,9 +81,9 @@ pub fn regrasp_count(segments: &[Segment]) -> usize {
 ///
 /// The solution is taken piece by piece, between the starts of its transfers (its
 /// *boundaries*, configurations it holds): from a boundary, the gait runs to the end of
-/// the path; where it is blocked before, it runs again to the last boundary before the
-/// block and regrasps there onto that boundary's grasp, and the piece replaces the
-/// solution's when it has fewer regrasps. Where no piece from a boundary saves anything,
+/// the path; where it is blocked before, its walk is cut at the last boundary it passed and
+/// regrasps there onto that boundary's grasp, and the piece replaces the solution's when it
+/// has fewer regrasps. Where no piece from a boundary saves anything,
 /// the solution's own segments are kept up to the next boundary. So the new plan never has
 /// more regrasps than the solution, and a block anywhere costs only the piece it is in.
 ///
