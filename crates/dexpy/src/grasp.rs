@@ -235,7 +235,9 @@ pub fn sample_grasps(
 
 /// The grasp the planner starts (`which="start"`) or ends (`"goal"`) with for `seed`
 /// (default the scene's): explicit contacts placed and checked, or `auto` contacts sampled
-/// from the seed's endpoint stream, exactly as a solve does.
+/// from the seed's endpoint stream, exactly as a solve does. An `auto` goal asks only for the
+/// pose: the regrasp reduction may end the plan on another valid grasp there (a solve with
+/// `keep_regrasps=True` ends on this one).
 ///
 /// Raises `SceneError` (`field` `start` or `goal`) when the endpoint is infeasible, with the
 /// message `dex` gives.

@@ -106,7 +106,11 @@ def test_sampling_at_random_poses_and_endpoint_grasps(sphere_scene: dexcore.Scen
     assert np.allclose(first, start.points, atol=1e-12)
     assert np.allclose(sphere_solution.joints[0], start.joints, atol=1e-9)
     goal = dexcore.endpoint_grasp(sphere_scene, "goal", seed=0)
-    assert np.allclose(sphere_solution.contact_points[-1], goal.points, atol=1e-12)
+    kept = dexcore.Planner(sphere_scene, seed=0).solve(keep_regrasps=True)
+    assert np.allclose(kept.contact_points[-1], goal.points, atol=1e-12)
+    # The sphere's goal is `auto` (a pose): the regrasp reduction may end on another grasp,
+    # at the same pose.
+    assert np.allclose(sphere_solution.object_poses[-1], kept.object_poses[-1], atol=1e-12)
     with pytest.raises(ValueError, match='which must be "start" or "goal"'):
         dexcore.endpoint_grasp(sphere_scene, "middle")
     with pytest.raises(ValueError, match="quaternion"):

@@ -244,7 +244,9 @@ def sample_grasps(
     random poses in reach); at most ``attempts`` attempts (default 5000 per grasp)."""
 
 def endpoint_grasp(scene: Scene, which: str = "start", seed: Optional[int] = None) -> Grasp:
-    """The grasp a solve with ``seed`` starts (``"start"``) or ends (``"goal"``) with."""
+    """The grasp a solve with ``seed`` starts (``"start"``) or ends (``"goal"``) with; an
+    ``auto`` goal asks only for the pose, and the regrasp reduction may end the plan on another
+    valid grasp there (``solve(keep_regrasps=True)`` ends on this one)."""
 
 @final
 class Violation:
