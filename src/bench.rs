@@ -12,6 +12,7 @@ use std::sync::Arc;
 
 use dexcore::bench::{grasp_generation, run_scene, seed_range, BenchSettings, RunRecord, Summary};
 use dexcore::manipulation::general::check_beta_applies;
+use dexcore::manipulation::optimize::check_optimize_applies;
 use dexcore::manipulation::Method;
 use dexcore::manipulation::PlanningWorld;
 use dexcore::scene::limits::{check_alpha, check_beta, check_time_limit};
@@ -64,6 +65,13 @@ pub struct BenchArgs {
     /// Keep the decomposition's regrasps (no regrasp reduction), as `dex solve --keep-regrasps`.
     #[arg(long)]
     pub keep_regrasps: bool,
+    /// Keep improving each solved run for SECONDS after its first solution, as `dex solve
+    /// --optimize`.
+    #[arg(long, value_name = "SECONDS")]
+    pub optimize: Option<f64>,
+    /// Stop each run's optimisation after N rounds (with `--optimize`).
+    #[arg(long, value_name = "N", requires = "optimize")]
+    pub optimize_rounds: Option<usize>,
     /// Write every run as CSV.
     #[arg(long)]
     pub csv: Option<PathBuf>,
@@ -119,6 +127,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     let interrupt = Arc::new(AtomicBool::new(false));
     let flag = interrupt.clone();
     let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
+    let optimize = crate::solve::optimize_settings(args.optimize, args.optimize_rounds)?;
     let alphas = constants_or_scenes(&args.alpha);
     let betas = constants_or_scenes(&args.beta);
     // Refused before any run, not after the scenes before it ran.
@@ -126,6 +135,14 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
         for scene in &scenes {
             for method in methods_of(scene, args) {
                 check_beta_applies(scene, method).map_err(|reason| Failure::input(format!("--beta {reason}")))?;
+            }
+        }
+    }
+    if optimize.is_some() {
+        for scene in &scenes {
+            for method in methods_of(scene, args) {
+                check_optimize_applies(scene, method)
+                    .map_err(|reason| Failure::input(format!("--optimize {reason}")))?;
             }
         }
     }
@@ -149,6 +166,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
                     threads: args.threads,
                     solve_threads: args.solve_threads,
                     keep_regrasps: args.keep_regrasps,
+                    optimize,
                 };
                 let runs = run_scene(scene, &world, &settings, &|| progress.tick(), Some(&interrupt))
                     .map_err(|e| Failure { message: e.to_string(), code: 1 })?;
@@ -254,6 +272,10 @@ fn print_summary(s: &Summary, runs: &[RunRecord], args: &BenchArgs) {
         b.median,
         b.mean
     );
+    if s.regrasps_first.max > 0.0 {
+        let d = &s.regrasps_first;
+        out!("  regrasps of the first solution  median {:.1}  mean {:.1}  max {:.0}", d.median, d.mean, d.max);
+    }
     if s.regrasps_decomposed.max > 0.0 {
         let d = &s.regrasps_decomposed;
         out!("  regrasps before the reduction  median {:.1}  mean {:.1}  max {:.0}", d.median, d.mean, d.max);
@@ -331,15 +353,16 @@ fn run_grasp_gen(args: &BenchArgs, scenes: &[Scene]) -> Result<(), Failure> {
 /// Every run as CSV: scene, method, alpha and beta (empty: the scene's), seed, outcome,
 /// times, counts, quality (the regrasp ratio empty when the bound is 0 or the run unsolved).
 fn csv(records: &[RunRecord]) -> String {
-    let mut text = String::from("scene,method,alpha,beta,seed,solved,censored,time_s,explore_s,merge_s,decompose_s,smooth_s,nodes,components,transfers,regrasps,regrasp_bound,regrasp_ratio,waypoints,object_path_length,object_translation_m,object_rotation_rad,fingertip_travel_m,execution_time_s,regrasps_decomposed,reduce_s\n");
+    let mut text = String::from("scene,method,alpha,beta,seed,solved,censored,time_s,explore_s,merge_s,decompose_s,smooth_s,nodes,components,transfers,regrasps,regrasp_bound,regrasp_ratio,waypoints,object_path_length,object_translation_m,object_rotation_rad,fingertip_travel_m,execution_time_s,regrasps_decomposed,reduce_s,regrasps_first,optimize_s,optimize_rounds\n");
     for r in records {
         let alpha = r.alpha.map(|a| a.to_string()).unwrap_or_default();
         let beta = r.beta.map(|b| b.to_string()).unwrap_or_default();
         let ratio = r.regrasp_ratio.map(|q| format!("{q:.4}")).unwrap_or_default();
         let decomposed = r.regrasps_decomposed.map(|n| n.to_string()).unwrap_or_default();
+        let first = r.regrasps_first.map(|n| n.to_string()).unwrap_or_default();
         let _ = writeln!(
             text,
-            "{},{},{alpha},{beta},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{},{},{ratio},{},{:.4},{:.4},{:.4},{:.4},{:.3},{decomposed},{:.4}",
+            "{},{},{alpha},{beta},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{},{},{ratio},{},{:.4},{:.4},{:.4},{:.4},{:.3},{decomposed},{:.4},{first},{:.4},{}",
             r.scene,
             r.method.name(),
             r.seed,
@@ -361,7 +384,9 @@ fn csv(records: &[RunRecord]) -> String {
             r.object_rotation_rad,
             r.fingertip_travel_m,
             r.execution_time_s,
-            r.reduce_s
+            r.reduce_s,
+            r.optimize_s,
+            r.optimize_rounds
         );
     }
     text

@@ -6,6 +6,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use dexcore::manipulation::general::check_beta_applies;
+use dexcore::manipulation::optimize::{check_optimize_applies, Optimize};
 use dexcore::manipulation::solve::solve_in;
 use dexcore::manipulation::PlanningWorld;
 use dexcore::manipulation::{Method, SolveOptions, SolveStatus};
@@ -54,6 +55,15 @@ pub struct SolveArgs {
     /// the solution's object path for fewer regrasps.
     #[arg(long)]
     pub keep_regrasps: bool,
+    /// Keep improving the plan for SECONDS after the first solution (beyond the time
+    /// limit): plan again along other object paths and keep the plan with the fewest
+    /// regrasps, then the shortest execution time.
+    #[arg(long, value_name = "SECONDS")]
+    pub optimize: Option<f64>,
+    /// Stop optimising after N rounds (with `--optimize`): a solve whose rounds all end in
+    /// time gives the same plan on any machine and thread count.
+    #[arg(long, value_name = "N", requires = "optimize")]
+    pub optimize_rounds: Option<usize>,
     /// Where to write the trajectory (default: SCENE-NAME.json in the current directory): a
     /// file name ending in `.gz` is written gzip-compressed, `-` is standard output (the
     /// report then goes to standard error).
@@ -89,6 +99,11 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
         check_beta_applies(&scene, method).map_err(|reason| Failure::input(format!("--beta {reason}")))?;
     }
     check_threads("--threads", args.threads)?;
+    let optimize = optimize_settings(args.optimize, args.optimize_rounds)?;
+    if optimize.is_some() {
+        let method = args.method.unwrap_or_else(|| scene.planner.method(scene.hand.finger_count()));
+        check_optimize_applies(&scene, method).map_err(|reason| Failure::input(format!("--optimize {reason}")))?;
+    }
     let out = Output::choose(args.out.as_deref(), args.no_out, &scene.name)?;
     let world = PlanningWorld::new(&scene);
     let seed = args.seed.unwrap_or(scene.planner.seed);
@@ -103,6 +118,7 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
         method: args.method,
         threads: args.threads,
         keep_regrasps: args.keep_regrasps,
+        optimize,
     };
     // Ctrl-C stops the solve cleanly: the statistics so far are printed and the exit is 3.
     let flag = interrupt;
@@ -156,6 +172,17 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
         };
         out!("  regrasp reduction: {how}, {:.3} s (--keep-regrasps to skip)", s.time_s.reduce);
     }
+    if let Some(o) = &s.optimize {
+        let how = match o.round_limit {
+            Some(n) => format!("{} s or {n} rounds", o.seconds),
+            None => format!("{} s", o.seconds),
+        };
+        out!(
+            "  optimised for {how} in {:.3} s: {} rounds solved, {} unsolved, {} cut short; regrasps {} -> {}, execution time {:.2} -> {:.2} s (round {})",
+            t.optimize, o.rounds_solved, o.rounds_unsolved, o.rounds_cut, o.first.regrasps, o.best.regrasps,
+            o.first.execution_time_s, o.best.execution_time_s, o.best_round
+        );
+    }
     let mut solution = solution;
     solution.measure_quality(&world);
     if let Some(q) = &solution.stats.quality {
@@ -184,6 +211,16 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
         started.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// The optimisation `--optimize SECONDS` and `--optimize-rounds N` ask for, checked.
+pub fn optimize_settings(seconds: Option<f64>, rounds: Option<usize>) -> Result<Option<Optimize>, Failure> {
+    seconds
+        .map(|seconds| {
+            Optimize::checked(seconds, rounds)
+                .map_err(|(option, reason)| Failure::input(format!("--{} {reason}", option.replace('_', "-"))))
+        })
+        .transpose()
 }
 
 /// Where the trajectory goes, decided and checked before the solve starts.

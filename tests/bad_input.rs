@@ -6,7 +6,7 @@ use std::path::Path;
 use crate::common::{dex, dex_in, root, sphere_scene, stderr, stdout, temp_dir, write};
 
 /// Asserts exit code 2, no panic, and every `needle` in the one-line message.
-fn assert_input_error(args: &[&str], needles: &[&str]) {
+pub(crate) fn assert_input_error(args: &[&str], needles: &[&str]) {
     let out = dex(args);
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(2), "exit code; stderr: {err}");

@@ -175,6 +175,7 @@ fn a_beta_override_is_the_solves_beta_changes_its_run_and_is_recorded_by_the_ben
         threads: 1,
         solve_threads: 1,
         keep_regrasps: false,
+        optimize: None,
     };
     let records = run_scene(&scene, &world, &settings, &|| {}, None).expect("bench");
     assert_eq!((records[0].beta, records[0].alpha, records[0].nodes), (Some(0.2), None, low.1));
@@ -201,6 +202,7 @@ fn a_beta_for_a_scene_planned_by_another_method_is_refused_naming_the_scene_and_
         threads: 1,
         solve_threads: 1,
         keep_regrasps: false,
+        optimize: None,
     };
     let ran = std::sync::atomic::AtomicUsize::new(0);
     let e = run_scene(&sphere, &world, &settings, &|| _ = ran.fetch_add(1, Ordering::Relaxed), None).unwrap_err();

@@ -9,6 +9,7 @@ mod fuzz_scene;
 mod general_method;
 mod layers;
 mod motion;
+mod optimize;
 mod output;
 mod quality;
 mod redundant_fingers;

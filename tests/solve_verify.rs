@@ -156,13 +156,15 @@ fn bench_on_two_threads_gives_the_serial_results() {
         ]);
         assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
         assert!(stdout(&o).contains("sphere [gsn, scene's alpha]: 3 runs"), "{}", stdout(&o));
-        // Everything but the wall-clock columns (the phase times, and `reduce_s` last).
-        std::fs::read_to_string(csv)
-            .unwrap()
-            .lines()
+        // Everything but the wall-clock columns, found by name in the header.
+        const CLOCK: [&str; 7] =
+            ["time_s", "explore_s", "merge_s", "decompose_s", "smooth_s", "reduce_s", "optimize_s"];
+        let text = std::fs::read_to_string(csv).unwrap();
+        let header: Vec<&str> = text.lines().next().unwrap_or_default().split(',').collect();
+        text.lines()
             .map(|l| {
-                let f: Vec<&str> = l.split(',').collect();
-                [&f[..7], &f[12..f.len() - 1]].concat().join(",")
+                let fields = l.split(',').zip(&header).filter(|(_, name)| !CLOCK.contains(name));
+                fields.map(|(f, _)| f).collect::<Vec<_>>().join(",")
             })
             .collect::<Vec<_>>()
     };

@@ -45,6 +45,8 @@ pub struct BenchSettings {
     pub solve_threads: usize,
     /// Keep the decomposition's regrasps (no regrasp reduction, [`SolveOptions::keep_regrasps`]).
     pub keep_regrasps: bool,
+    /// Keep improving each solved run after its first solution ([`SolveOptions::optimize`]).
+    pub optimize: Option<crate::manipulation::optimize::Optimize>,
 }
 
 /// One run's outcome: a row of the CSV and of the Python results.
@@ -104,6 +106,12 @@ pub struct RunRecord {
     pub fingertip_travel_m: Real,
     /// Execution time under the hand's joint limits (s; 0 when unsolved).
     pub execution_time_s: Real,
+    /// Regrasps of the first solution of an optimising run; `None` when it did not optimise.
+    pub regrasps_first: Option<usize>,
+    /// Time spent optimising after the first solution (s).
+    pub optimize_s: Real,
+    /// Rounds of the optimisation that ended in time with a plan.
+    pub optimize_rounds: usize,
 }
 
 /// Why a benchmark could not run or finish.
@@ -188,6 +196,7 @@ fn run_all(
             threads: settings.solve_threads,
             interrupt: interrupt.cloned(),
             keep_regrasps: settings.keep_regrasps,
+            optimize: settings.optimize,
             ..SolveOptions::default()
         };
         let mut s = solve_in(world, scene, &options);
@@ -223,6 +232,9 @@ fn run_all(
             object_rotation_rad: q.object_rotation_rad,
             fingertip_travel_m: q.fingertip_travel_m,
             execution_time_s: q.execution_time_s,
+            regrasps_first: s.stats.optimize.as_ref().map(|o| o.first.regrasps),
+            optimize_s: t.optimize,
+            optimize_rounds: s.stats.optimize.as_ref().map_or(0, |o| o.rounds_solved),
         };
         (record, s.status == SolveStatus::Interrupted)
     };
@@ -342,6 +354,8 @@ pub struct Summary {
     /// Regrasps of the decomposition before the regrasp reduction, over solved runs where it
     /// ran.
     pub regrasps_decomposed: Spread,
+    /// Regrasps of the first solution, over solved runs that optimised.
+    pub regrasps_first: Spread,
     /// The regrasp bound over solved runs.
     pub regrasp_bound: Spread,
     /// `regrasps / regrasp_bound` over solved runs with a bound above 0.
@@ -385,6 +399,7 @@ impl Summary {
             regrasps_decomposed: Spread::of(
                 solved.iter().filter_map(|r| r.regrasps_decomposed.map(|n| n as Real)).collect(),
             ),
+            regrasps_first: Spread::of(solved.iter().filter_map(|r| r.regrasps_first.map(|n| n as Real)).collect()),
             regrasp_bound: Spread::of(solved.iter().map(|r| r.regrasp_bound as Real).collect()),
             regrasp_ratio: Spread::of(solved.iter().filter_map(|r| r.regrasp_ratio).collect()),
             zero_bounds: solved.iter().filter(|r| r.regrasp_bound == 0).count(),
@@ -507,6 +522,9 @@ mod tests {
             regrasps: 4 * nodes,
             regrasps_decomposed: Some(8 * nodes),
             reduce_s: 0.0,
+            regrasps_first: None,
+            optimize_s: 0.0,
+            optimize_rounds: 0,
             regrasp_bound: if seed == 2 { 0 } else { nodes },
             regrasp_ratio: (seed != 2).then_some(4.0),
             waypoints: 100,

@@ -95,8 +95,8 @@ fn load_scenes(py: Python<'_>, scenes: &[Bound<'_, PyAny>]) -> PyResult<Vec<(Arc
 /// (`KeyboardInterrupt`).
 #[pyfunction]
 #[pyo3(
-    signature = (scenes, runs = 20, seed_base = 0, time_limit = 60.0, alpha = None, beta = None, method = None, threads = 1, solve_threads = 1, keep_regrasps = false),
-    text_signature = "(scenes, runs=20, seed_base=0, time_limit=60.0, alpha=None, beta=None, method=None, threads=1, solve_threads=1, keep_regrasps=False)"
+    signature = (scenes, runs = 20, seed_base = 0, time_limit = 60.0, alpha = None, beta = None, method = None, threads = 1, solve_threads = 1, keep_regrasps = false, optimize = None, optimize_rounds = None),
+    text_signature = "(scenes, runs=20, seed_base=0, time_limit=60.0, alpha=None, beta=None, method=None, threads=1, solve_threads=1, keep_regrasps=False, optimize=None, optimize_rounds=None)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub fn bench<'py>(
@@ -111,8 +111,11 @@ pub fn bench<'py>(
     threads: usize,
     solve_threads: usize,
     keep_regrasps: bool,
+    optimize: Option<Real>,
+    optimize_rounds: Option<usize>,
 ) -> PyResult<Vec<Bound<'py, PyAny>>> {
     check_time_limit(Some(time_limit))?;
+    let optimize = crate::solve::optimize_settings(optimize, optimize_rounds)?;
     if runs == 0 {
         return Err(PyValueError::new_err("runs must be at least 1"));
     }
@@ -143,6 +146,10 @@ pub fn bench<'py>(
     for (scene, _) in &loaded {
         for method in methods_of(scene) {
             check_beta_method(betas[0], scene, method)?;
+            if optimize.is_some() {
+                dexcore::manipulation::optimize::check_optimize_applies(scene, method)
+                    .map_err(|reason| PyValueError::new_err(format!("optimize {reason}")))?;
+            }
         }
     }
     let interrupt = Arc::new(AtomicBool::new(false));
@@ -160,6 +167,7 @@ pub fn bench<'py>(
                     threads,
                     solve_threads,
                     keep_regrasps,
+                    optimize,
                 };
                 let (scene, world, interrupt_ref) = (&**scene, &**world, &interrupt);
                 let runs = run_interruptible(py, &interrupt, move || {
@@ -211,6 +219,10 @@ fn record_from(row: &Bound<'_, PyAny>) -> PyResult<RunRecord> {
         object_rotation_rad: get("object_rotation_rad")?.extract()?,
         fingertip_travel_m: get("fingertip_travel_m")?.extract()?,
         execution_time_s: get("execution_time_s")?.extract()?,
+        // Absent from rows written before the optimisation.
+        regrasps_first: row.get_item("regrasps_first").ok().map(|v| v.extract()).transpose()?.flatten(),
+        optimize_s: row.get_item("optimize_s").ok().map(|v| v.extract()).transpose()?.unwrap_or(0.0),
+        optimize_rounds: row.get_item("optimize_rounds").ok().map(|v| v.extract()).transpose()?.unwrap_or(0),
     })
 }
 

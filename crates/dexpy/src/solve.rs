@@ -7,6 +7,7 @@ use std::sync::{Arc, OnceLock};
 use std::time::Duration;
 
 use dexcore::manipulation::general::check_beta_applies;
+use dexcore::manipulation::optimize::check_optimize_applies;
 use dexcore::manipulation::solve::solve_in;
 use dexcore::manipulation::PlanningWorld;
 use dexcore::manipulation::{Method, Solution, SolveOptions, SolveStatus};
@@ -87,6 +88,21 @@ pub(crate) fn check_time_limit(t: Option<Real>) -> PyResult<()> {
     match t.map(limits::check_time_limit) {
         Some(Err(reason)) => Err(PyValueError::new_err(format!("time_limit {reason}"))),
         _ => Ok(()),
+    }
+}
+
+/// The optimisation `optimize` (s) and `optimize_rounds` ask for, checked with the core's
+/// check, the one `dex solve --optimize` uses.
+pub(crate) fn optimize_settings(
+    seconds: Option<Real>,
+    rounds: Option<usize>,
+) -> PyResult<Option<dexcore::manipulation::optimize::Optimize>> {
+    match seconds {
+        None if rounds.is_some() => Err(PyValueError::new_err("optimize_rounds needs optimize (seconds)")),
+        None => Ok(None),
+        Some(s) => dexcore::manipulation::optimize::Optimize::checked(s, rounds)
+            .map(Some)
+            .map_err(|(option, reason)| PyValueError::new_err(format!("{option} {reason}"))),
     }
 }
 
@@ -205,15 +221,24 @@ impl PyPlanner {
     /// Raises `SceneError` when the start or goal is infeasible (the message `dex solve`
     /// gives), `KeyboardInterrupt` on Ctrl-C (the planner stops within a fraction of a second).
     /// `keep_regrasps=True` keeps the decomposition's regrasps as found (no regrasp reduction).
-    #[pyo3(signature = (time_limit = None, node_limit = None, keep_regrasps = false))]
+    /// `optimize=SECONDS` keeps improving the plan for that long after the first solution
+    /// (at most `optimize_rounds` rounds); `stats["optimize"]` has the cost over time.
+    #[pyo3(signature = (time_limit = None, node_limit = None, keep_regrasps = false, optimize = None, optimize_rounds = None))]
     fn solve(
         &self,
         py: Python<'_>,
         time_limit: Option<Real>,
         node_limit: Option<usize>,
         keep_regrasps: bool,
+        optimize: Option<Real>,
+        optimize_rounds: Option<usize>,
     ) -> PyResult<PySolution> {
         check_time_limit(time_limit)?;
+        let optimize = optimize_settings(optimize, optimize_rounds)?;
+        if optimize.is_some() {
+            check_optimize_applies(&self.scene, self.method)
+                .map_err(|reason| PyValueError::new_err(format!("optimize {reason}")))?;
+        }
         let interrupt = Arc::new(AtomicBool::new(false));
         let options = SolveOptions {
             seed: Some(self.seed),
@@ -225,6 +250,7 @@ impl PyPlanner {
             method: Some(self.method),
             threads: self.threads,
             keep_regrasps,
+            optimize,
         };
         let (world, scene) = (&*self.world, &*self.scene);
         let solution = run_interruptible(py, &interrupt, || {

@@ -13,7 +13,8 @@ from conftest import SCENES, dex_binary
 COLUMNS = ["scene", "method", "alpha", "beta", "seed", "solved", "censored", "time_s", "explore_s", "merge_s",
            "decompose_s", "smooth_s", "nodes", "components", "transfers", "regrasps", "regrasp_bound",
            "regrasp_ratio", "waypoints", "object_path_length", "object_translation_m", "object_rotation_rad",
-           "fingertip_travel_m", "execution_time_s", "regrasps_decomposed", "reduce_s"]
+           "fingertip_travel_m", "execution_time_s", "regrasps_decomposed", "reduce_s", "regrasps_first",
+           "optimize_s", "optimize_rounds"]
 
 
 def test_bench_rows(sphere_scene: dexcore.Scene, sphere_solution: dexcore.Solution) -> None:

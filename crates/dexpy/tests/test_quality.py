@@ -155,3 +155,37 @@ def test_the_regrasp_reduction_is_reported_and_can_be_skipped(sphere_scene: dexc
     assert (row["regrasps"], row["regrasps_decomposed"]) == (r["regrasps_after"], r["regrasps_before"])
     (row,) = dexcore.bench([sphere_scene], runs=1, seed_base=1, keep_regrasps=True)
     assert (row["regrasps"], row["regrasps_decomposed"]) == (kept.stats["regrasps"], None)
+
+
+def test_an_optimising_solve_keeps_a_better_plan_and_plots_its_cost_over_time(sphere_scene: dexcore.Scene,
+                                                                              tmp_path: Path) -> None:
+    pytest.importorskip("matplotlib")
+    from dexcore import viz
+
+    planner = dexcore.Planner(sphere_scene, seed=1)
+    plain = planner.solve()
+    optimised = planner.solve(optimize=600.0, optimize_rounds=4)
+    assert "optimize" not in plain.stats
+    o = optimised.stats["optimize"]
+    # Seed 1's first solution is the plain solve's; rounds 1-4 all end in time, and round 1
+    # (the first decomposition reduced onto fresh landings) finds fewer regrasps (measured: 11 -> 9).
+    assert o["first"]["regrasps"] == plain.stats["regrasps"]
+    assert (o["rounds_solved"], o["rounds_cut"], o["round_limit"]) == (4, 0, 4)
+    assert o["best"]["regrasps"] == optimised.stats["regrasps"] < plain.stats["regrasps"]
+    assert optimised.verify() == []
+    curve = viz.cost_curve(optimised)
+    assert curve[0]["round"] == 0 and curve[-1]["round"] == o["best_round"]
+    assert [p["regrasps"] for p in curve] == sorted((p["regrasps"] for p in curve), reverse=True)
+    out = viz.plot_cost_over_time(optimised, tmp_path / "cost.png")
+    assert out is not None and out.stat().st_size > 5000
+    with pytest.raises(ValueError, match="not an optimising solve"):
+        viz.plot_cost_over_time(plain, tmp_path / "none.png")
+    (row,) = dexcore.bench([sphere_scene], runs=1, seed_base=1, optimize=600.0, optimize_rounds=4)
+    assert (row["regrasps_first"], row["regrasps"], row["optimize_rounds"]) == (
+        plain.stats["regrasps"], optimised.stats["regrasps"], 4)
+    with pytest.raises(ValueError, match="optimize must be a positive number of seconds"):
+        planner.solve(optimize=-1.0)
+    with pytest.raises(ValueError, match="optimize_rounds must be at least 1"):
+        planner.solve(optimize=1.0, optimize_rounds=0)
+    with pytest.raises(ValueError, match="optimize_rounds needs optimize"):
+        planner.solve(optimize_rounds=3)

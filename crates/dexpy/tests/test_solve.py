@@ -61,7 +61,8 @@ def test_sphere_solution_arrays(sphere_solution: dexcore.Solution) -> None:
 
 def test_stats_are_the_planners(sphere_solution: dexcore.Solution) -> None:
     st = sphere_solution.stats
-    assert set(st["time_s"]) == {"explore", "merge", "decompose", "smooth", "object_path", "reduce", "total"}
+    assert set(st["time_s"]) == {"explore", "merge", "decompose", "smooth", "object_path", "reduce", "optimize",
+                               "total"}
     assert st["time_s"]["total"] >= st["time_s"]["explore"] > 0
     for key in ("nodes_generated", "graph_nodes", "components", "merge_attempts", "decomposition_failures"):
         assert isinstance(st[key], int)

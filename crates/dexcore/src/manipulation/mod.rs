@@ -15,11 +15,14 @@
 //!   [`World`](crate::path::World), the sampling structures built on first use, and the
 //!   planner's policies.
 //! - [`solve`](mod@solve): one whole solve and its statistics; [`solution`]: what it returns.
+//! - [`optimize`]: anytime improvement after the first solution (rounds planned again,
+//!   the best plan kept).
 //! - [`quality`]: how good a solution is (regrasps against a lower bound, motion, execution
 //!   time); [`timing`]: its time stamps under the hand's joint limits.
 pub mod general;
 pub mod graph;
 pub mod local;
+pub mod optimize;
 mod planning_world;
 pub mod quality;
 pub mod sampling;

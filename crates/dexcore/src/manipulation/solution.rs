@@ -40,6 +40,8 @@ pub struct PhaseTimes {
     pub object_path: Real,
     /// Planning the fingers again along the solution's object path, for fewer regrasps.
     pub reduce: Real,
+    /// Improving the plan after the first solution ([`crate::manipulation::optimize`]).
+    pub optimize: Real,
     /// Everything.
     pub total: Real,
 }
@@ -81,6 +83,9 @@ pub struct SolveStats {
     /// What the regrasp reduction did, when it ran.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reduction: Option<crate::manipulation::local::fewer_regrasps::Reduction>,
+    /// What an optimising solve did after its first solution, when it ran.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub optimize: Option<crate::manipulation::optimize::OptimizeStats>,
     /// The general method's statistics (3.4), when it ran.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub general: Option<crate::manipulation::general::GeneralStats>,

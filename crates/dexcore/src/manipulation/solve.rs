@@ -15,6 +15,7 @@ use crate::manipulation::local::decompose::decompose;
 use crate::manipulation::local::fewer_regrasps::{fewer_regrasps, regrasp_count, Reduction};
 use crate::manipulation::local::local_planner::LocalPlanner;
 use crate::manipulation::local::regrasp::can_lift;
+use crate::manipulation::optimize::{optimize, Optimize, Plans};
 use crate::manipulation::sampling::grasp_generation::GraspGenerator;
 use crate::manipulation::sampling::object_path::{
     plan_object_path, ObjectPath, OBJECT_PATH_ITERATIONS, OBJECT_PATH_TIME_SHARE,
@@ -61,6 +62,8 @@ pub struct SolveOptions {
     /// Keeps the decomposition's regrasps: the fingers of a found solution are not planned
     /// again along its object path for fewer regrasps ([`fewer_regrasps`]).
     pub keep_regrasps: bool,
+    /// Keeps improving the plan after the first solution ([`crate::manipulation::optimize`]).
+    pub optimize: Option<Optimize>,
 }
 
 /// The random streams of a solve, each derived from the seed: what one part draws never
@@ -103,16 +106,11 @@ pub fn solve_in(world: &PlanningWorld, scene: &Scene, options: &SolveOptions) ->
     let deadline = deadline_after(started, time_limit);
     let alpha = options.alpha.map_or(scene.planner.alpha, AlphaSchedule::Fixed);
     let node_limit = options.node_limit.unwrap_or(scene.planner.node_limit);
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut scratch = Scratch::default();
     let gsn = method == Method::Gsn;
     let grasp_first = gsn && scene.planner.sampler() == Sampler::GraspFirst;
     world.prepare(options.threads, gsn && scene.planner.guide == Guide::ObjectPath, grasp_first);
-    let mut generator = GraspGenerator::new(world);
-    // The classical baseline samples as the thesis does (4.2.1).
-    if method == Method::Gsn {
-        generator.set_sampler(scene.planner.sampler());
-    }
+    let mut generator = generator_for(world, scene, method);
     let mut stats = SolveStats::default();
     let finish = |status, segments: Vec<Segment>, mut stats: SolveStats| {
         stats.time_s.total = started.elapsed().as_secs_f64();
@@ -146,69 +144,190 @@ pub fn solve_in(world: &PlanningWorld, scene: &Scene, options: &SolveOptions) ->
     };
     let endpoint_time = t.elapsed().as_secs_f64();
 
-    // The classical baseline is the thesis's (4.2.1): no guide.
-    if scene.planner.guide == Guide::ObjectPath && method == Method::Gsn {
-        let t = Instant::now();
-        let share = deadline_after(started, time_limit * OBJECT_PATH_TIME_SHARE);
-        stats.object_path =
-            guide_generator(world, &mut generator, &start.object_pose, &goal.object_pose, seed, share.min(deadline));
-        stats.time_s.object_path = t.elapsed().as_secs_f64();
-    }
-    let local = LocalPlanner::new(world, Resolution::default(), Some(deadline));
-    let mut roadmap = Roadmap::new(world, local, method, options.threads, start, goal);
-    if let Some(path) = generator.guide() {
-        roadmap.start_guidance(path, &mut rng, &mut scratch);
-    }
-    let limits = GrowLimits { node_limit, deadline, interrupt: options.interrupt.as_deref() };
-    let mut smoothing = true;
-    let segments = loop {
-        let solved = roadmap.grow(&mut generator, &alpha, &limits, &mut rng, &mut scratch);
-        record_graph_stats(&mut stats, &roadmap, &generator, &alpha, endpoint_time);
-        if !solved {
-            let status =
-                if limits.interrupted() { SolveStatus::Interrupted } else { SolveStatus::NoSolutionWithinLimits };
-            return finish(status, Vec::new(), stats);
-        }
-        let Some(edges) = roadmap.graph.shortest_path(0, 1) else {
-            return finish(SolveStatus::NoSolutionWithinLimits, Vec::new(), stats);
-        };
-        let mut steps = node_steps(&roadmap, &edges);
-        if smoothing {
-            let t = Instant::now();
-            steps = smooth_gsn(&roadmap, steps, &mut rng, &mut scratch);
-            stats.time_s.smooth += t.elapsed().as_secs_f64();
-        }
-        let t = Instant::now();
-        let outcome = decompose_steps(&roadmap, steps, &mut rng, deadline);
-        stats.time_s.decompose += t.elapsed().as_secs_f64();
-        match outcome {
-            Ok(segments) => break segments,
-            // A graph edge that cannot be decomposed is dropped and the graph grown on; a
-            // failed shortcut only turns smoothing off.
-            Err(Some(edge)) => roadmap.drop_edge(edge),
-            Err(None) => smoothing = false,
-        }
-        stats.decomposition_failures += 1;
+    let round = Round {
+        world,
+        scene,
+        options,
+        method,
+        alpha: &alpha,
+        node_limit,
+        threads: options.threads,
+        start: &start,
+        goal: &goal,
     };
-    let mut segments = merge_transfers(segments);
-    if !options.keep_regrasps && !world.rolling {
+    let budget = RoundBudget { started, time_limit, deadline };
+    let decomposed = match round.plan(seed, &mut generator, budget, endpoint_time, &mut stats) {
+        Ok(segments) => segments,
+        Err(status) => return finish(status, Vec::new(), stats),
+    };
+    let reduce = !options.keep_regrasps && !world.rolling;
+    let mut segments =
+        if reduce { round.reduce(decomposed.clone(), seed, deadline, false, &mut stats) } else { decomposed.clone() };
+    if let Some(settings) = &options.optimize {
         let t = Instant::now();
-        let goal = matches!(scene.goal.contacts, EndpointContacts::Explicit(_)).then_some(&roadmap.nodes[1]);
-        let mut scratch = Scratch::default();
-        let mut reduction = Reduction { regrasps_before: regrasp_count(&segments), ..Reduction::default() };
-        match fewer_regrasps(&roadmap.local, &mut scratch, &segments, goal, reduction_seed(seed)) {
-            Ok(fewer) => {
-                segments = merge_transfers(fewer);
-                reduction.replaced = true;
-            }
-            Err(why) => reduction.kept_because = Some(why),
-        }
-        reduction.regrasps_after = regrasp_count(&segments);
-        stats.time_s.reduce = t.elapsed().as_secs_f64();
-        stats.reduction = Some(reduction);
+        let first = Plans { decomposed, reduced: segments };
+        let (best, record) = optimize(&round, settings, seed, first, started);
+        segments = best;
+        stats.time_s.optimize = t.elapsed().as_secs_f64();
+        stats.optimize = Some(record);
     }
     count_segments(&mut stats, world, &segments);
     finish(SolveStatus::Solved, segments, stats)
+}
+
+/// What every planning round of one solve shares: the scene, the settings and the
+/// endpoint configurations (found once; an optimising solve plans again between the same
+/// two grasps).
+#[derive(Clone, Copy)]
+pub(crate) struct Round<'a> {
+    pub(crate) world: &'a PlanningWorld,
+    scene: &'a Scene,
+    pub(crate) options: &'a SolveOptions,
+    method: Method,
+    alpha: &'a AlphaSchedule,
+    node_limit: usize,
+    /// Threads of one round.
+    pub(crate) threads: usize,
+    start: &'a Configuration,
+    goal: &'a Configuration,
+}
+
+/// The time of one planning round: it starts at `started` with `time_limit` seconds
+/// (`deadline`), of which the object path takes its share.
+#[derive(Clone, Copy)]
+pub(crate) struct RoundBudget {
+    pub(crate) started: Instant,
+    pub(crate) time_limit: Real,
+    pub(crate) deadline: Instant,
+}
+
+impl Round<'_> {
+    /// The same rounds on `threads` threads each.
+    pub(crate) fn on_threads(&self, threads: usize) -> Self {
+        Round { threads, ..*self }
+    }
+
+    /// A fresh grasp generator for this solve's method.
+    pub(crate) fn generator(&self) -> GraspGenerator<'_> {
+        generator_for(self.world, self.scene, self.method)
+    }
+
+    /// Plans from the start to the goal configuration with the streams of `seed`: the
+    /// object path, the manipulation graph, its search, smoothing, decomposition and the
+    /// regrasp reduction. The segments, or why there are none.
+    pub(crate) fn plan(
+        &self,
+        seed: u64,
+        generator: &mut GraspGenerator,
+        budget: RoundBudget,
+        endpoint_time: Real,
+        stats: &mut SolveStats,
+    ) -> Result<Vec<Segment>, SolveStatus> {
+        let (world, scene, options) = (self.world, self.scene, self.options);
+        let deadline = budget.deadline;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut scratch = Scratch::default();
+        // The classical baseline is the thesis's (4.2.1): no guide.
+        if scene.planner.guide == Guide::ObjectPath && self.method == Method::Gsn {
+            let t = Instant::now();
+            let share = deadline_after(budget.started, budget.time_limit * OBJECT_PATH_TIME_SHARE);
+            stats.object_path = guide_generator(
+                world,
+                generator,
+                &self.start.object_pose,
+                &self.goal.object_pose,
+                seed,
+                share.min(deadline),
+            );
+            stats.time_s.object_path = t.elapsed().as_secs_f64();
+        }
+        let local = LocalPlanner::new(world, Resolution::default(), Some(deadline));
+        let mut roadmap = Roadmap::new(world, local, self.method, self.threads, self.start.clone(), self.goal.clone());
+        if let Some(path) = generator.guide() {
+            roadmap.start_guidance(path, &mut rng, &mut scratch);
+        }
+        let limits = GrowLimits { node_limit: self.node_limit, deadline, interrupt: options.interrupt.as_deref() };
+        let mut smoothing = true;
+        let segments = loop {
+            let solved = roadmap.grow(generator, self.alpha, &limits, &mut rng, &mut scratch);
+            record_graph_stats(stats, &roadmap, generator, self.alpha, endpoint_time);
+            if !solved {
+                return Err(if limits.interrupted() {
+                    SolveStatus::Interrupted
+                } else {
+                    SolveStatus::NoSolutionWithinLimits
+                });
+            }
+            let Some(edges) = roadmap.graph.shortest_path(0, 1) else {
+                return Err(SolveStatus::NoSolutionWithinLimits);
+            };
+            let mut steps = node_steps(&roadmap, &edges);
+            if smoothing {
+                let t = Instant::now();
+                steps = smooth_gsn(&roadmap, steps, &mut rng, &mut scratch);
+                stats.time_s.smooth += t.elapsed().as_secs_f64();
+            }
+            let t = Instant::now();
+            let outcome = decompose_steps(&roadmap, steps, &mut rng, deadline);
+            stats.time_s.decompose += t.elapsed().as_secs_f64();
+            match outcome {
+                Ok(segments) => break segments,
+                // A graph edge that cannot be decomposed is dropped and the graph grown on; a
+                // failed shortcut only turns smoothing off.
+                Err(Some(edge)) => roadmap.drop_edge(edge),
+                Err(None) => smoothing = false,
+            }
+            stats.decomposition_failures += 1;
+        };
+        Ok(merge_transfers(segments))
+    }
+
+    /// Plans the fingers of `segments` (a decomposed plan) again along its object path for
+    /// fewer regrasps ([`fewer_regrasps`]), by `deadline`, with the streams of `seed`; with
+    /// `fresh_landings`, onto other candidate points than the first reduction's. What it did
+    /// goes to `stats`.
+    pub(crate) fn reduce(
+        &self,
+        segments: Vec<Segment>,
+        seed: u64,
+        deadline: Instant,
+        fresh_landings: bool,
+        stats: &mut SolveStats,
+    ) -> Vec<Segment> {
+        let t = Instant::now();
+        let local = LocalPlanner::new(self.world, Resolution::default(), Some(deadline));
+        let goal = matches!(self.scene.goal.contacts, EndpointContacts::Explicit(_)).then_some(self.goal);
+        let mut scratch = Scratch::default();
+        let mut reduction = Reduction { regrasps_before: regrasp_count(&segments), ..Reduction::default() };
+        let interrupt = self.options.interrupt.as_deref();
+        let stop = || interrupt.is_some_and(|f| f.load(Ordering::Relaxed));
+        let landings = fresh_landings.then_some(reduction_seed(seed));
+        let segments =
+            match fewer_regrasps(&local, &mut scratch, &segments, goal, reduction_seed(seed), landings, &stop) {
+                Ok(fewer) => {
+                    reduction.replaced = true;
+                    merge_transfers(fewer)
+                }
+                Err(why) => {
+                    reduction.kept_because = Some(why);
+                    segments
+                }
+            };
+        reduction.regrasps_after = regrasp_count(&segments);
+        stats.time_s.reduce += t.elapsed().as_secs_f64();
+        stats.reduction = Some(reduction);
+        segments
+    }
+}
+
+/// A grasp generator for `method`: the GS_n method samples as the scene asks, the classical
+/// baseline as the thesis does (4.2.1).
+fn generator_for<'w>(world: &'w PlanningWorld, scene: &Scene, method: Method) -> GraspGenerator<'w> {
+    let mut generator = GraspGenerator::new(world);
+    if method == Method::Gsn {
+        generator.set_sampler(scene.planner.sampler());
+    }
+    generator
 }
 
 /// The seed of the regrasp reduction's stream: its own, so that it never shifts the graph's.

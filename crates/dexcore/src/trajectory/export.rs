@@ -153,6 +153,9 @@ pub fn export(
     }
     if options.reproducible {
         stats.time_s = Default::default();
+        for point in stats.optimize.iter_mut().flat_map(|o| o.curve.iter_mut()) {
+            point.t_s = 0.0;
+        }
     }
     let centre: Point3 = world.surface.centroid();
     let object_mesh = MeshJson {

@@ -405,11 +405,20 @@ class Planner:
     @property
     def threads(self) -> int: ...
     def solve(
-        self, time_limit: Optional[float] = None, node_limit: Optional[int] = None, keep_regrasps: bool = False
+        self,
+        time_limit: Optional[float] = None,
+        node_limit: Optional[int] = None,
+        keep_regrasps: bool = False,
+        optimize: Optional[float] = None,
+        optimize_rounds: Optional[int] = None,
     ) -> Solution:
         """Plans with the GIL released; ``KeyboardInterrupt`` on Ctrl-C, ``SceneError`` for an
         infeasible start or goal. ``keep_regrasps=True`` keeps the decomposition's regrasps (no
-        regrasp reduction; ``stats["reduction"]`` says what the reduction did)."""
+        regrasp reduction; ``stats["reduction"]`` says what the reduction did).
+        ``optimize=SECONDS`` keeps improving the plan that long after the first solution (at most
+        ``optimize_rounds`` rounds), keeping the plan with the fewest regrasps, then the shortest
+        execution time; ``stats["optimize"]`` holds the cost over time
+        (:func:`dexcore.viz.plot_cost_over_time`)."""
 
 def bench(
     scenes: Sequence[Union[Scene, _Path]],
@@ -422,16 +431,20 @@ def bench(
     threads: int = 1,
     solve_threads: int = 1,
     keep_regrasps: bool = False,
+    optimize: Optional[float] = None,
+    optimize_rounds: Optional[int] = None,
 ) -> List[Dict[str, Any]]:
     """One dict per run, the columns of ``dex bench --csv``: scene, method, alpha, beta, seed,
     solved, censored, time_s, explore_s, merge_s, decompose_s, smooth_s, nodes, components,
     transfers, regrasps, regrasp_bound, regrasp_ratio, waypoints, object_path_length,
     object_translation_m, object_rotation_rad, fingertip_travel_m, execution_time_s,
-    regrasps_decomposed (before the regrasp reduction; None where it did not run), reduce_s."""
+    regrasps_decomposed (before the regrasp reduction; None where it did not run), reduce_s,
+    regrasps_first (the first solution's, with ``optimize``; else None), optimize_s,
+    optimize_rounds (rounds that ended in time with a plan)."""
 
 def summarize(rows: Sequence[Dict[str, Any]]) -> List[Dict[str, Any]]:
     """The tables of ``dex bench`` per scene, method, alpha and beta: runs, solved, censored,
-    time_solved, time_all, nodes, regrasps, regrasps_decomposed, regrasp_bound, regrasp_ratio, execution_time,
+    time_solved, time_all, nodes, regrasps, regrasps_decomposed, regrasps_first, regrasp_bound, regrasp_ratio, execution_time,
     fingertip_travel, waypoints (each ``{"min", "mean", "median", "max"}``), zero_bounds, split."""
 
 def grasp_generation(scene: Scene, runs: int = 100, seed: int = 0, sampler: Optional[str] = None) -> Dict[str, Any]:

@@ -46,12 +46,13 @@ Record = Dict[str, Any]
 COLUMNS = ["scene", "method", "alpha", "beta", "seed", "solved", "censored", "time_s", "explore_s", "merge_s",
            "decompose_s", "smooth_s", "nodes", "components", "transfers", "regrasps", "regrasp_bound",
            "regrasp_ratio", "waypoints", "object_path_length", "object_translation_m", "object_rotation_rad",
-           "fingertip_travel_m", "execution_time_s", "regrasps_decomposed", "reduce_s"]
+           "fingertip_travel_m", "execution_time_s", "regrasps_decomposed", "reduce_s", "regrasps_first",
+           "optimize_s", "optimize_rounds"]
 # The solution's quality columns (`Solution.quality`), as `bench` writes them: zeros and no
 # ratio for a run without a solution.
 QUALITY_COLUMNS = COLUMNS[COLUMNS.index("regrasp_bound"):COLUMNS.index("execution_time_s") + 1]
 # The wall-clock fields, which differ between two runs of the same seed.
-TIME_FIELDS = ("time_s", "explore_s", "merge_s", "decompose_s", "smooth_s", "reduce_s")
+TIME_FIELDS = ("time_s", "explore_s", "merge_s", "decompose_s", "smooth_s", "reduce_s", "optimize_s")
 
 
 def without_times(records: Iterable[Record]) -> List[Record]:
@@ -80,6 +81,9 @@ def _record_of(scene: Scene, seed: int, method: str, alpha: Optional[float], sol
         **{c: (quality or {}).get(c, None if c == "regrasp_ratio" else 0) for c in QUALITY_COLUMNS},
         "regrasps_decomposed": stats["reduction"]["regrasps_before"] if "reduction" in stats else None,
         "reduce_s": times.get("reduce", 0.0),
+        "regrasps_first": stats["optimize"]["first"]["regrasps"] if "optimize" in stats else None,
+        "optimize_s": times.get("optimize", 0.0),
+        "optimize_rounds": stats["optimize"]["rounds_solved"] if "optimize" in stats else 0,
     }
 
 

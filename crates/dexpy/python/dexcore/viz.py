@@ -44,6 +44,8 @@ __all__ = [
     "frame_indices",
     "frame_indices_in_time",
     "plot_timeline",
+    "plot_cost_over_time",
+    "cost_curve",
     "plot_alpha_sweep",
     "plot_beta_sweep",
     "plot_bench",
@@ -524,12 +526,82 @@ def plot_timeline(motion: Motion, path: Optional[PathLike] = None, title: Option
         ax.set_title(title or f"{traj.scene}: {regrasps} regrasps{extra}{span}", fontsize=10)
         ax.legend(loc="upper right", fontsize=8)
         ax.grid(True, axis="x", alpha=0.3)
-        if path is None:
-            return None
-        out = Path(path)
-        fig.tight_layout()
-        fig.savefig(out, dpi=dpi)
-        return out
+        return _save(fig, path, dpi)
+    finally:
+        if own:
+            plt.close(fig)
+
+
+def _save(fig: Any, path: Optional[PathLike], dpi: int) -> Optional[Path]:
+    """Writes ``fig`` to ``path``, laid out tight, and returns the path; nothing without one."""
+    if path is None:
+        return None
+    out = Path(path)
+    fig.tight_layout()
+    fig.savefig(out, dpi=dpi)
+    return out
+
+
+def cost_curve(data: Any) -> List[Dict[str, Any]]:
+    """The cost over time of an optimising solve (``solve(optimize=...)``): its
+    ``stats["optimize"]["curve"]``, each point ``{"t_s", "round", "regrasps",
+    "execution_time_s"}``, the first solution first. ``data``: a Solution, a Trajectory, a
+    trajectory file path or a stats dict."""
+    return list(_optimising_stats(data)["optimize"]["curve"])
+
+
+def _optimising_stats(data: Any) -> Dict[str, Any]:
+    """The stats of a Solution, a Trajectory, a trajectory file or a stats dict, which must
+    be an optimising solve's."""
+    if isinstance(data, dict):
+        stats = data
+    elif isinstance(data, (Solution, Trajectory)):
+        stats = data.stats
+    else:
+        stats = Trajectory.load(data).stats
+    if "optimize" not in stats:
+        raise ValueError("these statistics are not an optimising solve's: solve with optimize=SECONDS")
+    return stats
+
+
+def plot_cost_over_time(data: Any, path: Optional[PathLike] = None, title: Optional[str] = None, dpi: int = 100,
+                        ax: Any = None) -> Optional[Path]:
+    """Draws the cost of the kept plan against the solve's time (s) as an optimising solve
+    improved it: regrasps as a step line (left axis) and execution time (right axis), each
+    improvement marked with the round that found it, up to the end of the optimisation.
+    ``data`` as :func:`cost_curve`. Writes ``path`` and returns it; with ``ax`` (a
+    matplotlib Axes) draws into it instead and writes ``path`` only when given."""
+    stats = _optimising_stats(data)
+    o, times = stats["optimize"], stats.get("time_s", {})
+    curve = list(o["curve"])
+    end = max(float(times.get("total", 0.0)), float(curve[-1]["t_s"]))
+    t = [float(p["t_s"]) for p in curve] + [end]
+    regrasps = [p["regrasps"] for p in curve] + [curve[-1]["regrasps"]]
+    seconds = [float(p["execution_time_s"]) for p in curve] + [float(curve[-1]["execution_time_s"])]
+    own = ax is None
+    fig = plt.figure(figsize=(7.0, 3.6)) if own else ax.figure
+    try:
+        if own:
+            ax = fig.add_subplot(1, 1, 1)
+        ax.step(t, regrasps, where="post", color="#e45756", label="regrasps")
+        ax.plot(t[:-1], regrasps[:-1], "o", color="#e45756")
+        for p in curve:
+            ax.annotate(f"r{p['round']}", (float(p["t_s"]), p["regrasps"]), textcoords="offset points",
+                        xytext=(3, 4), fontsize=7)
+        ax.set_xlabel("time since the solve started (s)")
+        ax.set_ylabel("regrasps")
+        ax.set_ylim(bottom=0)
+        right = ax.twinx()
+        right.step(t, seconds, where="post", color="#4c78a8", linestyle="--", label="execution time")
+        right.set_ylabel("execution time (s)")
+        right.set_ylim(bottom=0)
+        lines = ax.get_lines()[:1] + right.get_lines()[:1]
+        ax.legend(lines, [str(line.get_label()) for line in lines], loc="upper right", fontsize=8)
+        ax.grid(True, alpha=0.3)
+        rounds = o["rounds_solved"]
+        ax.set_title(title or f"{o['first']['regrasps']} -> {o['best']['regrasps']} regrasps over {rounds} rounds "
+                     f"in {float(o['seconds']):g} s", fontsize=10)
+        return _save(fig, path, dpi)
     finally:
         if own:
             plt.close(fig)

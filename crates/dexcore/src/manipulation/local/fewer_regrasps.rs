@@ -15,8 +15,8 @@
 //! ends the plan.
 //!
 //! The new plan replaces the solution only when it has fewer regrasps; a gait that meets a
-//! block that is not a finger's, or a finger that cannot regrasp, leaves the solution as it
-//! was. Contacts that roll move on the object, so a point is not held for a span of poses:
+//! block that is not a finger's, or a finger that cannot regrasp, leaves the piece of the
+//! solution it was in as it was ([`fewer_regrasps`]). Contacts that roll move on the object, so a point is not held for a span of poses:
 //! with rolling contacts nothing is done here.
 
 use std::cell::RefCell;
@@ -41,8 +41,8 @@ use crate::planner::past;
 /// Spacing of the poses (arc length of the eq. 3.11 metric) at which a candidate point is
 /// tested for how far along the path a finger can hold it.
 pub const HOLD_TEST_SPACING: Real = 0.02;
-/// Of the reach map's surface samples (drawn independently), the first this many are
-/// candidate landings.
+/// Surface points that are candidate landings: the first this many of the reach map's
+/// samples (drawn independently), or as many drawn afresh for another reduction.
 pub const SURFACE_CANDIDATES: usize = 384;
 /// Candidate points tested per regrasp for a valid landing, those held farthest first.
 pub const STATIONS_TESTED: usize = 96;
@@ -87,6 +87,10 @@ pub fn regrasp_count(segments: &[Segment]) -> usize {
 /// the solution's own segments are kept up to the next boundary. So the new plan never has
 /// more regrasps than the solution, and a block anywhere costs only the piece it is in.
 ///
+/// When `stop` says so (an interrupt), the pieces not yet planned stay the solution's.
+/// The candidate landings are the reach map's fixed surface samples, or with `landings`,
+/// as many drawn afresh from that seed (another reduction of the same plan).
+///
 /// # Errors
 /// Why the solution is kept whole: what blocked the gait, or no fewer regrasps.
 pub fn fewer_regrasps(
@@ -95,6 +99,8 @@ pub fn fewer_regrasps(
     segments: &[Segment],
     goal: Option<&Configuration>,
     seed: u64,
+    landings: Option<u64>,
+    stop: &dyn Fn() -> bool,
 ) -> Result<Vec<Segment>, String> {
     let world = local.world;
     if world.rolling {
@@ -109,7 +115,14 @@ pub fn fewer_regrasps(
     }
     let (poses, first_pose) = object_poses(segments);
     let path = ObjectPath::new(poses, &world.metric);
-    let candidates = Candidates::new(world, segments, goal);
+    let samples: Vec<SurfacePoint> = match landings {
+        None => surface_samples(world).into_iter().take(SURFACE_CANDIDATES).collect(),
+        Some(seed) => {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            (0..SURFACE_CANDIDATES).map(|_| world.surface.sample(&mut rng)).collect()
+        }
+    };
+    let candidates = Candidates::new(world, segments, goal, &samples);
     let saved = local.regrasp_budget.replace(before * REGRASP_PLANNINGS_PER_REGRASP);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let holds = Holds::new(world, &path, &candidates);
@@ -128,6 +141,11 @@ pub fn fewer_regrasps(
     let mut i = 0;
     while i + 1 < boundaries.len() {
         let from = boundaries[i];
+        if stop() {
+            out.extend(segments[from..].iter().cloned());
+            why = "interrupted".into();
+            break;
+        }
         let start = &segments[from].configurations[0];
         let last = boundaries.len() - 1;
         let arrival = goal;
@@ -215,15 +233,19 @@ fn object_poses(segments: &[Segment]) -> (Vec<Isometry3>, Vec<usize>) {
     (poses, first)
 }
 
-/// The points a regrasped finger may land on: the reach map's fixed surface samples, every
-/// point the finger holds in the solution (where it is known to hold), and the goal's.
+/// The points a regrasped finger may land on: surface samples, every point the finger holds
+/// in the solution (where it is known to hold), and the goal's.
 struct Candidates {
     per_finger: Vec<Vec<SurfacePoint>>,
 }
 
 impl Candidates {
-    fn new(world: &crate::path::World, segments: &[Segment], goal: Option<&Configuration>) -> Self {
-        let samples = surface_samples(world);
+    fn new(
+        world: &crate::path::World,
+        segments: &[Segment],
+        goal: Option<&Configuration>,
+        samples: &[SurfacePoint],
+    ) -> Self {
         let per_finger = (0..world.finger_count())
             .map(|f| {
                 let mut points = Vec::new();
@@ -237,7 +259,7 @@ impl Candidates {
                         }
                     }
                 }
-                points.extend(samples.iter().take(SURFACE_CANDIDATES).copied());
+                points.extend(samples.iter().copied());
                 points
             })
             .collect();
