@@ -7,7 +7,7 @@ use dexcore::manipulation::{PlanningWorld, Solution, SolveOptions};
 use dexcore::trajectory::{export, verify, ExportOptions};
 use dexcore::Scene;
 
-use crate::common::root;
+use crate::common::{root, sphere_scene, temp_dir, write};
 
 fn bundled(name: &str) -> Scene {
     Scene::load(&root().join(format!("scenes/{name}.toml"))).expect("bundled scene")
@@ -69,4 +69,23 @@ fn the_reduced_plan_is_the_same_byte_for_byte_and_keeps_an_explicit_goal_grasp()
     for (f, c) in goal {
         assert!((last.contacts[*f].expect("holds").point - c.point).norm() < 1e-9, "finger {f} ends on the goal");
     }
+}
+
+#[test]
+fn a_goal_at_the_start_pose_keeps_a_plan_the_verifier_accepts() {
+    // The auto start grasp already stands at the goal pose: the gait has nothing left to
+    // do, and a plan of no segment is no trajectory, so the decomposition's plan is kept.
+    let goal = r#"object_pose = { position = [0.0, 0.0, 0.09], rpy = [3.141592653589793, 0.0, 0.0] }"#;
+    let text = sphere_scene();
+    assert!(text.contains(goal));
+    let dir = temp_dir("still");
+    let path =
+        write(dir.path(), "still.toml", &text.replacen(goal, r#"object_pose = { position = [0.0, 0.0, 0.09] }"#, 1));
+    let scene = Scene::load(&path).expect("scene");
+    let world = PlanningWorld::new(&scene);
+    let s = solved(&scene, &world, 0, false);
+    let r = s.stats.reduction.as_ref().expect("the reduction ran");
+    assert!(!r.replaced && r.kept_because.as_deref().is_some_and(|w| w.contains("no motion left")), "{r:?}");
+    assert!(!s.segments.is_empty());
+    exported(&scene, &world, &s, 0);
 }

@@ -27,10 +27,9 @@
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use crate::manipulation::solution::{Segment, SolveStats};
+use crate::manipulation::solution::{regrasp_count, Segment, SolveStats};
 use crate::manipulation::solve::{deadline_after, Round, RoundBudget};
 
-use crate::manipulation::local::fewer_regrasps::regrasp_count;
 use crate::manipulation::timing::time_stamps;
 use crate::manipulation::Method;
 use crate::math::Real;

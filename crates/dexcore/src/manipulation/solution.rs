@@ -25,6 +25,12 @@ pub struct Segment {
     pub configurations: Vec<Configuration>,
 }
 
+/// The regrasps of `segments`.
+#[must_use]
+pub fn regrasp_count(segments: &[Segment]) -> usize {
+    segments.iter().filter(|s| matches!(s.kind, SegmentKind::Regrasp { .. })).count()
+}
+
 /// Wall-clock time spent in each phase (s).
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct PhaseTimes {

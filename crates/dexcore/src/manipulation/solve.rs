@@ -12,7 +12,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::config::Configuration;
 use crate::manipulation::graph::roadmap::{reverse_segments, Edge, GrowLimits, Method, Roadmap};
 use crate::manipulation::local::decompose::decompose;
-use crate::manipulation::local::fewer_regrasps::{fewer_regrasps, regrasp_count, Reduction};
+use crate::manipulation::local::fewer_regrasps::{fewer_regrasps, Reduction};
 use crate::manipulation::local::local_planner::LocalPlanner;
 use crate::manipulation::local::regrasp::can_lift;
 use crate::manipulation::optimize::{optimize, Optimize, Plans};
@@ -20,7 +20,9 @@ use crate::manipulation::sampling::grasp_generation::GraspGenerator;
 use crate::manipulation::sampling::object_path::{
     plan_object_path, ObjectPath, OBJECT_PATH_ITERATIONS, OBJECT_PATH_TIME_SHARE,
 };
-use crate::manipulation::solution::{ObjectPathStats, Segment, SegmentKind, Solution, SolveStats, SolveStatus};
+use crate::manipulation::solution::{
+    regrasp_count, ObjectPathStats, Segment, SegmentKind, Solution, SolveStats, SolveStatus,
+};
 use crate::manipulation::PlanningWorld;
 use crate::math::{Isometry3, Real};
 use crate::path::{gsn_path_is_valid, Resolution, Scratch, World};
@@ -302,17 +304,27 @@ impl Round<'_> {
         let interrupt = self.options.interrupt.as_deref();
         let stop = || interrupt.is_some_and(|f| f.load(Ordering::Relaxed));
         let landings = fresh_landings.then_some(reduction_seed(seed));
-        let segments =
-            match fewer_regrasps(&local, &mut scratch, &segments, goal, reduction_seed(seed), landings, &stop) {
-                Ok(fewer) => {
-                    reduction.replaced = true;
-                    merge_transfers(fewer)
+        let fewer = fewer_regrasps(&local, &mut scratch, &segments, goal, reduction_seed(seed), landings, &stop)
+            .map(merge_transfers)
+            .and_then(|fewer| {
+                // A goal at the start pose that the start grasp already meets leaves nothing
+                // to do, but a trajectory holds one segment at least.
+                if fewer.is_empty() {
+                    Err("no motion left: a plan of no segment is not a trajectory".into())
+                } else {
+                    Ok(fewer)
                 }
-                Err(why) => {
-                    reduction.kept_because = Some(why);
-                    segments
-                }
-            };
+            });
+        let segments = match fewer {
+            Ok(fewer) => {
+                reduction.replaced = true;
+                fewer
+            }
+            Err(why) => {
+                reduction.kept_because = Some(why);
+                segments
+            }
+        };
         reduction.regrasps_after = regrasp_count(&segments);
         stats.time_s.reduce += t.elapsed().as_secs_f64();
         stats.reduction = Some(reduction);

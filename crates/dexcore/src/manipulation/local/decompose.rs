@@ -268,7 +268,7 @@ fn gsn_distance(local: &LocalPlanner, a: &Configuration, b: &Configuration) -> R
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::manipulation::solution::SegmentKind;
+    use crate::manipulation::solution::{regrasp_count, SegmentKind};
     use crate::manipulation::GraspGenerator;
     use crate::manipulation::PlanningWorld;
     use crate::math::{rotation_from_rpy, Isometry3};
@@ -301,10 +301,6 @@ mod tests {
         assert!(at.object_pose.rotation.angle_to(&b.object_pose.rotation) < 1e-9);
     }
 
-    fn regrasps(segments: &[Segment]) -> usize {
-        segments.iter().filter(|s| matches!(s.kind, SegmentKind::Regrasp { .. })).count()
-    }
-
     #[test]
     fn the_gait_regrasps_less_than_algorithm_5_on_the_same_gsn_paths() {
         let (scene, world) = sphere();
@@ -324,8 +320,8 @@ mod tests {
             let Some(halved) = split(&local, &mut scratch, &a, &b, &mut rng, 0, None) else { continue };
             assert_chain(&gaited, &a, &b);
             assert_chain(&halved, &a, &b);
-            by_gait += regrasps(&gaited);
-            by_halving += regrasps(&halved);
+            by_gait += regrasp_count(&gaited);
+            by_halving += regrasp_count(&halved);
             pairs += 1;
         }
         // Measured: 28 regrasps against 212 over these six paths.

@@ -32,7 +32,7 @@ use crate::manipulation::local::landing::regrasp_onto_targets;
 use crate::manipulation::local::local_planner::{cut_last_transfer, halfway_back, LocalPlanner};
 use crate::manipulation::sampling::object_path::ObjectPath;
 use crate::manipulation::sampling::reach::surface_samples;
-use crate::manipulation::solution::{Segment, SegmentKind};
+use crate::manipulation::solution::{regrasp_count, Segment, SegmentKind};
 use crate::math::{Isometry3, Real};
 use crate::path::motion::sample_until_blocked_by;
 use crate::path::{Check, Invalid, PathKind, Scratch, Stability};
@@ -67,12 +67,6 @@ pub struct Reduction {
     /// Why the new plan was not taken, when it was not.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub kept_because: Option<String>,
-}
-
-/// The regrasps of `segments`.
-#[must_use]
-pub fn regrasp_count(segments: &[Segment]) -> usize {
-    segments.iter().filter(|s| matches!(s.kind, SegmentKind::Regrasp { .. })).count()
 }
 
 /// Plans the fingers again along the object path of `segments` (see the module), from the
